@@ -1,0 +1,161 @@
+//! The `ik` contract binary (see `../shared/CONTRACTS.md`):
+//! `cargo run --release --example ik -- --requests REQ.json --out OUT.json`
+//!
+//! Extra request fields: `"mode"`: `"pose"` (default), `"position"` or `"free_approach"`;
+//! `"rng_seed"`: seed of random seeds and restarts. Extra result fields: `attempts`,
+//! `analytic`, `error` (why a target failed).
+
+use std::time::{Duration, Instant};
+
+use pickplace::kinematics::ik::pose_from_xyz_quat;
+use pickplace::kinematics::{IkMode, IkOptions, IkSolver, Robot, Seed};
+use serde::Deserialize;
+use serde_json::{Value, json};
+
+#[derive(Deserialize)]
+struct Target {
+    xyz: [f64; 3],
+    quat_xyzw: [f64; 4],
+}
+
+#[derive(Deserialize)]
+struct Request {
+    #[serde(default = "default_group")]
+    group: String,
+    #[serde(default = "default_tip")]
+    tip: String,
+    #[serde(default = "default_base")]
+    base: String,
+    #[serde(default)]
+    state: std::collections::BTreeMap<String, f64>,
+    #[serde(default)]
+    seed: Option<Value>,
+    #[serde(default = "default_timeout")]
+    timeout_ms: f64,
+    #[serde(default)]
+    mode: Option<String>,
+    #[serde(default)]
+    rng_seed: u64,
+    targets: Vec<Target>,
+}
+
+fn default_group() -> String {
+    "right_arm".into()
+}
+fn default_tip() -> String {
+    "r_gripper_tool_frame".into()
+}
+fn default_base() -> String {
+    "torso_lift_link".into()
+}
+fn default_timeout() -> f64 {
+    5.0
+}
+
+fn fail(msg: &str) -> ! {
+    eprintln!("ik: {msg}");
+    println!("{}", json!({"error": msg}));
+    std::process::exit(2)
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let (mut req_path, mut out_path) = (None, None);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--requests" => req_path = args.next(),
+            "--out" => out_path = args.next(),
+            "-h" | "--help" => {
+                println!("usage: ik --requests REQ.json [--out OUT.json]");
+                return;
+            }
+            other => fail(&format!("unknown argument `{other}`")),
+        }
+    }
+    let req_path = req_path.unwrap_or_else(|| fail("--requests REQ.json is required"));
+    let text = std::fs::read_to_string(&req_path)
+        .unwrap_or_else(|e| fail(&format!("cannot read {req_path}: {e}")));
+    let req: Request =
+        serde_json::from_str(&text).unwrap_or_else(|e| fail(&format!("bad request JSON: {e}")));
+    let robot = Robot::pr2();
+    let state = robot
+        .state_from_map(req.state.iter().map(|(k, v)| (k.as_str(), *v)))
+        .unwrap_or_else(|e| fail(&e.to_string()));
+    let solver = IkSolver::for_group(&robot, &req.group, &req.base, &req.tip, &state)
+        .unwrap_or_else(|e| fail(&e.to_string()));
+    let joint_names: Vec<String> = solver
+        .chain()
+        .joints()
+        .iter()
+        .map(|&j| robot.joint(j).name.clone())
+        .collect();
+    let seed = match &req.seed {
+        None => Seed::Midpoint,
+        Some(Value::String(s)) if s == "midpoint" => Seed::Midpoint,
+        Some(Value::String(s)) if s == "random" => Seed::Random,
+        Some(Value::Array(a)) => Seed::Given(
+            a.iter()
+                .map(|v| {
+                    v.as_f64()
+                        .unwrap_or_else(|| fail("seed values must be numbers"))
+                })
+                .collect(),
+        ),
+        Some(other) => fail(&format!(
+            "seed must be \"midpoint\", \"random\" or an array, got {other}"
+        )),
+    };
+    let mode = match req.mode.as_deref() {
+        None | Some("pose") => IkMode::Pose,
+        Some("position") => IkMode::Position,
+        Some("free_approach") => IkMode::FreeApproachRotation,
+        Some(m) => fail(&format!("unknown mode `{m}`")),
+    };
+    if !(req.timeout_ms.is_finite() && req.timeout_ms > 0.0) {
+        fail("timeout_ms must be a positive number");
+    }
+    let mut results = Vec::with_capacity(req.targets.len());
+    for (i, t) in req.targets.iter().enumerate() {
+        let opts = IkOptions {
+            mode,
+            seed: seed.clone(),
+            timeout: Duration::from_secs_f64(req.timeout_ms * 1e-3),
+            rng_seed: req.rng_seed.wrapping_add(i as u64),
+            ..IkOptions::default()
+        };
+        let t0 = Instant::now();
+        let outcome = pose_from_xyz_quat(t.xyz, t.quat_xyzw)
+            .and_then(|pose| solver.solve(&pose, &opts).map(|s| (s, pose)));
+        let us = t0.elapsed().as_secs_f64() * 1e6;
+        results.push(match outcome {
+            Ok((s, pose)) => {
+                let (pe, re) = solver.residual(&s.q, &pose, mode);
+                let ok = pe <= 1e-4 && re <= 1e-3 && solver.chain().within_limits(&s.q);
+                json!({"ok": ok, "q": s.q, "solve_us": us, "pos_err": pe, "rot_err": re,
+                       "attempts": s.attempts, "analytic": s.analytic})
+            }
+            Err(e) => {
+                let (pe, re) = match &e {
+                    pickplace::kinematics::KinematicsError::Unreachable {
+                        pos_err,
+                        rot_err,
+                        ..
+                    } => (*pos_err, *rot_err),
+                    _ => (f64::NAN, f64::NAN),
+                };
+                json!({"ok": false, "q": null, "solve_us": us,
+                       "pos_err": if pe.is_finite() { json!(pe) } else { Value::Null },
+                       "rot_err": if re.is_finite() { json!(re) } else { Value::Null },
+                       "error": e.to_string()})
+            }
+        });
+    }
+    let out = json!({"joint_names": joint_names, "results": results});
+    let s = serde_json::to_string_pretty(&out).expect("serialisable");
+    match out_path {
+        Some(p) => {
+            std::fs::write(&p, s).unwrap_or_else(|e| fail(&format!("cannot write {p}: {e}")))
+        }
+        None => println!("{s}"),
+    }
+}

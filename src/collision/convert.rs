@@ -1,0 +1,86 @@
+//! The one place where nalgebra `f64` types meet parry's glam `f32` types.
+
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use parry3d::math::{Pose, Vector};
+use parry3d::shape::{Ball, Cuboid, Cylinder, SharedShape};
+
+use super::fit::{Primitive, Shape};
+use crate::kinematics::Geometry;
+
+/// nalgebra pose to parry pose.
+#[inline]
+pub fn pose_to_parry(x: &Isometry3<f64>) -> Pose {
+    let t = x.translation.vector;
+    let q = x.rotation.quaternion();
+    Pose::from_parts(
+        Vector::new(t.x as f32, t.y as f32, t.z as f32),
+        parry3d::math::Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32)
+            .normalize(),
+    )
+}
+
+/// nalgebra vector to parry vector.
+#[inline]
+pub fn vec_to_parry(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+/// nalgebra point to parry vector.
+#[inline]
+pub fn point_to_parry(p: &Point3<f64>) -> Vector {
+    Vector::new(p.x as f32, p.y as f32, p.z as f32)
+}
+
+/// Rotation taking parry's y-aligned cylinders and capsules to our z-aligned ones.
+fn y_to_z() -> Isometry3<f64> {
+    Isometry3::from_parts(
+        nalgebra::Translation3::identity(),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+    )
+}
+
+/// A URDF primitive as a parry shape and the pose correction to apply after the element's
+/// origin (`x_link_parry = origin * correction`). Meshes return `None`.
+pub fn geometry_to_parry(g: &Geometry) -> Option<(SharedShape, Isometry3<f64>)> {
+    Some(match g {
+        Geometry::Box { size } => (
+            SharedShape::new(Cuboid::new(vec_to_parry(&(size * 0.5)))),
+            Isometry3::identity(),
+        ),
+        Geometry::Sphere { radius } => (
+            SharedShape::new(Ball::new(*radius as f32)),
+            Isometry3::identity(),
+        ),
+        Geometry::Cylinder { radius, length } => (
+            SharedShape::new(Cylinder::new((*length * 0.5) as f32, *radius as f32)),
+            y_to_z(),
+        ),
+        Geometry::Capsule { radius, length } => (
+            SharedShape::capsule_z((*length * 0.5) as f32, *radius as f32),
+            Isometry3::identity(),
+        ),
+        Geometry::Mesh { .. } => return None,
+    })
+}
+
+/// A fitted primitive as a parry shape with its full link-frame pose.
+pub fn primitive_to_parry(p: &Primitive) -> (SharedShape, Isometry3<f64>) {
+    match p.shape {
+        Shape::Box { half } => (SharedShape::new(Cuboid::new(vec_to_parry(&half))), p.pose),
+        Shape::Sphere { radius } => (SharedShape::new(Ball::new(radius as f32)), p.pose),
+        Shape::Cylinder {
+            radius,
+            half_length,
+        } => (
+            SharedShape::new(Cylinder::new(half_length as f32, radius as f32)),
+            p.pose * y_to_z(),
+        ),
+        Shape::Capsule {
+            radius,
+            half_length,
+        } => (
+            SharedShape::capsule_z(half_length as f32, radius as f32),
+            p.pose,
+        ),
+    }
+}

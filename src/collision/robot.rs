@@ -1,0 +1,85 @@
+//! Robot link shapes posed by forward kinematics.
+
+use nalgebra::Isometry3;
+use parry3d::bounding_volume::{Aabb, BoundingVolume};
+use parry3d::shape::SharedShape;
+
+use super::convert::{geometry_to_parry, pose_to_parry};
+use crate::kinematics::{FkWorkspace, LinkId, Robot};
+
+/// Collision shapes of every link (primitives from the URDF), ready for exact checks.
+#[derive(Clone)]
+pub struct RobotGeometry {
+    /// Per link: `(x_link_shape, shape)`.
+    pub shapes: Vec<Vec<(Isometry3<f64>, SharedShape)>>,
+}
+
+impl std::fmt::Debug for RobotGeometry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RobotGeometry")
+            .field(
+                "links_with_shapes",
+                &self.shapes.iter().filter(|s| !s.is_empty()).count(),
+            )
+            .finish()
+    }
+}
+
+impl RobotGeometry {
+    /// Shapes from the model's collision elements (meshes are skipped: the project's models use primitives).
+    pub fn new(robot: &Robot) -> Self {
+        let shapes = robot
+            .links()
+            .iter()
+            .map(|l| {
+                l.collisions
+                    .iter()
+                    .filter_map(|c| {
+                        geometry_to_parry(&c.geometry).map(|(s, corr)| (c.origin * corr, s))
+                    })
+                    .collect()
+            })
+            .collect();
+        RobotGeometry { shapes }
+    }
+
+    /// Links that have collision geometry.
+    pub fn links_with_geometry(&self) -> Vec<LinkId> {
+        (0..self.shapes.len())
+            .filter(|&i| !self.shapes[i].is_empty())
+            .map(|i| LinkId(i as u16))
+            .collect()
+    }
+
+    /// World-space AABB of a link for posed links in `ws`.
+    pub fn link_aabb(&self, ws: &FkWorkspace, link: LinkId) -> Option<Aabb> {
+        let x = ws.pose(link);
+        let mut out: Option<Aabb> = None;
+        for (o, s) in &self.shapes[link.0 as usize] {
+            let bb = s.compute_aabb(&pose_to_parry(&(x * o)));
+            out = Some(match out {
+                Some(a) => a.merged(&bb),
+                None => bb,
+            });
+        }
+        out
+    }
+
+    /// Exact test whether two posed links intersect.
+    pub fn links_intersect(&self, ws: &FkWorkspace, a: LinkId, b: LinkId) -> bool {
+        let (xa, xb) = (ws.pose(a), ws.pose(b));
+        for (oa, sa) in &self.shapes[a.0 as usize] {
+            let pa = pose_to_parry(&(xa * oa));
+            for (ob, sb) in &self.shapes[b.0 as usize] {
+                let pb = pose_to_parry(&(xb * ob));
+                if parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref())
+                    .map(|r| r.intersecting)
+                    .unwrap_or(true)
+                {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}

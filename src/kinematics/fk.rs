@@ -1,0 +1,309 @@
+//! Forward kinematics: serial chains with precomputed fixed transforms, the whole tree
+//! into a caller-owned workspace, and the geometric Jacobian.
+
+use nalgebra::{Isometry3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
+
+use super::error::KinematicsError;
+use super::model::{JointId, JointType, LinkId, Robot};
+
+/// Link poses of a whole state, in the root frame. Reused between calls.
+#[derive(Debug, Clone)]
+pub struct FkWorkspace {
+    /// `x_root_link` for every link, indexed by [`LinkId`].
+    pub poses: Vec<Isometry3<f64>>,
+}
+
+impl FkWorkspace {
+    /// A workspace sized for `robot`.
+    pub fn new(robot: &Robot) -> Self {
+        FkWorkspace {
+            poses: vec![Isometry3::identity(); robot.links().len()],
+        }
+    }
+    /// The pose of a link in the root frame after [`Robot::forward`].
+    pub fn pose(&self, link: LinkId) -> &Isometry3<f64> {
+        &self.poses[link.0 as usize]
+    }
+}
+
+impl Robot {
+    /// Poses of all links for a full state, written into `ws` (no allocation).
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::kinematics::{FkWorkspace, Robot};
+    /// let pr2 = Robot::pr2();
+    /// let mut ws = FkWorkspace::new(&pr2);
+    /// pr2.forward(&pr2.default_state(), &mut ws);
+    /// let cam = ws.pose(pr2.link_id("wide_stereo_optical_frame").unwrap());
+    /// assert!(cam.translation.z > 1.0);
+    /// ```
+    pub fn forward(&self, state: &[f64], ws: &mut FkWorkspace) {
+        debug_assert_eq!(state.len(), self.num_variables());
+        ws.poses[self.root.0 as usize] = Isometry3::identity();
+        for &jid in &self.joint_order {
+            let j = &self.joints[jid.0 as usize];
+            let q = self.joint_value(state, jid);
+            let parent = ws.poses[j.parent.0 as usize];
+            ws.poses[j.child.0 as usize] = if j.is_movable() {
+                parent * j.origin * j.motion(q)
+            } else {
+                parent * j.origin
+            };
+        }
+    }
+
+    /// The pose of `link` relative to `base` for a full state (allocates a workspace; use
+    /// [`Robot::forward`] or a [`Chain`] in loops).
+    pub fn frame_pose(&self, state: &[f64], base: LinkId, link: LinkId) -> Isometry3<f64> {
+        let mut ws = FkWorkspace::new(self);
+        self.forward(state, &mut ws);
+        ws.pose(base).inverse() * ws.pose(link)
+    }
+}
+
+/// A serial chain from `base` to `tip` with its active joints; every other joint on the
+/// path is folded into constant transforms.
+///
+/// `fk(q) = F_0 * M_0(q_0) * F_1 * ... * M_{n-1}(q_{n-1}) * F_n`.
+#[derive(Debug, Clone)]
+pub struct Chain {
+    base: LinkId,
+    tip: LinkId,
+    joints: Vec<JointId>,
+    variables: Vec<usize>,
+    fixed: Vec<Isometry3<f64>>,
+    axes: Vec<Unit<Vector3<f64>>>,
+    prismatic: Vec<bool>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    continuous: Vec<bool>,
+}
+
+impl Chain {
+    /// The chain from `base` to `tip` with every movable joint on the path active
+    /// (mimic joints follow their masters' value 0 plus offset).
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::kinematics::{Chain, Robot};
+    /// let pr2 = Robot::pr2();
+    /// let base = pr2.link_id("torso_lift_link").unwrap();
+    /// let tip = pr2.link_id("r_gripper_tool_frame").unwrap();
+    /// let chain = Chain::new(&pr2, base, tip).unwrap();
+    /// assert_eq!(chain.dof(), 7);
+    /// ```
+    pub fn new(robot: &Robot, base: LinkId, tip: LinkId) -> Result<Chain, KinematicsError> {
+        let state = robot.default_state();
+        Self::with_state(robot, base, tip, None, &state)
+    }
+
+    /// The chain from `base` to `tip` where only `active` joints move (all movable
+    /// independent joints on the path when `None`); the others take their values from
+    /// the full `state`.
+    pub fn with_state(
+        robot: &Robot,
+        base: LinkId,
+        tip: LinkId,
+        active: Option<&[JointId]>,
+        state: &[f64],
+    ) -> Result<Chain, KinematicsError> {
+        if state.len() != robot.num_variables() {
+            return Err(KinematicsError::WrongLength {
+                expected: robot.num_variables(),
+                got: state.len(),
+            });
+        }
+        let path = robot.path(base, tip)?;
+        if let Some(act) = active {
+            for a in act {
+                if !path.contains(a) {
+                    return Err(KinematicsError::NotAChain {
+                        base: robot.link(base).name.clone(),
+                        tip: format!(
+                            "{} (joint `{}` is not on it)",
+                            robot.link(tip).name,
+                            robot.joint(*a).name
+                        ),
+                    });
+                }
+            }
+        }
+        let mut c = Chain {
+            base,
+            tip,
+            joints: Vec::new(),
+            variables: Vec::new(),
+            fixed: Vec::new(),
+            axes: Vec::new(),
+            prismatic: Vec::new(),
+            lower: Vec::new(),
+            upper: Vec::new(),
+            continuous: Vec::new(),
+        };
+        let mut acc = Isometry3::identity();
+        for jid in path {
+            let j = robot.joint(jid);
+            let is_active = j.variable.is_some() && active.is_none_or(|a| a.contains(&jid));
+            if is_active {
+                acc *= j.origin;
+                c.fixed.push(acc);
+                acc = Isometry3::identity();
+                c.joints.push(jid);
+                c.variables
+                    .push(j.variable.expect("active joints are variables"));
+                c.axes.push(j.axis);
+                c.prismatic.push(j.kind == JointType::Prismatic);
+                c.lower.push(j.limits.lower);
+                c.upper.push(j.limits.upper);
+                c.continuous.push(j.kind == JointType::Continuous);
+            } else {
+                acc = acc * j.origin * j.motion(robot.joint_value(state, jid));
+            }
+        }
+        c.fixed.push(acc);
+        Ok(c)
+    }
+
+    /// Number of active joints.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+    /// Base link.
+    pub fn base(&self) -> LinkId {
+        self.base
+    }
+    /// Tip link.
+    pub fn tip(&self) -> LinkId {
+        self.tip
+    }
+    /// Active joints in order from base to tip.
+    pub fn joints(&self) -> &[JointId] {
+        &self.joints
+    }
+    /// State-vector indices of the active joints.
+    pub fn variables(&self) -> &[usize] {
+        &self.variables
+    }
+    /// Lower limits of the active joints.
+    pub fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+    /// Upper limits of the active joints.
+    pub fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+    /// Whether each active joint is continuous (wraps).
+    pub fn continuous(&self) -> &[bool] {
+        &self.continuous
+    }
+    /// Joint axes in their joint frames.
+    pub fn axes(&self) -> &[Unit<Vector3<f64>>] {
+        &self.axes
+    }
+    /// Whether each active joint is prismatic.
+    pub fn prismatic(&self) -> &[bool] {
+        &self.prismatic
+    }
+    /// The constant transforms `F_0 .. F_n`.
+    pub fn fixed(&self) -> &[Isometry3<f64>] {
+        &self.fixed
+    }
+
+    #[inline]
+    fn motion(&self, i: usize, q: f64) -> Isometry3<f64> {
+        if self.prismatic[i] {
+            Isometry3::from_parts(
+                Translation3::from(self.axes[i].into_inner() * q),
+                UnitQuaternion::identity(),
+            )
+        } else {
+            Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&self.axes[i], q),
+            )
+        }
+    }
+
+    /// `x_base_tip` for joint values `q` (length [`Chain::dof`]). No allocation.
+    #[inline]
+    pub fn fk(&self, q: &[f64]) -> Isometry3<f64> {
+        debug_assert_eq!(q.len(), self.dof());
+        let mut t = self.fixed[0];
+        for i in 0..self.joints.len() {
+            t = t * self.motion(i, q[i]) * self.fixed[i + 1];
+        }
+        t
+    }
+
+    /// The chain's values extracted from a full state.
+    pub fn extract(&self, state: &[f64], out: &mut [f64]) {
+        for (o, &v) in out.iter_mut().zip(&self.variables) {
+            *o = state[v];
+        }
+    }
+
+    /// Writes the chain's values into a full state.
+    pub fn insert(&self, q: &[f64], state: &mut [f64]) {
+        for (&v, &x) in self.variables.iter().zip(q) {
+            state[v] = x;
+        }
+    }
+
+    /// Geometric Jacobian in the base frame (rows: linear velocity of the tip origin,
+    /// then angular velocity), written into `jac` (6 x dof), and returns `x_base_tip`.
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::Matrix6xX;
+    /// use pickplace::kinematics::{Chain, Robot};
+    /// let pr2 = Robot::pr2();
+    /// let chain = Chain::new(&pr2, pr2.link_id("torso_lift_link").unwrap(),
+    ///     pr2.link_id("r_gripper_tool_frame").unwrap()).unwrap();
+    /// let mut jac = Matrix6xX::zeros(chain.dof());
+    /// let pose = chain.jacobian(&[0.0, 0.5, 0.0, -1.0, 0.0, -0.5, 0.0], &mut jac);
+    /// assert!(pose.translation.x > 0.5);
+    /// ```
+    pub fn jacobian(&self, q: &[f64], jac: &mut Matrix6xX<f64>) -> Isometry3<f64> {
+        debug_assert_eq!(jac.ncols(), self.dof());
+        let n = self.joints.len();
+        // First pass: joint frames; store axis (world) and origin in the Jacobian columns.
+        let mut t = self.fixed[0];
+        for i in 0..n {
+            let z = t.rotation * self.axes[i].into_inner();
+            let p = t.translation.vector;
+            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&p);
+            jac.fixed_view_mut::<3, 1>(3, i).copy_from(&z);
+            t = t * self.motion(i, q[i]) * self.fixed[i + 1];
+        }
+        let tip = t.translation.vector;
+        for i in 0..n {
+            let z: Vector3<f64> = jac.fixed_view::<3, 1>(3, i).into_owned();
+            if self.prismatic[i] {
+                jac.fixed_view_mut::<3, 1>(0, i).copy_from(&z);
+                jac.fixed_view_mut::<3, 1>(3, i).fill(0.0);
+            } else {
+                let p: Vector3<f64> = jac.fixed_view::<3, 1>(0, i).into_owned();
+                jac.fixed_view_mut::<3, 1>(0, i)
+                    .copy_from(&z.cross(&(tip - p)));
+            }
+        }
+        t
+    }
+
+    /// True when every value is within the chain's limits (continuous joints: any value).
+    pub fn within_limits(&self, q: &[f64]) -> bool {
+        q.iter().enumerate().all(|(i, &v)| {
+            v.is_finite()
+                && (self.continuous[i]
+                    || (v >= self.lower[i] - 1e-12 && v <= self.upper[i] + 1e-12))
+        })
+    }
+}
+
+/// Pose error between `a` and `b`: (position error in metres, rotation angle in radians).
+pub fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
+    let dp = (a.translation.vector - b.translation.vector).norm();
+    let dr = a.rotation.angle_to(&b.rotation);
+    (dp, dr)
+}
