@@ -364,10 +364,10 @@ pub fn fit_points(points: &[Point3<f64>], max_parts: usize, overlap: f64) -> Vec
                 best2 = Some(cand);
             }
         }
-        if let Some(c) = best2 {
-            if total(&c) < 0.9 * total(&best) {
-                best = c;
-            }
+        if let Some(c) = best2
+            && total(&c) < 0.9 * total(&best)
+        {
+            best = c;
         }
     }
     if max_parts >= 3 && best.len() == 2 {
@@ -386,10 +386,10 @@ pub fn fit_points(points: &[Point3<f64>], max_parts: usize, overlap: f64) -> Vec
                 }
             }
         }
-        if let Some(c) = best3 {
-            if total(&c) < 0.9 * total(&best) {
-                best = c;
-            }
+        if let Some(c) = best3
+            && total(&c) < 0.9 * total(&best)
+        {
+            best = c;
         }
     }
     best
@@ -494,5 +494,37 @@ pub fn cover_with_spheres(p: &Primitive, excess: f64) -> Vec<Sphere> {
             }
         }
         Shape::Box { half } => grid(half),
+    }
+}
+
+impl Primitive {
+    /// The primitive of a URDF collision element (meshes have none).
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::collision::fit::Primitive;
+    /// use pickplace::kinematics::{Collision, Geometry};
+    /// let c = Collision { origin: nalgebra::Isometry3::identity(), geometry: Geometry::Sphere { radius: 0.1 } };
+    /// assert!(Primitive::from_collision(&c).is_some());
+    /// ```
+    pub fn from_collision(c: &crate::kinematics::Collision) -> Option<Primitive> {
+        use crate::kinematics::Geometry;
+        let shape = match &c.geometry {
+            Geometry::Box { size } => Shape::Box { half: size * 0.5 },
+            Geometry::Cylinder { radius, length } => Shape::Cylinder {
+                radius: *radius,
+                half_length: 0.5 * length,
+            },
+            Geometry::Capsule { radius, length } => Shape::Capsule {
+                radius: *radius,
+                half_length: 0.5 * length,
+            },
+            Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
+            Geometry::Mesh { .. } => return None,
+        };
+        Some(Primitive {
+            pose: c.origin,
+            shape,
+        })
     }
 }

@@ -111,7 +111,8 @@ impl TriMesh {
             }
             for i in 0..=n {
                 for j in 0..=(n - i) {
-                    if (i == 0 && j == 0) || (i == n && j == 0) || (i == 0 && j == n) {
+                    let corner = (i == 0 || i == n) && j == 0 || (i == 0 && j == n);
+                    if corner {
                         continue;
                     }
                     let u = i as f64 / n as f64;

@@ -444,13 +444,13 @@ impl Robot {
         }
         // Mimic masters must be independent joints.
         for j in &joints {
-            if let Some(m) = j.mimic {
-                if joints[m.joint.0 as usize].mimic.is_some() {
-                    return Err(KinematicsError::MalformedUrdf(format!(
-                        "joint `{}` mimics a mimic joint",
-                        j.name
-                    )));
-                }
+            if let Some(m) = j.mimic
+                && joints[m.joint.0 as usize].mimic.is_some()
+            {
+                return Err(KinematicsError::MalformedUrdf(format!(
+                    "joint `{}` mimics a mimic joint",
+                    j.name
+                )));
             }
         }
         let roots: Vec<usize> = (0..links.len())

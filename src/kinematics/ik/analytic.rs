@@ -281,7 +281,7 @@ impl Pr2ArmAnalytic {
                         continue;
                     }
                     samples += 1;
-                    if samples % 64 == 0 && start.elapsed() > timeout {
+                    if samples.is_multiple_of(64) && start.elapsed() > timeout {
                         return None;
                     }
                     let mut best: Option<([f64; 7], f64)> = None;

@@ -232,25 +232,24 @@ impl IkSolver {
         let seed = self.seed_values(opts, &mut rng)?;
         let mut best = (f64::INFINITY, f64::INFINITY);
         let mut attempts = 0;
-        if let Some(a) = &self.analytic {
-            if opts.mode != IkMode::Position {
-                let free_rot = opts.mode == IkMode::FreeApproachRotation;
-                if let Some((q, n)) =
-                    a.solve(&self.chain, target, &seed, free_rot, start, opts.timeout)
-                {
-                    let (pe, re) = self.residual(&q, target, opts.mode);
-                    if pe <= opts.pos_tolerance && re <= opts.rot_tolerance {
-                        return Ok(IkSolution {
-                            q,
-                            pos_err: pe,
-                            rot_err: re,
-                            attempts: n,
-                            analytic: true,
-                        });
-                    }
-                    best = (pe, re);
-                    attempts = n;
+        if let Some(a) = &self.analytic
+            && opts.mode != IkMode::Position
+        {
+            let free_rot = opts.mode == IkMode::FreeApproachRotation;
+            if let Some((q, n)) = a.solve(&self.chain, target, &seed, free_rot, start, opts.timeout)
+            {
+                let (pe, re) = self.residual(&q, target, opts.mode);
+                if pe <= opts.pos_tolerance && re <= opts.rot_tolerance {
+                    return Ok(IkSolution {
+                        q,
+                        pos_err: pe,
+                        rot_err: re,
+                        attempts: n,
+                        analytic: true,
+                    });
                 }
+                best = (pe, re);
+                attempts = n;
             }
         }
         let mut ws = numeric::Workspace::new(self.chain.dof());

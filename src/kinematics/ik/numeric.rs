@@ -64,7 +64,11 @@ pub(super) fn solve(
     let n = chain.dof();
     let mut q = q0.to_vec();
     let mut lambda = 1e-3;
+    let position_only = opts.mode == IkMode::Position;
     let mut x = chain.jacobian(&q, &mut ws.jac);
+    if position_only {
+        ws.jac.fixed_rows_mut::<3>(3).fill(0.0);
+    }
     let mut e = error(&x, target, opts.mode);
     let weight = |e: &Vector6<f64>| {
         e.fixed_rows::<3>(0).norm_squared() + 0.01 * e.fixed_rows::<3>(3).norm_squared()
@@ -86,7 +90,7 @@ pub(super) fn solve(
         for i in 0..6 {
             a[(i, i)] += lambda;
         }
-        if opts.mode == IkMode::Position {
+        if position_only {
             for i in 3..6 {
                 a[(i, i)] = 1.0;
             }
@@ -112,6 +116,9 @@ pub(super) fn solve(
         if ct < cost {
             q.copy_from_slice(&trial);
             x = chain.jacobian(&q, &mut ws.jac);
+            if position_only {
+                ws.jac.fixed_rows_mut::<3>(3).fill(0.0);
+            }
             e = error(&x, target, opts.mode);
             cost = ct;
             lambda = (lambda * 0.3).max(1e-9);
