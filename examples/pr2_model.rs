@@ -23,7 +23,9 @@ use pickplace::collision::fit::{Primitive, Shape, cover_with_spheres, fit_points
 use pickplace::kinematics::{DisableReason, Robot};
 
 const SPACING: f64 = 0.003;
-const SPHERE_EXCESS: f64 = 0.01;
+const SPHERE_EXCESS: f64 = 0.03;
+/// Pairs closer than this count as colliding in the collision-matrix sampling.
+const ACM_MARGIN: f64 = 0.01;
 
 fn parse_xyz(s: Option<&str>) -> [f64; 3] {
     let mut v = [0.0; 3];
@@ -387,12 +389,12 @@ fn main() {
     let srdf_head = srdf_semantics();
     let robot = Robot::from_urdf_srdf(&xml, &format!("{srdf_head}</robot>\n"))
         .expect("generated model loads");
-    let acm = compute_disabled_pairs(&robot, samples, 0.95, 0);
+    let acm = compute_disabled_pairs(&robot, samples, 0.95, ACM_MARGIN, 0);
     let mut srdf = srdf_head;
     writeln!(
         srdf,
-        "    <!-- Disabled pairs from pickplace::collision::acm::compute_disabled_pairs: {} random states, seed 0,\n         'always' at >= 95% of samples; {} pairs with geometry, {} left enabled. -->",
-        acm.samples, acm.pairs_considered, acm.enabled
+        "    <!-- Disabled pairs from pickplace::collision::acm::compute_disabled_pairs: {} random states, seed 0, margin {} m,\n         'always' at >= 95% of samples; {} pairs with geometry, {} left enabled. -->",
+        acm.samples, acm.margin, acm.pairs_considered, acm.enabled
     )
     .unwrap();
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();

@@ -249,7 +249,13 @@ fn collision_matrix_tool_reproduces_the_committed_srdf_bit_for_bit() {
         .and_then(|s| s.split_whitespace().next())
         .and_then(|s| s.parse().ok())
         .expect("sample count in the SRDF comment");
-    let again = compute_disabled_pairs(&pr2, samples, 0.95, 0);
+    let margin: f64 = pickplace::robots::PR2_SRDF
+        .split("margin ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|s| s.parse().ok())
+        .expect("margin in the SRDF comment");
+    let again = compute_disabled_pairs(&pr2, samples, 0.95, margin, 0);
     assert_eq!(committed, again.disabled);
     assert!(
         committed
@@ -269,7 +275,7 @@ fn collision_matrix_tool_reproduces_the_committed_srdf_bit_for_bit() {
 #[test]
 fn collision_matrix_is_deterministic_for_a_seed() {
     let pr2 = Robot::pr2();
-    let a = compute_disabled_pairs(&pr2, 300, 0.95, 42);
-    let b = compute_disabled_pairs(&pr2, 300, 0.95, 42);
+    let a = compute_disabled_pairs(&pr2, 300, 0.95, 0.01, 42);
+    let b = compute_disabled_pairs(&pr2, 300, 0.95, 0.01, 42);
     assert_eq!(a, b);
 }

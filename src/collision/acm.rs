@@ -19,6 +19,8 @@ pub struct AcmReport {
     pub pairs_considered: usize,
     /// Pairs left enabled (sometimes in collision).
     pub enabled: usize,
+    /// Distance below which a pair counts as colliding (m).
+    pub margin: f64,
 }
 
 /// Adjacent pairs: a link with geometry and its nearest ancestor with geometry.
@@ -41,11 +43,15 @@ pub fn adjacent_pairs(robot: &Robot, geom: &RobotGeometry) -> Vec<(LinkId, LinkI
 }
 
 /// Computes the disabled pairs with `samples` random states (MoveIt's default is 10000)
-/// and the `always` threshold (fraction of samples in collision, MoveIt: 0.95).
+/// and the `always` threshold (fraction of samples in collision, MoveIt: 0.95). A pair
+/// counts as "in collision" when its primitives come within `margin` metres: a pair is
+/// only called `Never` when it never even came that close, so that planners that trust
+/// the matrix (and pad their checks by less than `margin`) stay safe.
 pub fn compute_disabled_pairs(
     robot: &Robot,
     samples: usize,
     always_fraction: f64,
+    margin: f64,
     seed: u64,
 ) -> AcmReport {
     let geom = RobotGeometry::new(robot);
@@ -70,7 +76,7 @@ pub fn compute_disabled_pairs(
     let mut ws = FkWorkspace::new(robot);
     robot.forward(&robot.default_state(), &mut ws);
     pairs.retain(|&(a, b)| {
-        if geom.links_intersect(&ws, a, b) {
+        if geom.links_within(&ws, a, b, margin) {
             disabled.push(DisabledPair {
                 a,
                 b,
@@ -104,7 +110,7 @@ pub fn compute_disabled_pairs(
                 continue;
             };
             use parry3d::bounding_volume::BoundingVolume;
-            if ba.intersects(bb) && geom.links_intersect(&ws, a, b) {
+            if ba.loosened(margin as f32).intersects(bb) && geom.links_within(&ws, a, b, margin) {
                 counts[k] += 1;
             }
         }
@@ -133,5 +139,6 @@ pub fn compute_disabled_pairs(
         samples,
         pairs_considered,
         enabled,
+        margin,
     }
 }

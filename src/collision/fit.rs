@@ -404,6 +404,9 @@ pub struct Sphere {
     pub radius: f64,
 }
 
+/// Most spheres a box is covered with: the spheres only cull, exact tests decide.
+const MAX_GRID: usize = 12;
+
 /// Spheres whose union covers the primitive, each exceeding it by at most about `excess`
 /// metres (boxes and flat cylinders are covered by a grid of cells' circumscribed spheres).
 pub fn cover_with_spheres(p: &Primitive, excess: f64) -> Vec<Sphere> {
@@ -448,7 +451,7 @@ pub fn cover_with_spheres(p: &Primitive, excess: f64) -> Vec<Sphere> {
             let r = 0.5 * d.norm();
             let stick_out = r - 0.5 * d.min();
             let count = n.x * n.y * n.z;
-            if count > 64 {
+            if count > MAX_GRID {
                 break;
             }
             let mut v = Vec::with_capacity(count);

@@ -65,6 +65,23 @@ impl RobotGeometry {
         out
     }
 
+    /// Exact test whether two posed links come within `margin` metres of each other.
+    pub fn links_within(&self, ws: &FkWorkspace, a: LinkId, b: LinkId, margin: f64) -> bool {
+        if margin <= 0.0 {
+            return self.links_intersect(ws, a, b);
+        }
+        let (xa, xb) = (ws.pose(a), ws.pose(b));
+        self.shapes[a.0 as usize].iter().any(|(oa, sa)| {
+            let pa = pose_to_parry(&(xa * oa));
+            self.shapes[b.0 as usize].iter().any(|(ob, sb)| {
+                let pb = pose_to_parry(&(xb * ob));
+                parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
+                    .map(|d| (d.distance as f64) <= margin)
+                    .unwrap_or(true)
+            })
+        })
+    }
+
     /// Exact test whether two posed links intersect.
     pub fn links_intersect(&self, ws: &FkWorkspace, a: LinkId, b: LinkId) -> bool {
         let (xa, xb) = (ws.pose(a), ws.pose(b));

@@ -78,6 +78,7 @@ pub struct Chain {
     lower: Vec<f64>,
     upper: Vec<f64>,
     continuous: Vec<bool>,
+    velocity: Vec<f64>,
 }
 
 impl Chain {
@@ -140,6 +141,7 @@ impl Chain {
             lower: Vec::new(),
             upper: Vec::new(),
             continuous: Vec::new(),
+            velocity: Vec::new(),
         };
         let mut acc = Isometry3::identity();
         for jid in path {
@@ -157,6 +159,7 @@ impl Chain {
                 c.lower.push(j.limits.lower);
                 c.upper.push(j.limits.upper);
                 c.continuous.push(j.kind == JointType::Continuous);
+                c.velocity.push(j.limits.velocity);
             } else {
                 acc = acc * j.origin * j.motion(robot.joint_value(state, jid));
             }
@@ -192,6 +195,10 @@ impl Chain {
     /// Upper limits of the active joints.
     pub fn upper(&self) -> &[f64] {
         &self.upper
+    }
+    /// Velocity limits of the active joints (rad/s or m/s).
+    pub fn velocity_limits(&self) -> &[f64] {
+        &self.velocity
     }
     /// Whether each active joint is continuous (wraps).
     pub fn continuous(&self) -> &[bool] {
@@ -232,6 +239,19 @@ impl Chain {
         let mut t = self.fixed[0];
         for i in 0..self.joints.len() {
             t = t * self.motion(i, q[i]) * self.fixed[i + 1];
+        }
+        t
+    }
+
+    /// Frames of the active joints' child links after their motion (`x_base_child_k`),
+    /// written into `out` (length [`Chain::dof`]); returns `x_base_tip`.
+    #[inline]
+    pub fn joint_frames(&self, q: &[f64], out: &mut [Isometry3<f64>]) -> Isometry3<f64> {
+        let mut t = self.fixed[0];
+        for i in 0..self.joints.len() {
+            t *= self.motion(i, q[i]);
+            out[i] = t;
+            t *= self.fixed[i + 1];
         }
         t
     }

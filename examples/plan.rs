@@ -1,0 +1,492 @@
+//! The `plan` contract binary (see `../shared/CONTRACTS.md`):
+//! `cargo run --release --example plan -- --problem PROB.json --out OUT.json`
+//!
+//! Extra request fields: `"resolution"` (m, motion-validation step, default 0.01),
+//! `"max_acceleration"` (rad/s^2, default 2.0), `"attached".touch_links`. Extra output
+//! fields: `iterations`, `path_length`, `cloud_points`. Point clouds are voxel-filtered at
+//! 1 cm and points on the robot at the start configuration are removed (self filter).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use nalgebra::Vector3;
+use pickplace::collision::{
+    AttachedObject, CheckerOptions, GroupChecker, Obstacle, ObstacleShape, PointCloud, RobotSpheres,
+};
+use pickplace::kinematics::Robot;
+use pickplace::kinematics::ik::pose_from_xyz_quat;
+use pickplace::plan::{Goal, PlanOptions, PlanStatus, plan, time_parameterize};
+use serde::Deserialize;
+use serde_json::{Value, json};
+
+#[derive(Deserialize)]
+struct Shape {
+    #[serde(default)]
+    id: Option<String>,
+    shape: String,
+    #[serde(default)]
+    size: Option<[f64; 3]>,
+    #[serde(default)]
+    radius: Option<f64>,
+    #[serde(default)]
+    length: Option<f64>,
+    #[serde(default)]
+    xyz: [f64; 3],
+    #[serde(default = "unit_quat")]
+    quat_xyzw: [f64; 4],
+    #[serde(default)]
+    link: Option<String>,
+    #[serde(default)]
+    touch_links: Option<Vec<String>>,
+}
+
+fn unit_quat() -> [f64; 4] {
+    [0.0, 0.0, 0.0, 1.0]
+}
+
+#[derive(Deserialize)]
+struct PoseGoal {
+    #[serde(default)]
+    tip: Option<String>,
+    #[serde(default)]
+    base: Option<String>,
+    xyz: [f64; 3],
+    quat_xyzw: [f64; 4],
+}
+
+#[derive(Deserialize)]
+struct GoalSpec {
+    #[serde(default)]
+    joints: Option<Vec<f64>>,
+    #[serde(default)]
+    pose: Option<PoseGoal>,
+}
+
+#[derive(Deserialize)]
+struct Problem {
+    #[serde(default = "default_group")]
+    group: String,
+    #[serde(default)]
+    state: BTreeMap<String, f64>,
+    start: Vec<f64>,
+    goal: GoalSpec,
+    #[serde(default)]
+    obstacles: Vec<Shape>,
+    #[serde(default)]
+    cloud: Option<String>,
+    #[serde(default)]
+    attached: Option<Shape>,
+    #[serde(default = "default_timeout")]
+    timeout_ms: f64,
+    #[serde(default)]
+    seed: u64,
+    #[serde(default)]
+    resolution: Option<f64>,
+    #[serde(default)]
+    max_acceleration: Option<f64>,
+}
+
+fn default_group() -> String {
+    "right_arm".into()
+}
+fn default_timeout() -> f64 {
+    1000.0
+}
+
+fn shape_of(s: &Shape) -> Result<ObstacleShape, String> {
+    let pos = |v: Option<f64>, what: &str| match v {
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!(
+            "{} `{}` needs a positive `{what}`",
+            s.shape,
+            s.id.clone().unwrap_or_default()
+        )),
+    };
+    Ok(match s.shape.as_str() {
+        "box" => {
+            let z = s.size.ok_or_else(|| "box needs `size`".to_string())?;
+            if !z.iter().all(|v| v.is_finite() && *v > 0.0) {
+                return Err("box `size` must be positive".into());
+            }
+            ObstacleShape::Box {
+                size: Vector3::from(z),
+            }
+        }
+        "cylinder" => ObstacleShape::Cylinder {
+            radius: pos(s.radius, "radius")?,
+            length: pos(s.length, "length")?,
+        },
+        "sphere" => ObstacleShape::Sphere {
+            radius: pos(s.radius, "radius")?,
+        },
+        "capsule" => ObstacleShape::Capsule {
+            radius: pos(s.radius, "radius")?,
+            length: pos(s.length, "length")?,
+        },
+        other => {
+            return Err(format!(
+                "unknown shape `{other}` (box, cylinder, sphere, capsule)"
+            ));
+        }
+    })
+}
+
+struct Out {
+    v: Value,
+}
+
+fn respond(path: &Option<String>, out: Out) {
+    let s = serde_json::to_string_pretty(&out.v).expect("serialisable");
+    match path {
+        Some(p) => {
+            if let Err(e) = std::fs::write(p, s) {
+                eprintln!("plan: cannot write {p}: {e}");
+                std::process::exit(1);
+            }
+        }
+        None => println!("{s}"),
+    }
+}
+
+fn failure(status: &str, detail: String, joint_names: &[String], t0: Instant) -> Out {
+    Out {
+        v: json!({"ok": false, "status": status, "joint_names": joint_names, "path": [],
+                  "trajectory": {"points": []}, "plan_us": t0.elapsed().as_secs_f64() * 1e6, "detail": detail}),
+    }
+}
+
+fn main() {
+    let t0 = Instant::now();
+    let mut args = std::env::args().skip(1);
+    let (mut prob_path, mut out_path) = (None, None);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--problem" => prob_path = args.next(),
+            "--out" => out_path = args.next(),
+            "-h" | "--help" => {
+                println!("usage: plan --problem PROB.json [--out OUT.json]");
+                return;
+            }
+            other => {
+                eprintln!("plan: unknown argument `{other}`");
+                std::process::exit(2);
+            }
+        }
+    }
+    let Some(prob_path) = prob_path else {
+        eprintln!("plan: --problem PROB.json is required");
+        std::process::exit(2);
+    };
+    let out = run(&prob_path, t0);
+    respond(&out_path, out);
+}
+
+fn run(prob_path: &str, t0: Instant) -> Out {
+    let robot = Robot::pr2();
+    let text = match std::fs::read_to_string(prob_path) {
+        Ok(t) => t,
+        Err(e) => {
+            return failure(
+                "invalid_input",
+                format!("cannot read {prob_path}: {e}"),
+                &[],
+                t0,
+            );
+        }
+    };
+    let prob: Problem = match serde_json::from_str(&text) {
+        Ok(p) => p,
+        Err(e) => return failure("invalid_input", format!("bad problem JSON: {e}"), &[], t0),
+    };
+    let group = match robot.require_group(&prob.group) {
+        Ok(g) => g.clone(),
+        Err(e) => return failure("invalid_input", e.to_string(), &[], t0),
+    };
+    let joint_names: Vec<String> = group
+        .joints
+        .iter()
+        .map(|&j| robot.joint(j).name.clone())
+        .collect();
+    let Some((base, chain_tip)) = group.chain else {
+        return failure(
+            "invalid_input",
+            format!("group `{}` is not a chain", prob.group),
+            &joint_names,
+            t0,
+        );
+    };
+    let state = match robot.state_from_map(prob.state.iter().map(|(k, v)| (k.as_str(), *v))) {
+        Ok(s) => s,
+        Err(e) => return failure("invalid_input", e.to_string(), &joint_names, t0),
+    };
+    let mut obstacles = Vec::new();
+    for (i, o) in prob.obstacles.iter().enumerate() {
+        let shape = match shape_of(o) {
+            Ok(s) => s,
+            Err(e) => {
+                return failure(
+                    "invalid_input",
+                    format!("obstacle {i}: {e}"),
+                    &joint_names,
+                    t0,
+                );
+            }
+        };
+        let pose = match pose_from_xyz_quat(o.xyz, o.quat_xyzw) {
+            Ok(p) => p,
+            Err(e) => {
+                return failure(
+                    "invalid_input",
+                    format!("obstacle {i}: {e}"),
+                    &joint_names,
+                    t0,
+                );
+            }
+        };
+        obstacles.push(Obstacle {
+            id: o.id.clone().unwrap_or_else(|| format!("obstacle{i}")),
+            shape,
+            pose,
+        });
+    }
+    let mut attached = Vec::new();
+    if let Some(a) = &prob.attached {
+        let shape = match shape_of(a) {
+            Ok(s) => s,
+            Err(e) => return failure("invalid_input", format!("attached: {e}"), &joint_names, t0),
+        };
+        let pose = match pose_from_xyz_quat(a.xyz, a.quat_xyzw) {
+            Ok(p) => p,
+            Err(e) => return failure("invalid_input", format!("attached: {e}"), &joint_names, t0),
+        };
+        let link = a
+            .link
+            .clone()
+            .unwrap_or_else(|| "r_gripper_tool_frame".into());
+        let side = if link.starts_with("l_") { "l" } else { "r" };
+        let touch = a.touch_links.clone().unwrap_or_else(|| {
+            [
+                "gripper_palm_link",
+                "gripper_l_finger_link",
+                "gripper_r_finger_link",
+                "gripper_l_finger_tip_link",
+                "gripper_r_finger_tip_link",
+            ]
+            .iter()
+            .map(|l| format!("{side}_{l}"))
+            .collect()
+        });
+        attached.push(AttachedObject {
+            id: a.id.clone().unwrap_or_else(|| "attached".into()),
+            link,
+            shape,
+            pose,
+            touch_links: touch,
+            allowed_obstacles: Vec::new(),
+        });
+    }
+    // Tip: the pose goal's tip when it names one, else the group's chain tip.
+    let tip_name = prob.goal.pose.as_ref().and_then(|p| p.tip.clone());
+    let tip = match &tip_name {
+        Some(t) => match robot.require_link(t) {
+            Ok(l) => l,
+            Err(e) => return failure("invalid_input", e.to_string(), &joint_names, t0),
+        },
+        None => chain_tip,
+    };
+    let spheres = RobotSpheres::pr2(&robot).expect("embedded spheres");
+    // Point cloud: read, voxel filter, self filter at the start configuration.
+    let mut cloud_points = Vec::new();
+    let mut cloud_note = String::new();
+    if let Some(c) = &prob.cloud {
+        let p = Path::new(c);
+        let p = if p.is_relative() && !p.exists() {
+            Path::new(prob_path)
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join(p)
+        } else {
+            p.to_path_buf()
+        };
+        let cloud = match std::fs::read(&p)
+            .map_err(|e| e.to_string())
+            .and_then(|b| PointCloud::from_ply(&b).map_err(|e| e.to_string()))
+        {
+            Ok(c) => c,
+            Err(e) => {
+                return failure(
+                    "invalid_input",
+                    format!("cloud {}: {e}", p.display()),
+                    &joint_names,
+                    t0,
+                );
+            }
+        };
+        if cloud.points.is_empty() {
+            cloud_note = "point cloud is empty: planned without it".into();
+        }
+        if cloud.points.len() > 5_000_000 {
+            return failure(
+                "invalid_input",
+                format!(
+                    "point cloud has {} points (at most 5000000)",
+                    cloud.points.len()
+                ),
+                &joint_names,
+                t0,
+            );
+        }
+        let mut voxels = std::collections::HashSet::new();
+        for q in &cloud.points {
+            let k = (
+                (q.x / 0.01).floor() as i64,
+                (q.y / 0.01).floor() as i64,
+                (q.z / 0.01).floor() as i64,
+            );
+            if voxels.insert(k) {
+                cloud_points.push(*q);
+            }
+        }
+        if cloud.points.len() > 200_000 {
+            cloud_note = format!(
+                "point cloud of {} points voxel-filtered to {}",
+                cloud.points.len(),
+                cloud_points.len()
+            );
+        }
+    }
+    let opts = CheckerOptions::default();
+    let make = |pts: Option<&[nalgebra::Point3<f64>]>| {
+        GroupChecker::new(
+            &robot,
+            &spheres,
+            &group.joints,
+            base,
+            tip,
+            &state,
+            &obstacles,
+            pts,
+            &attached,
+            &opts,
+        )
+    };
+    let mut checker = match make(None) {
+        Ok(c) => c,
+        Err(e) => return failure("invalid_input", e.to_string(), &joint_names, t0),
+    };
+    if prob.start.len() != group.joints.len() {
+        return failure(
+            "invalid_input",
+            format!(
+                "start has {} values, group `{}` has {} joints",
+                prob.start.len(),
+                prob.group,
+                group.joints.len()
+            ),
+            &joint_names,
+            t0,
+        );
+    }
+    if !cloud_points.is_empty() {
+        // Self filter: drop points on the robot (within 2 cm of its shapes) at the start.
+        let on_robot = if checker.chain().within_limits(&prob.start) {
+            checker.points_on_robot(&prob.start, &cloud_points, 0.02)
+        } else {
+            vec![false; cloud_points.len()]
+        };
+        let mut it = on_robot.iter();
+        let probe = |_: &nalgebra::Point3<f64>| *it.next().expect("one flag per point");
+        let before = cloud_points.len();
+        let mut probe = probe;
+        cloud_points.retain(|p| !probe(p));
+        if cloud_points.len() < before && cloud_note.is_empty() {
+            cloud_note = format!(
+                "{} cloud points on the robot removed",
+                before - cloud_points.len()
+            );
+        }
+        checker = match make(Some(&cloud_points)) {
+            Ok(c) => c,
+            Err(e) => return failure("invalid_input", e.to_string(), &joint_names, t0),
+        };
+    }
+    let goal = if let Some(q) = &prob.goal.joints {
+        Goal::Joints(q.clone())
+    } else if let Some(p) = &prob.goal.pose {
+        let x_frame_tip = match pose_from_xyz_quat(p.xyz, p.quat_xyzw) {
+            Ok(x) => x,
+            Err(e) => return failure("invalid_input", format!("goal pose: {e}"), &joint_names, t0),
+        };
+        let frame = match robot.require_link(p.base.as_deref().unwrap_or("base_footprint")) {
+            Ok(l) => l,
+            Err(e) => return failure("invalid_input", e.to_string(), &joint_names, t0),
+        };
+        let x_base_frame = robot.frame_pose(&state, base, frame);
+        Goal::Pose(x_base_frame * x_frame_tip)
+    } else {
+        return failure(
+            "invalid_input",
+            "goal needs `joints` or `pose`".into(),
+            &joint_names,
+            t0,
+        );
+    };
+    let mut popts = PlanOptions::default();
+    popts.rrt.seed = prob.seed;
+    if !(prob.timeout_ms.is_finite() && prob.timeout_ms > 0.0) {
+        return failure(
+            "invalid_input",
+            "timeout_ms must be positive".into(),
+            &joint_names,
+            t0,
+        );
+    }
+    popts.rrt.timeout = Duration::from_secs_f64(prob.timeout_ms * 1e-3);
+    if let Some(r) = prob.resolution {
+        popts.resolution = r;
+    }
+    let r = plan(&checker, &prob.start, &goal, &popts);
+    let mut detail = r.detail.clone();
+    if !cloud_note.is_empty() {
+        detail = format!("{detail}; {cloud_note}");
+    }
+    if r.status != PlanStatus::Solved {
+        let mut o = failure(r.status.as_str(), detail, &joint_names, t0);
+        o.v["iterations"] = json!(r.iterations);
+        return o;
+    }
+    let c = checker.chain();
+    let amax: Vec<f64> = (0..c.dof())
+        .map(|i| {
+            if c.prismatic()[i] {
+                0.1
+            } else {
+                prob.max_acceleration.unwrap_or(2.0)
+            }
+        })
+        .collect();
+    let traj = time_parameterize(&r.path, c.velocity_limits(), &amax, 0.05);
+    let length: f64 = r
+        .path
+        .windows(2)
+        .map(|w| {
+            w[0].iter()
+                .zip(&w[1])
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .sum();
+    let points: Vec<Value> = traj
+        .points
+        .iter()
+        .map(|p| json!({"positions": p.positions, "velocities": p.velocities, "accelerations": p.accelerations, "time_from_start": p.time_from_start}))
+        .collect();
+    Out {
+        v: json!({"ok": true, "status": "solved", "joint_names": joint_names, "path": r.path,
+                  "trajectory": {"joint_names": joint_names, "points": points},
+                  "plan_us": t0.elapsed().as_secs_f64() * 1e6, "planner_us": r.elapsed.as_secs_f64() * 1e6,
+                  "iterations": r.iterations, "path_length": length, "cloud_points": cloud_points.len(), "detail": detail}),
+    }
+}

@@ -1,0 +1,873 @@
+//! The fast configuration checker for one planning group: the group's links as covering
+//! spheres (a bounding sphere per link first, then the link's spheres), world obstacles
+//! through exact sphere-versus-primitive kernels, point clouds through a grid, the rest of
+//! the robot pre-posed, self-collision pairs from the SRDF, and attached objects.
+//!
+//! Conservative by construction: the spheres cover the links' primitives, which cover the
+//! reference meshes, so "free" here implies free for the true geometry. `padding` inflates
+//! every robot sphere (the motion validator uses it to cover the motion between checks).
+
+use nalgebra::{Isometry3, Matrix3, Vector3};
+
+use parry3d::shape::SharedShape;
+
+use super::CollisionError;
+use super::cloud::PointGrid;
+use super::convert::{geometry_to_parry, pose_to_parry};
+use super::fit::{Primitive, Shape, cover_with_spheres};
+use super::shapes::{
+    CompiledObstacle, Kernel, Obstacle, ObstacleShape, geometry_kernel, kernel_hits, kernel_radius,
+};
+use super::spheres::{LinkSpheres, RobotSpheres};
+use crate::kinematics::{Chain, DisableReason, FkWorkspace, JointId, LinkId, Robot};
+
+/// Options of [`GroupChecker`]. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckerOptions {
+    /// Inflation of every robot sphere, metres [0].
+    pub padding: f64,
+    /// Whether link pairs the collision-matrix tool found never within its margin are
+    /// skipped, as MoveIt does [true].
+    pub trust_never_pairs: bool,
+    /// Whether robot links are checked against each other [true].
+    pub self_collision: bool,
+    /// Grid cell of point-cloud queries, metres [0.02].
+    pub cloud_cell: f64,
+    /// Robot link / obstacle id pairs allowed to touch (e.g. the fingers and the target).
+    pub allowed: Vec<(String, String)>,
+}
+
+impl Default for CheckerOptions {
+    fn default() -> Self {
+        CheckerOptions {
+            padding: 0.0,
+            trust_never_pairs: true,
+            self_collision: true,
+            cloud_cell: 0.02,
+            allowed: Vec::new(),
+        }
+    }
+}
+
+/// An object held by the robot: fixed to `link`, may touch `touch_links`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AttachedObject {
+    /// Identifier.
+    pub id: String,
+    /// The link it is fixed to.
+    pub link: String,
+    /// Shape (boxes, cylinders, spheres and capsules).
+    pub shape: ObstacleShape,
+    /// `x_link_object`.
+    pub pose: Isometry3<f64>,
+    /// Robot links allowed to touch it (the gripper).
+    pub touch_links: Vec<String>,
+    /// World obstacles allowed to touch it (its support while it is lifted off).
+    pub allowed_obstacles: Vec<String>,
+}
+
+/// One side of a contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Body {
+    /// A robot link.
+    Link(LinkId),
+    /// A world obstacle, by index in the checker's obstacle list.
+    Obstacle(usize),
+    /// The point cloud.
+    Cloud,
+    /// An attached object, by index.
+    Attached(usize),
+}
+
+/// A colliding pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Contact {
+    /// First body (always on the moving side).
+    pub a: Body,
+    /// Second body.
+    pub b: Body,
+}
+
+#[derive(Clone)]
+struct MovingBody {
+    body: Body,
+    /// Exact shapes in the body frame, for confirming sphere hits.
+    shapes: Vec<(Isometry3<f64>, SharedShape)>,
+    /// Primitive kernels in the body frame (the other side of self-collision tests).
+    prims: Vec<(Kernel, Isometry3<f64>)>,
+    /// Index of the active joint whose frame carries it.
+    joint: usize,
+    offset: Isometry3<f64>,
+    spheres: LinkSpheres,
+    /// Obstacles it may touch.
+    allowed_obstacles: Vec<bool>,
+    /// Static bodies to test.
+    static_pairs: Vec<usize>,
+    checks_cloud: bool,
+}
+
+#[derive(Clone)]
+struct StaticBody {
+    body: Body,
+    /// Exact shapes posed in the world.
+    shapes: Vec<(Isometry3<f64>, SharedShape)>,
+    /// Primitive kernels posed in the world: (kernel, world-to-local rotation, origin).
+    prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>)>,
+    bound_centre: Vector3<f64>,
+    bound_radius: f64,
+}
+
+const MAX_DOF: usize = 16;
+const MAX_SPHERES: usize = 128;
+const MAX_BODIES: usize = 32;
+
+/// A compiled checker for one group in one scene.
+#[derive(Clone)]
+pub struct GroupChecker {
+    chain: Chain,
+    x_world_base: Isometry3<f64>,
+    moving: Vec<MovingBody>,
+    statics: Vec<StaticBody>,
+    obstacles: Vec<CompiledObstacle>,
+    obstacle_exact: Vec<Vec<(Isometry3<f64>, SharedShape)>>,
+    obstacle_ids: Vec<String>,
+    attached_ids: Vec<String>,
+    link_names: Vec<String>,
+    cloud: Option<PointGrid>,
+    moving_pairs: Vec<(usize, usize)>,
+    padding: f64,
+}
+
+impl std::fmt::Debug for GroupChecker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GroupChecker")
+            .field("dof", &self.chain.dof())
+            .field("moving_bodies", &self.moving.len())
+            .field("static_bodies", &self.statics.len())
+            .field("obstacles", &self.obstacle_ids)
+            .finish()
+    }
+}
+
+fn link_shapes(robot: &Robot, link: LinkId) -> Vec<(Isometry3<f64>, SharedShape)> {
+    robot
+        .link(link)
+        .collisions
+        .iter()
+        .filter_map(|c| geometry_to_parry(&c.geometry).map(|(s, corr)| (c.origin * corr, s)))
+        .collect()
+}
+
+/// Exact test: do two sets of posed shapes come within `pad` of each other?
+fn shapes_within(
+    a: &[(Isometry3<f64>, SharedShape)],
+    xa: &Isometry3<f64>,
+    b: &[(Isometry3<f64>, SharedShape)],
+    xb: &Isometry3<f64>,
+    pad: f64,
+) -> bool {
+    a.iter().any(|(oa, sa)| {
+        let pa = pose_to_parry(&(xa * oa));
+        b.iter().any(|(ob, sb)| {
+            let pb = pose_to_parry(&(xb * ob));
+            if pad <= 0.0 {
+                parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref())
+                    .map(|r| r.intersecting)
+                    .unwrap_or(true)
+            } else {
+                parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
+                    .map(|d| (d.distance as f64) <= pad)
+                    .unwrap_or(true)
+            }
+        })
+    })
+}
+
+fn link_prims(robot: &Robot, link: LinkId) -> Vec<(Kernel, Isometry3<f64>)> {
+    robot
+        .link(link)
+        .collisions
+        .iter()
+        .filter_map(|c| geometry_kernel(&c.geometry).map(|k| (k, c.origin)))
+        .collect()
+}
+
+fn attached_spheres(shape: &ObstacleShape) -> Result<Vec<(Vector3<f64>, f64)>, CollisionError> {
+    let prim = match shape {
+        ObstacleShape::Box { size } => Shape::Box { half: size * 0.5 },
+        ObstacleShape::Cylinder { radius, length } => Shape::Cylinder {
+            radius: *radius,
+            half_length: length * 0.5,
+        },
+        ObstacleShape::Sphere { radius } => Shape::Sphere { radius: *radius },
+        ObstacleShape::Capsule { radius, length } => Shape::Capsule {
+            radius: *radius,
+            half_length: length * 0.5,
+        },
+        ObstacleShape::ConvexHull { points } => {
+            // Cover the hull's bounding box.
+            let (lo, hi) = points.iter().fold(
+                (
+                    Vector3::repeat(f64::INFINITY),
+                    Vector3::repeat(f64::NEG_INFINITY),
+                ),
+                |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
+            );
+            let p = Primitive {
+                pose: Isometry3::translation(
+                    (lo.x + hi.x) / 2.0,
+                    (lo.y + hi.y) / 2.0,
+                    (lo.z + hi.z) / 2.0,
+                ),
+                shape: Shape::Box {
+                    half: (hi - lo) * 0.5,
+                },
+            };
+            return Ok(cover_with_spheres(&p, 0.005)
+                .iter()
+                .map(|s| (s.centre.coords, s.radius))
+                .collect());
+        }
+        ObstacleShape::Mesh { .. } => {
+            return Err(CollisionError::InvalidObstacle(
+                "attached meshes are not supported; use a convex hull".into(),
+            ));
+        }
+    };
+    let p = Primitive {
+        pose: Isometry3::identity(),
+        shape: prim,
+    };
+    Ok(cover_with_spheres(&p, 0.005)
+        .iter()
+        .map(|s| (s.centre.coords, s.radius))
+        .collect())
+}
+
+impl GroupChecker {
+    /// Compiles a checker for `active` joints on `base` -> `tip` (the group's chain), the
+    /// rest of the robot at `state`, the world `obstacles`, an optional point cloud (world
+    /// frame) and attached objects.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        robot: &Robot,
+        spheres: &RobotSpheres,
+        active: &[JointId],
+        base: LinkId,
+        tip: LinkId,
+        state: &[f64],
+        obstacles: &[Obstacle],
+        cloud: Option<&[nalgebra::Point3<f64>]>,
+        attached: &[AttachedObject],
+        opts: &CheckerOptions,
+    ) -> Result<GroupChecker, CollisionError> {
+        let chain = Chain::with_state(robot, base, tip, Some(active), state)?;
+        if chain.dof() > MAX_DOF {
+            return Err(CollisionError::InvalidState(format!(
+                "at most {MAX_DOF} active joints",
+            )));
+        }
+        for o in obstacles {
+            if !o.is_valid() {
+                return Err(CollisionError::InvalidObstacle(o.id.clone()));
+            }
+        }
+        if !(opts.padding.is_finite() && opts.padding >= 0.0) {
+            return Err(CollisionError::InvalidState(
+                "padding must be finite and >= 0".into(),
+            ));
+        }
+        let mut ws = FkWorkspace::new(robot);
+        robot.forward(state, &mut ws);
+        let x_world_base = *ws.pose(base);
+        let obstacle_ids: Vec<String> = obstacles.iter().map(|o| o.id.clone()).collect();
+        let allowed_pair = |link: &str, obstacle: &str| {
+            opts.allowed.iter().any(|(l, o)| l == link && o == obstacle)
+        };
+        let active_joints = chain.joints().to_vec();
+        let mut moving = Vec::new();
+        let mut statics = Vec::new();
+        let mut link_body: Vec<Option<(bool, usize)>> = vec![None; robot.links().len()];
+        for (li, ls) in spheres.links.iter().enumerate() {
+            if ls.is_empty() {
+                continue;
+            }
+            let link = LinkId(li as u16);
+            let path = robot.path(robot.root(), link)?;
+            let last_active = path
+                .iter()
+                .rev()
+                .find_map(|j| active_joints.iter().position(|a| a == j));
+            match last_active {
+                Some(k) => {
+                    let child = robot.joint(active_joints[k]).child;
+                    let offset = ws.pose(child).inverse() * ws.pose(link);
+                    let name = &robot.link(link).name;
+                    link_body[li] = Some((true, moving.len()));
+                    moving.push(MovingBody {
+                        body: Body::Link(link),
+                        shapes: link_shapes(robot, link),
+                        prims: link_prims(robot, link),
+                        joint: k,
+                        offset,
+                        spheres: ls.clone(),
+                        allowed_obstacles: obstacle_ids
+                            .iter()
+                            .map(|o| allowed_pair(name, o))
+                            .collect(),
+                        static_pairs: Vec::new(),
+                        checks_cloud: true,
+                    });
+                }
+                None => {
+                    let x = ws.pose(link);
+                    link_body[li] = Some((false, statics.len()));
+                    let prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>)> = link_prims(robot, link)
+                        .into_iter()
+                        .map(|(k, o)| {
+                            let w = x * o;
+                            (
+                                k,
+                                w.rotation.to_rotation_matrix().matrix().transpose(),
+                                w.translation.vector,
+                            )
+                        })
+                        .collect();
+                    statics.push(StaticBody {
+                        body: Body::Link(link),
+                        shapes: link_shapes(robot, link)
+                            .into_iter()
+                            .map(|(o, sh)| (x * o, sh))
+                            .collect(),
+                        prims,
+                        bound_centre: (x * nalgebra::Point3::from(ls.bound_centre)).coords,
+                        bound_radius: ls.bound_radius,
+                    });
+                }
+            }
+        }
+        let skip = |a: LinkId, b: LinkId| {
+            let (a, b) = (a.min(b), a.max(b));
+            robot.semantic().disabled.iter().any(|p| {
+                p.a == a && p.b == b && (opts.trust_never_pairs || p.reason != DisableReason::Never)
+            })
+        };
+        let mut moving_pairs = Vec::new();
+        if opts.self_collision {
+            for i in 0..moving.len() {
+                let Body::Link(a) = moving[i].body else {
+                    continue;
+                };
+                for (si, s) in statics.iter().enumerate() {
+                    let Body::Link(b) = s.body else { continue };
+                    if !skip(a, b) {
+                        moving[i].static_pairs.push(si);
+                    }
+                }
+                for j in (i + 1)..moving.len() {
+                    let Body::Link(b) = moving[j].body else {
+                        continue;
+                    };
+                    // Bodies carried by the same joint keep their relative pose while the
+                    // group moves: whatever holds at one configuration holds at all.
+                    if moving[j].joint != moving[i].joint && !skip(a, b) {
+                        moving_pairs.push((i, j));
+                    }
+                }
+            }
+        }
+        // Attached objects: moving bodies when their link moves, else static obstacles.
+        let mut attached_ids = Vec::new();
+        for (ai, att) in attached.iter().enumerate() {
+            attached_ids.push(att.id.clone());
+            let link = robot.require_link(&att.link)?;
+            let sph: Vec<(Vector3<f64>, f64)> = attached_spheres(&att.shape)?
+                .into_iter()
+                .map(|(c, r)| ((att.pose * nalgebra::Point3::from(c)).coords, r))
+                .collect();
+            let ls = LinkSpheres::new(&sph);
+            let touch: Vec<LinkId> = att
+                .touch_links
+                .iter()
+                .map(|t| robot.require_link(t))
+                .collect::<Result<_, _>>()?;
+            let path = robot.path(robot.root(), link)?;
+            let last_active = path
+                .iter()
+                .rev()
+                .find_map(|j| active_joints.iter().position(|a| a == j));
+            let k = last_active.ok_or_else(|| {
+                CollisionError::InvalidState(format!(
+                    "attached object `{}` is on link `{}`, which the group does not move",
+                    att.id, att.link
+                ))
+            })?;
+            let child = robot.joint(active_joints[k]).child;
+            let offset = ws.pose(child).inverse() * ws.pose(link);
+            let mi = moving.len();
+            let att_obstacle = Obstacle {
+                id: att.id.clone(),
+                shape: att.shape.clone(),
+                pose: Isometry3::identity(),
+            };
+            let (ash, apose) = att_obstacle.to_parry();
+            let _ = apose;
+            let att_iso = match &att.shape {
+                ObstacleShape::Cylinder { .. } => {
+                    att.pose
+                        * Isometry3::from_parts(
+                            nalgebra::Translation3::identity(),
+                            nalgebra::UnitQuaternion::from_axis_angle(
+                                &Vector3::x_axis(),
+                                std::f64::consts::FRAC_PI_2,
+                            ),
+                        )
+                }
+                _ => att.pose,
+            };
+            let att_kernel = match &att.shape {
+                ObstacleShape::Box { size } => Some(Kernel::Box(size * 0.5)),
+                ObstacleShape::Cylinder { radius, length } => {
+                    Some(Kernel::Cylinder(*radius, length * 0.5))
+                }
+                ObstacleShape::Sphere { radius } => Some(Kernel::Sphere(*radius)),
+                ObstacleShape::Capsule { radius, length } => {
+                    Some(Kernel::Capsule(*radius, length * 0.5))
+                }
+                _ => None,
+            };
+            let mut mb = MovingBody {
+                body: Body::Attached(ai),
+                shapes: vec![(att_iso, ash)],
+                prims: att_kernel.map(|k| vec![(k, att.pose)]).unwrap_or_default(),
+                joint: k,
+                offset,
+                spheres: ls,
+                allowed_obstacles: obstacle_ids
+                    .iter()
+                    .map(|o| att.allowed_obstacles.contains(o))
+                    .collect(),
+                static_pairs: Vec::new(),
+                checks_cloud: true,
+            };
+            for (si, s) in statics.iter().enumerate() {
+                if let Body::Link(b) = s.body
+                    && !touch.contains(&b)
+                {
+                    mb.static_pairs.push(si);
+                }
+            }
+            for (j, other) in moving.iter().enumerate() {
+                if let Body::Link(b) = other.body
+                    && !touch.contains(&b)
+                    && b != link
+                    && other.joint != k
+                {
+                    moving_pairs.push((j, mi));
+                }
+            }
+            moving.push(mb);
+        }
+        if moving.len() > MAX_BODIES {
+            return Err(CollisionError::InvalidState(format!(
+                "at most {MAX_BODIES} moving bodies"
+            )));
+        }
+        if moving.iter().any(|m| m.spheres.len() > MAX_SPHERES) {
+            return Err(CollisionError::InvalidState(format!(
+                "at most {MAX_SPHERES} spheres per body"
+            )));
+        }
+        // Prune static pairs that no configuration can bring together: a body carried by
+        // joint k stays within `reach` of the first active joint's origin.
+        {
+            let x0 = ws
+                .pose(robot.joint(active_joints[0]).child)
+                .translation
+                .vector;
+            let origins: Vec<Vector3<f64>> = active_joints
+                .iter()
+                .map(|&j| ws.pose(robot.joint(j).child).translation.vector)
+                .collect();
+            for m in moving.iter_mut() {
+                let mut reach = 0.0;
+                for k in 0..m.joint {
+                    reach += (origins[k + 1] - origins[k]).norm();
+                }
+                reach += (m.offset * nalgebra::Point3::from(m.spheres.bound_centre))
+                    .coords
+                    .norm()
+                    + m.spheres.bound_radius;
+                let slack = 0.05;
+                m.static_pairs.retain(|&si| {
+                    let s = &statics[si];
+                    (s.bound_centre - x0).norm() - s.bound_radius <= reach + slack
+                });
+            }
+        }
+        // Gripper links first: they collide most often, so early exits come sooner.
+        let order: Vec<usize> = {
+            let mut o: Vec<usize> = (0..moving.len()).collect();
+            o.sort_by_key(|&i| std::cmp::Reverse(moving[i].joint));
+            o
+        };
+        let remap: Vec<usize> = {
+            let mut r = vec![0; order.len()];
+            for (new, &old) in order.iter().enumerate() {
+                r[old] = new;
+            }
+            r
+        };
+        let moving: Vec<MovingBody> = order.iter().map(|&i| moving[i].clone()).collect();
+        let moving_pairs = moving_pairs
+            .into_iter()
+            .map(|(a, b)| (remap[a], remap[b]))
+            .collect();
+        let link_names = robot.links().iter().map(|l| l.name.clone()).collect();
+        let _ = link_body;
+        Ok(GroupChecker {
+            chain,
+            x_world_base,
+            moving,
+            statics,
+            obstacles: obstacles.iter().map(CompiledObstacle::new).collect(),
+            obstacle_exact: obstacles.iter().map(|o| vec![o.exact_shape()]).collect(),
+            obstacle_ids,
+            attached_ids,
+            link_names,
+            cloud: cloud
+                .filter(|c| !c.is_empty())
+                .map(|c| PointGrid::new(c, opts.cloud_cell)),
+            moving_pairs,
+            padding: opts.padding,
+        })
+    }
+
+    /// The chain of the group (its FK defines the joint order of configurations).
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// Inflation of the robot spheres.
+    pub fn padding(&self) -> f64 {
+        self.padding
+    }
+
+    /// A copy with another padding.
+    pub fn with_padding(&self, padding: f64) -> GroupChecker {
+        let mut c = self.clone();
+        c.padding = padding;
+        c
+    }
+
+    /// Human-readable name of a body.
+    pub fn body_name(&self, b: Body) -> String {
+        match b {
+            Body::Link(l) => self.link_names[l.0 as usize].clone(),
+            Body::Obstacle(i) => self.obstacle_ids[i].clone(),
+            Body::Cloud => "point cloud".into(),
+            Body::Attached(i) => self.attached_ids[i].clone(),
+        }
+    }
+
+    /// `x_world_body` for each moving body (by index) at `q`.
+    fn body_poses(
+        &self,
+        q: &[f64],
+        out: &mut [(Matrix3<f64>, Vector3<f64>)],
+        isos: &mut [Isometry3<f64>],
+    ) {
+        let mut frames = [Isometry3::identity(); MAX_DOF];
+        self.chain.joint_frames(q, &mut frames[..self.chain.dof()]);
+        for (i, m) in self.moving.iter().enumerate() {
+            let x = self.x_world_base * frames[m.joint] * m.offset;
+            out[i] = (
+                *x.rotation.to_rotation_matrix().matrix(),
+                x.translation.vector,
+            );
+            isos[i] = x;
+        }
+    }
+
+    /// True when configuration `q` (chain order) collides with nothing.
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::{Isometry3, Vector3};
+    /// use pickplace::collision::{CheckerOptions, GroupChecker, Obstacle, RobotSpheres};
+    /// use pickplace::kinematics::Robot;
+    /// let pr2 = Robot::pr2();
+    /// let state = pr2.state_from_map([("torso_lift_joint", 0.2)]).unwrap();
+    /// let g = pr2.group("right_arm").unwrap();
+    /// let table = Obstacle::cuboid("table", Vector3::new(0.9, 1.4, 0.04), Isometry3::translation(0.95, 0.0, 0.70));
+    /// let checker = GroupChecker::new(&pr2, &RobotSpheres::pr2(&pr2).unwrap(), &g.joints,
+    ///     pr2.link_id("torso_lift_link").unwrap(), pr2.link_id("r_gripper_tool_frame").unwrap(),
+    ///     &state, &[table], None, &[], &CheckerOptions::default()).unwrap();
+    /// assert!(checker.is_free(&[-2.0, 1.1, -1.6, -1.9, 0.0, -0.5, 0.0]));   // arm at the side
+    /// assert!(!checker.is_free(&[0.0, 0.4, 0.0, -0.15, 0.0, -0.1, 0.0]));   // arm through the table
+    /// ```
+    pub fn is_free(&self, q: &[f64]) -> bool {
+        self.run(q, None)
+    }
+
+    /// Every colliding pair at `q` (empty when free).
+    pub fn contacts(&self, q: &[f64]) -> Vec<Contact> {
+        let mut out = Vec::new();
+        self.run(q, Some(&mut out));
+        out
+    }
+
+    /// Checks many configurations (rows of `qs`, each of length dof) into `free`.
+    pub fn check_batch(&self, qs: &[f64], free: &mut [bool]) {
+        let n = self.chain.dof();
+        for (i, f) in free.iter_mut().enumerate() {
+            *f = self.is_free(&qs[i * n..(i + 1) * n]);
+        }
+    }
+
+    fn run(&self, q: &[f64], mut out: Option<&mut Vec<Contact>>) -> bool {
+        let nb = self.moving.len();
+        let mut poses = [(Matrix3::zeros(), Vector3::zeros()); MAX_BODIES];
+        let mut isos = [Isometry3::identity(); MAX_BODIES];
+        self.body_poses(q, &mut poses[..nb], &mut isos[..nb]);
+        let ident = Isometry3::identity();
+        let pad = self.padding;
+        let mut free = true;
+        let mut centres = [Vector3::zeros(); MAX_SPHERES];
+        let _ = &centres;
+        macro_rules! hit {
+            ($a:expr, $b:expr) => {{
+                free = false;
+                match out.as_deref_mut() {
+                    Some(v) => v.push(Contact { a: $a, b: $b }),
+                    None => return false,
+                }
+            }};
+        }
+        for (i, m) in self.moving.iter().enumerate() {
+            let (r, t) = &poses[i];
+            let bc = r * m.spheres.bound_centre + t;
+            let br = m.spheres.bound_radius + pad;
+            let n = m.spheres.len().min(MAX_SPHERES);
+            let mut posed = false;
+            // Obstacles.
+            for (oi, o) in self.obstacles.iter().enumerate() {
+                if m.allowed_obstacles[oi] || !o.sphere_hits(&bc, br) {
+                    continue;
+                }
+                if !posed {
+                    for k in 0..n {
+                        centres[k] = r * m.spheres.centres[k] + t;
+                    }
+                    posed = true;
+                }
+                if (0..n).any(|k| o.sphere_hits(&centres[k], m.spheres.radii[k] + pad))
+                    && shapes_within(&m.shapes, &isos[i], &self.obstacle_exact[oi], &ident, pad)
+                {
+                    hit!(m.body, Body::Obstacle(oi));
+                }
+            }
+            // Point cloud.
+            if let Some(cloud) = &self.cloud
+                && m.checks_cloud
+                && cloud.any_within(&bc, br)
+            {
+                if !posed {
+                    for k in 0..n {
+                        centres[k] = r * m.spheres.centres[k] + t;
+                    }
+                    posed = true;
+                }
+                let exact = |p: &Vector3<f64>| {
+                    let pt = parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32);
+                    m.shapes.iter().any(|(o, sh)| {
+                        let pose = pose_to_parry(&(isos[i] * o));
+                        (sh.distance_to_point(&pose, pt, true) as f64) <= pad
+                    })
+                };
+                if (0..n)
+                    .any(|k| cloud.any_within_where(&centres[k], m.spheres.radii[k] + pad, exact))
+                {
+                    hit!(m.body, Body::Cloud);
+                }
+            }
+            // The rest of the robot.
+            for &si in &m.static_pairs {
+                let s = &self.statics[si];
+                let rr = br + s.bound_radius;
+                if (bc - s.bound_centre).norm_squared() > rr * rr {
+                    continue;
+                }
+                if !posed {
+                    for k in 0..n {
+                        centres[k] = r * m.spheres.centres[k] + t;
+                    }
+                    posed = true;
+                }
+                let collides = (0..n).any(|k| {
+                    let c = centres[k];
+                    let ra = m.spheres.radii[k] + pad;
+                    let rb = ra + s.bound_radius;
+                    (c - s.bound_centre).norm_squared() <= rb * rb
+                        && s.prims
+                            .iter()
+                            .any(|(kind, ri, o)| kernel_hits(*kind, ri, o, &c, ra))
+                });
+                if collides && shapes_within(&m.shapes, &isos[i], &s.shapes, &ident, pad) {
+                    hit!(m.body, s.body);
+                }
+            }
+        }
+        // Moving against moving.
+        for &(i, j) in &self.moving_pairs {
+            let (a, b) = (&self.moving[i], &self.moving[j]);
+            let (ra, ta) = &poses[i];
+            let (rb, tb) = &poses[j];
+            let ca = ra * a.spheres.bound_centre + ta;
+            let cb = rb * b.spheres.bound_centre + tb;
+            let rr = a.spheres.bound_radius + b.spheres.bound_radius + 2.0 * pad;
+            if (ca - cb).norm_squared() > rr * rr {
+                continue;
+            }
+            // a's spheres against b's primitives (or b's spheres when it has none).
+            let mut bprims = [(Kernel::Sphere(0.0), Matrix3::zeros(), Vector3::zeros()); 8];
+            let nbp = b.prims.len().min(8);
+            for (k, (kind, local)) in b.prims.iter().take(8).enumerate() {
+                let w = isos[j] * local;
+                bprims[k] = (
+                    *kind,
+                    w.rotation.to_rotation_matrix().matrix().transpose(),
+                    w.translation.vector,
+                );
+            }
+            let collides = a
+                .spheres
+                .centres
+                .iter()
+                .zip(&a.spheres.radii)
+                .any(|(c, r)| {
+                    let c = ra * c + ta;
+                    let r = r + 2.0 * pad;
+                    let rbb = r + b.spheres.bound_radius;
+                    if (c - cb).norm_squared() > rbb * rbb {
+                        return false;
+                    }
+                    if nbp > 0 {
+                        bprims[..nbp].iter().any(|(kind, ri, o)| {
+                            (c - o).norm_squared() <= (r + kernel_radius(*kind)).powi(2)
+                                && kernel_hits(*kind, ri, o, &c, r)
+                        })
+                    } else {
+                        b.spheres
+                            .centres
+                            .iter()
+                            .zip(&b.spheres.radii)
+                            .any(|(bc2, br2)| {
+                                let s = r + br2;
+                                (c - (rb * bc2 + tb)).norm_squared() <= s * s
+                            })
+                    }
+                });
+            if collides && shapes_within(&a.shapes, &isos[i], &b.shapes, &isos[j], 2.0 * pad) {
+                hit!(a.body, b.body);
+            }
+        }
+        free
+    }
+
+    /// For each point (world frame), whether it lies within `margin` of the robot at `q`
+    /// (moving links by their spheres, the rest by its primitives): the self filter for
+    /// point clouds that see the robot.
+    pub fn points_on_robot(
+        &self,
+        q: &[f64],
+        points: &[nalgebra::Point3<f64>],
+        margin: f64,
+    ) -> Vec<bool> {
+        let nb = self.moving.len();
+        let mut poses = [(Matrix3::zeros(), Vector3::zeros()); MAX_BODIES];
+        let mut isos = [Isometry3::identity(); MAX_BODIES];
+        self.body_poses(q, &mut poses[..nb], &mut isos[..nb]);
+        let posed: Vec<(Vector3<f64>, f64)> = self
+            .moving
+            .iter()
+            .enumerate()
+            .flat_map(|(i, m)| {
+                let (r, t) = poses[i];
+                m.spheres
+                    .centres
+                    .iter()
+                    .zip(&m.spheres.radii)
+                    .map(move |(c, rad)| (r * c + t, rad + margin))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        points
+            .iter()
+            .map(|p| {
+                let c = p.coords;
+                posed.iter().any(|(sc, r)| (c - sc).norm_squared() <= r * r)
+                    || self.statics.iter().any(|s| {
+                        (c - s.bound_centre).norm() <= s.bound_radius + margin
+                            && s.prims
+                                .iter()
+                                .any(|(k, ri, o)| kernel_hits(*k, ri, o, &c, margin))
+                    })
+            })
+            .collect()
+    }
+
+    /// Largest distance any robot sphere centre can move per unit change of each joint,
+    /// plus the sphere's radius: `sum_i bound[i] * |dq_i|` bounds every robot point's
+    /// displacement between two configurations (revolute joints: distance to the axis;
+    /// prismatic: 1).
+    pub fn displacement_bounds(&self) -> Vec<f64> {
+        let n = self.chain.dof();
+        let mut bounds = vec![0.0; n];
+        let q0: Vec<f64> = (0..n)
+            .map(|i| {
+                if self.chain.continuous()[i] {
+                    0.0
+                } else {
+                    0.5 * (self.chain.lower()[i] + self.chain.upper()[i])
+                }
+            })
+            .collect();
+        let mut frames = [Isometry3::identity(); MAX_DOF];
+        self.chain.joint_frames(&q0, &mut frames[..n]);
+        for i in 0..n {
+            if self.chain.prismatic()[i] {
+                bounds[i] = 1.0;
+                continue;
+            }
+            // Joint i's origin in the chain base; for every body downstream, its farthest
+            // point from that origin bounds its lever arm whatever the other joints do
+            // (distance from the origin is invariant under joint i's and later rotations
+            // only for points rigidly downstream; we take the max over the kinematic
+            // reach: distance from joint origin to the body's bound centre along the
+            // chain links + bound radius).
+            let oi = frames[i].translation.vector;
+            let mut best: f64 = 0.0;
+            for m in &self.moving {
+                if m.joint < i {
+                    continue;
+                }
+                // Chain length from joint i to body m: sum of link offsets between joints
+                // i..=m.joint plus the body's own offset and bound.
+                let mut reach = 0.0;
+                for k in i..m.joint {
+                    reach +=
+                        (frames[k + 1].translation.vector - frames[k].translation.vector).norm();
+                }
+                reach += (m.offset * nalgebra::Point3::from(m.spheres.bound_centre))
+                    .coords
+                    .norm()
+                    + m.spheres.bound_radius;
+                best = best.max(reach);
+            }
+            let _ = oi;
+            bounds[i] = best;
+        }
+        bounds
+    }
+}

@@ -1,0 +1,367 @@
+//! Point clouds: PLY reading and writing, and a uniform grid for sphere queries.
+
+use std::collections::HashMap;
+use std::io::Write;
+
+use nalgebra::{Point3, Vector3};
+
+use super::CollisionError;
+
+/// A point cloud with optional per-point normals, colours and integer labels.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PointCloud {
+    /// Points (m).
+    pub points: Vec<Point3<f64>>,
+    /// Unit normals, when known.
+    pub normals: Option<Vec<Vector3<f64>>>,
+    /// RGB colours, when known.
+    pub colors: Option<Vec<[u8; 3]>>,
+    /// Integer labels (0 = table/background), when known.
+    pub labels: Option<Vec<u32>>,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Ty {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Ty {
+    fn parse(s: &str) -> Option<Ty> {
+        Some(match s {
+            "char" | "int8" => Ty::I8,
+            "uchar" | "uint8" => Ty::U8,
+            "short" | "int16" => Ty::I16,
+            "ushort" | "uint16" => Ty::U16,
+            "int" | "int32" => Ty::I32,
+            "uint" | "uint32" => Ty::U32,
+            "float" | "float32" => Ty::F32,
+            "double" | "float64" => Ty::F64,
+            _ => return None,
+        })
+    }
+    fn size(self) -> usize {
+        match self {
+            Ty::I8 | Ty::U8 => 1,
+            Ty::I16 | Ty::U16 => 2,
+            Ty::I32 | Ty::U32 | Ty::F32 => 4,
+            Ty::F64 => 8,
+        }
+    }
+    fn read(self, b: &[u8], big: bool) -> f64 {
+        macro_rules! rd {
+            ($t:ty, $n:expr) => {{
+                let mut a = [0u8; $n];
+                a.copy_from_slice(&b[..$n]);
+                (if big {
+                    <$t>::from_be_bytes(a)
+                } else {
+                    <$t>::from_le_bytes(a)
+                }) as f64
+            }};
+        }
+        match self {
+            Ty::I8 => b[0] as i8 as f64,
+            Ty::U8 => b[0] as f64,
+            Ty::I16 => rd!(i16, 2),
+            Ty::U16 => rd!(u16, 2),
+            Ty::I32 => rd!(i32, 4),
+            Ty::U32 => rd!(u32, 4),
+            Ty::F32 => rd!(f32, 4),
+            Ty::F64 => rd!(f64, 8),
+        }
+    }
+}
+
+fn err(m: impl Into<String>) -> CollisionError {
+    CollisionError::MalformedCloud(m.into())
+}
+
+impl PointCloud {
+    /// Reads a PLY file (ASCII, binary little or big endian) with a `vertex` element having
+    /// `x y z` and optionally `nx ny nz`, `red green blue`, `label`. Other elements after
+    /// the vertices are ignored; non-finite coordinates are an error.
+    ///
+    /// # Examples
+    /// ```
+    /// let ply = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nproperty int label\nend_header\n0 0 1 3\n1 0 1 0\n";
+    /// let c = pickplace::collision::PointCloud::from_ply(ply).unwrap();
+    /// assert_eq!(c.points.len(), 2);
+    /// assert_eq!(c.labels.unwrap(), vec![3, 0]);
+    /// assert!(pickplace::collision::PointCloud::from_ply(b"ply\nformat ascii 1.0\n").is_err());
+    /// ```
+    pub fn from_ply(bytes: &[u8]) -> Result<PointCloud, CollisionError> {
+        let end = b"end_header";
+        let pos = bytes
+            .windows(end.len())
+            .position(|w| w == end)
+            .ok_or_else(|| err("no end_header"))?;
+        let mut body = pos + end.len();
+        while body < bytes.len() && (bytes[body] == b'\r' || bytes[body] == b' ') {
+            body += 1;
+        }
+        if body < bytes.len() && bytes[body] == b'\n' {
+            body += 1;
+        }
+        let header = std::str::from_utf8(&bytes[..pos]).map_err(|_| err("header is not text"))?;
+        let mut lines = header.lines();
+        if lines.next().map(str::trim) != Some("ply") {
+            return Err(err("not a PLY file"));
+        }
+        let mut format = None;
+        let mut elements: Vec<(String, usize, Vec<(String, Ty)>)> = Vec::new();
+        for line in lines {
+            let t: Vec<&str> = line.split_whitespace().collect();
+            match t.as_slice() {
+                ["format", f, _] => format = Some(f.to_string()),
+                ["element", name, n] => {
+                    let n: usize = n
+                        .parse()
+                        .map_err(|_| err(format!("bad element count `{n}`")))?;
+                    elements.push((name.to_string(), n, Vec::new()));
+                }
+                ["property", "list", ..] => {
+                    let e = elements
+                        .last_mut()
+                        .ok_or_else(|| err("property before element"))?;
+                    if e.0 == "vertex" {
+                        return Err(err("list properties on vertices are not supported"));
+                    }
+                    e.2.push(("list".into(), Ty::U8));
+                }
+                ["property", ty, name] => {
+                    let ty = Ty::parse(ty)
+                        .ok_or_else(|| err(format!("unknown property type `{ty}`")))?;
+                    elements
+                        .last_mut()
+                        .ok_or_else(|| err("property before element"))?
+                        .2
+                        .push((name.to_string(), ty));
+                }
+                ["comment", ..] | ["obj_info", ..] | [] => {}
+                _ => return Err(err(format!("unexpected header line `{line}`"))),
+            }
+        }
+        let format = format.ok_or_else(|| err("no format line"))?;
+        let first = elements.first().ok_or_else(|| err("no elements"))?;
+        if first.0 != "vertex" {
+            return Err(err("the first element must be `vertex`"));
+        }
+        let (n, props) = (first.1, &first.2);
+        let idx = |name: &str| props.iter().position(|p| p.0 == name);
+        let (ix, iy, iz) = match (idx("x"), idx("y"), idx("z")) {
+            (Some(a), Some(b), Some(c)) => (a, b, c),
+            _ => return Err(err("vertex lacks x, y or z")),
+        };
+        let normals = match (idx("nx"), idx("ny"), idx("nz")) {
+            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+            _ => None,
+        };
+        let colors = match (idx("red"), idx("green"), idx("blue")) {
+            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+            _ => None,
+        };
+        let label = idx("label");
+        let mut rows: Vec<Vec<f64>> = Vec::with_capacity(n.min(1 << 24));
+        match format.as_str() {
+            "ascii" => {
+                let text = std::str::from_utf8(&bytes[body..])
+                    .map_err(|_| err("ASCII body is not text"))?;
+                let mut it = text.lines().filter(|l| !l.trim().is_empty());
+                for i in 0..n {
+                    let line = it
+                        .next()
+                        .ok_or_else(|| err(format!("only {i} of {n} vertices")))?;
+                    let vals: Result<Vec<f64>, _> =
+                        line.split_whitespace().map(str::parse::<f64>).collect();
+                    let vals = vals.map_err(|_| err(format!("bad number in vertex {i}")))?;
+                    if vals.len() < props.len() {
+                        return Err(err(format!(
+                            "vertex {i} has {} values, expected {}",
+                            vals.len(),
+                            props.len()
+                        )));
+                    }
+                    rows.push(vals);
+                }
+            }
+            "binary_little_endian" | "binary_big_endian" => {
+                let big = format == "binary_big_endian";
+                let stride: usize = props.iter().map(|p| p.1.size()).sum();
+                let need = n
+                    .checked_mul(stride)
+                    .ok_or_else(|| err("vertex count overflows"))?;
+                if bytes.len() - body < need {
+                    return Err(err(format!(
+                        "binary body has {} bytes, expected {need}",
+                        bytes.len() - body
+                    )));
+                }
+                for i in 0..n {
+                    let mut o = body + i * stride;
+                    let mut row = Vec::with_capacity(props.len());
+                    for p in props {
+                        row.push(p.1.read(&bytes[o..], big));
+                        o += p.1.size();
+                    }
+                    rows.push(row);
+                }
+            }
+            f => return Err(err(format!("unknown format `{f}`"))),
+        }
+        let mut cloud = PointCloud::default();
+        for (i, r) in rows.iter().enumerate() {
+            let p = Point3::new(r[ix], r[iy], r[iz]);
+            if !p.coords.iter().all(|v| v.is_finite()) {
+                return Err(err(format!("vertex {i} is not finite")));
+            }
+            cloud.points.push(p);
+        }
+        if let Some([a, b, c]) = normals {
+            cloud.normals = Some(
+                rows.iter()
+                    .map(|r| Vector3::new(r[a], r[b], r[c]))
+                    .collect(),
+            );
+        }
+        if let Some([a, b, c]) = colors {
+            cloud.colors = Some(
+                rows.iter()
+                    .map(|r| [r[a] as u8, r[b] as u8, r[c] as u8])
+                    .collect(),
+            );
+        }
+        if let Some(l) = label {
+            cloud.labels = Some(rows.iter().map(|r| r[l].max(0.0) as u32).collect());
+        }
+        Ok(cloud)
+    }
+
+    /// Writes ASCII PLY with the fields present (`x y z [nx ny nz] [red green blue] [label]`).
+    pub fn write_ply<W: Write>(&self, mut w: W) -> std::io::Result<()> {
+        writeln!(
+            w,
+            "ply\nformat ascii 1.0\nelement vertex {}",
+            self.points.len()
+        )?;
+        writeln!(w, "property float x\nproperty float y\nproperty float z")?;
+        if self.normals.is_some() {
+            writeln!(w, "property float nx\nproperty float ny\nproperty float nz")?;
+        }
+        if self.colors.is_some() {
+            writeln!(
+                w,
+                "property uchar red\nproperty uchar green\nproperty uchar blue"
+            )?;
+        }
+        if self.labels.is_some() {
+            writeln!(w, "property int label")?;
+        }
+        writeln!(w, "end_header")?;
+        for i in 0..self.points.len() {
+            let p = self.points[i];
+            write!(w, "{:.5} {:.5} {:.5}", p.x, p.y, p.z)?;
+            if let Some(n) = &self.normals {
+                write!(w, " {:.4} {:.4} {:.4}", n[i].x, n[i].y, n[i].z)?;
+            }
+            if let Some(c) = &self.colors {
+                write!(w, " {} {} {}", c[i][0], c[i][1], c[i][2])?;
+            }
+            if let Some(l) = &self.labels {
+                write!(w, " {}", l[i])?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    }
+}
+
+/// Points bucketed in a uniform grid for "any point within r of c" queries.
+#[derive(Debug, Clone, Default)]
+pub struct PointGrid {
+    cell: f64,
+    cells: HashMap<(i32, i32, i32), Vec<Vector3<f64>>>,
+    lo: Vector3<f64>,
+    hi: Vector3<f64>,
+}
+
+impl PointGrid {
+    /// Buckets `points` in cells of `cell` metres.
+    pub fn new(points: &[Point3<f64>], cell: f64) -> PointGrid {
+        let mut cells: HashMap<(i32, i32, i32), Vec<Vector3<f64>>> = HashMap::new();
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for p in points {
+            let k = (
+                (p.x / cell).floor() as i32,
+                (p.y / cell).floor() as i32,
+                (p.z / cell).floor() as i32,
+            );
+            cells.entry(k).or_default().push(p.coords);
+            lo = lo.inf(&p.coords);
+            hi = hi.sup(&p.coords);
+        }
+        PointGrid {
+            cell,
+            cells,
+            lo,
+            hi,
+        }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.cells.values().map(Vec::len).sum()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// Whether some point lies within `r` of `c`.
+    #[inline]
+    pub fn any_within(&self, c: &Vector3<f64>, r: f64) -> bool {
+        self.any_within_where(c, r, |_| true)
+    }
+
+    /// Whether some point within `r` of `c` satisfies `pred`.
+    #[inline]
+    pub fn any_within_where(
+        &self,
+        c: &Vector3<f64>,
+        r: f64,
+        mut pred: impl FnMut(&Vector3<f64>) -> bool,
+    ) -> bool {
+        if self.cells.is_empty()
+            || c.x + r < self.lo.x
+            || c.x - r > self.hi.x
+            || c.y + r < self.lo.y
+            || c.y - r > self.hi.y
+            || c.z + r < self.lo.z
+            || c.z - r > self.hi.z
+        {
+            return false;
+        }
+        let f = |v: f64| (v / self.cell).floor() as i32;
+        let r2 = r * r;
+        for i in f(c.x - r)..=f(c.x + r) {
+            for j in f(c.y - r)..=f(c.y + r) {
+                for k in f(c.z - r)..=f(c.z + r) {
+                    if let Some(ps) = self.cells.get(&(i, j, k))
+                        && ps.iter().any(|p| (p - c).norm_squared() <= r2 && pred(p))
+                    {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+}

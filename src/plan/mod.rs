@@ -1,0 +1,408 @@
+//! Motion planning in place of MoveIt: RRT-Connect (Kuffner & LaValle 2000) over a
+//! [`GroupChecker`](crate::collision::GroupChecker), motion validation whose resolution is
+//! derived from how far any robot point can move, path simplification, and time
+//! parameterisation within velocity and acceleration limits.
+//!
+//! Entry points: [`plan`] (validated start and goal, typed outcome), [`RrtConnect`],
+//! [`MotionValidator`], [`simplify`], [`time_parameterize`].
+//!
+//! ## Why a validated path is safe for the real geometry
+//! Between two configurations `a` and `b`, no robot point moves farther than
+//! `D = sum_i bound_i |b_i - a_i|`, where `bound_i` is the largest distance from joint
+//! `i`'s origin to any point of the geometry it carries
+//! ([`GroupChecker::displacement_bounds`](crate::collision::GroupChecker::displacement_bounds)).
+//! An edge is checked at `ceil(D / resolution)` evenly spaced configurations with every
+//! robot sphere and shape inflated by `resolution / 2`, so every configuration along the
+//! edge is within `resolution / 2` of a checked one for every robot point: the inflated
+//! checks cover the swept volume. The spheres and primitives in turn cover the reference
+//! meshes.
+
+mod rrt_connect;
+pub mod scenarios;
+mod simplify;
+mod timing;
+
+pub use rrt_connect::{Extend, RrtConnect, RrtConnectOptions};
+pub use simplify::simplify;
+pub use timing::{Trajectory, TrajectoryPoint, time_parameterize};
+
+use std::time::{Duration, Instant};
+
+use nalgebra::Isometry3;
+
+use crate::collision::GroupChecker;
+use crate::kinematics::{IkOptions, IkSolver, Seed};
+
+/// How a planning request ended (OMPL `PlannerStatus` in spirit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum PlanStatus {
+    /// A valid path was found.
+    Solved,
+    /// The start configuration collides.
+    StartInCollision,
+    /// Every goal configuration collides.
+    GoalInCollision,
+    /// The start violates a joint limit.
+    StartOutsideLimits,
+    /// The goal violates a joint limit.
+    GoalOutsideLimits,
+    /// No IK solution exists for the pose goal.
+    GoalUnreachable,
+    /// The time budget ran out.
+    Timeout,
+    /// The iteration budget ran out.
+    IterationLimit,
+    /// The request itself is malformed (wrong lengths, NaN).
+    InvalidInput,
+}
+
+impl PlanStatus {
+    /// The contract's status string.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            PlanStatus::Solved => "solved",
+            PlanStatus::StartInCollision => "start_in_collision",
+            PlanStatus::GoalInCollision => "goal_in_collision",
+            PlanStatus::StartOutsideLimits => "start_outside_limits",
+            PlanStatus::GoalOutsideLimits => "goal_outside_limits",
+            PlanStatus::GoalUnreachable => "goal_unreachable",
+            PlanStatus::Timeout => "timeout",
+            PlanStatus::IterationLimit => "iteration_limit",
+            PlanStatus::InvalidInput => "invalid_input",
+        }
+    }
+}
+
+/// A planning goal.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Goal {
+    /// Joint values of the group.
+    Joints(Vec<f64>),
+    /// A set of acceptable configurations.
+    Configurations(Vec<Vec<f64>>),
+    /// `x_chainbase_tip` for the checker's chain tip: sampled by IK into a goal set.
+    Pose(Isometry3<f64>),
+}
+
+/// Options of [`plan`]. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanOptions {
+    /// RRT-Connect settings.
+    pub rrt: RrtConnectOptions,
+    /// Largest robot-point displacement between checked configurations, metres [0.01].
+    pub resolution: f64,
+    /// Whether to shortcut the path [true].
+    pub simplify: bool,
+    /// Random shortcut attempts [60].
+    pub shortcut_attempts: usize,
+    /// IK goal configurations to collect for pose goals [6].
+    pub ik_goals: usize,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions {
+            rrt: RrtConnectOptions::default(),
+            resolution: 0.01,
+            simplify: true,
+            shortcut_attempts: 60,
+            ik_goals: 6,
+        }
+    }
+}
+
+/// What [`plan`] returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanResult {
+    /// Outcome.
+    pub status: PlanStatus,
+    /// Waypoints (chain order), start first, goal last; empty unless solved.
+    pub path: Vec<Vec<f64>>,
+    /// Tree-growing iterations.
+    pub iterations: usize,
+    /// Wall time.
+    pub elapsed: Duration,
+    /// Diagnosis: colliding bodies, violated limits.
+    pub detail: String,
+}
+
+/// Checks edges at a resolution derived from the robot's geometry (see the module docs).
+#[derive(Debug, Clone)]
+pub struct MotionValidator {
+    checker: GroupChecker,
+    bounds: Vec<f64>,
+    resolution: f64,
+}
+
+impl MotionValidator {
+    /// Wraps a checker: robot geometry inflated by `resolution / 2` on top of its padding.
+    pub fn new(checker: &GroupChecker, resolution: f64) -> MotionValidator {
+        let bounds = checker.displacement_bounds();
+        MotionValidator {
+            checker: checker.with_padding(checker.padding() + 0.5 * resolution),
+            bounds,
+            resolution,
+        }
+    }
+
+    /// The inflated checker used for states and edges.
+    pub fn checker(&self) -> &GroupChecker {
+        &self.checker
+    }
+
+    /// Whether a state is valid (inflated geometry collision-free).
+    pub fn state_valid(&self, q: &[f64]) -> bool {
+        self.checker.is_free(q)
+    }
+
+    /// Number of checks an edge needs.
+    pub fn steps(&self, a: &[f64], b: &[f64]) -> usize {
+        let d: f64 = a
+            .iter()
+            .zip(b)
+            .zip(&self.bounds)
+            .map(|((x, y), w)| (x - y).abs() * w)
+            .sum();
+        ((d / self.resolution).ceil() as usize).max(1)
+    }
+
+    /// Whether the straight joint-space edge from `a` (assumed valid) to `b` is valid,
+    /// checking interior points in van der Corput order so collisions show early.
+    pub fn edge_valid(&self, a: &[f64], b: &[f64]) -> bool {
+        let n = self.steps(a, b);
+        let mut q = [0.0f64; 16];
+        let dof = a.len();
+        if !self.checker.is_free(b) {
+            return false;
+        }
+        // Interior points k/n, k = 1..n-1, in bit-reversed order.
+        let mut bits = 0;
+        while (1usize << bits) < n {
+            bits += 1;
+        }
+        for i in 0..(1usize << bits) {
+            let k = i.reverse_bits() >> (usize::BITS - bits.max(1) as u32);
+            if k == 0 || k >= n {
+                continue;
+            }
+            let t = k as f64 / n as f64;
+            for j in 0..dof {
+                q[j] = a[j] + (b[j] - a[j]) * t;
+            }
+            if !self.checker.is_free(&q[..dof]) {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+fn limits_violation(checker: &GroupChecker, q: &[f64]) -> Option<String> {
+    let c = checker.chain();
+    if q.len() != c.dof() {
+        return Some(format!(
+            "expected {} joint values, got {}",
+            c.dof(),
+            q.len()
+        ));
+    }
+    for i in 0..q.len() {
+        if !q[i].is_finite() {
+            return Some(format!("joint {i} is not finite"));
+        }
+        if q[i] < c.lower()[i] - 1e-9 || q[i] > c.upper()[i] + 1e-9 {
+            return Some(format!(
+                "joint {i} = {} outside [{}, {}]",
+                q[i],
+                c.lower()[i],
+                c.upper()[i]
+            ));
+        }
+    }
+    None
+}
+
+fn describe(checker: &GroupChecker, q: &[f64]) -> String {
+    let pairs: Vec<String> = checker
+        .contacts(q)
+        .iter()
+        .map(|c| format!("{}-{}", checker.body_name(c.a), checker.body_name(c.b)))
+        .collect();
+    if pairs.is_empty() {
+        "within the motion-validation margin of an obstacle".into()
+    } else {
+        pairs.join(", ")
+    }
+}
+
+/// Plans from `start` to `goal`: validates both, grows RRT-Connect, simplifies.
+///
+/// # Examples
+/// ```
+/// use nalgebra::{Isometry3, Vector3};
+/// use pickplace::collision::{CheckerOptions, GroupChecker, Obstacle, RobotSpheres};
+/// use pickplace::kinematics::Robot;
+/// use pickplace::plan::{Goal, PlanOptions, PlanStatus, plan};
+/// let pr2 = Robot::pr2();
+/// let state = pr2.state_from_map([("torso_lift_joint", 0.2)]).unwrap();
+/// let g = pr2.group("right_arm").unwrap();
+/// let table = Obstacle::cuboid("table", Vector3::new(0.9, 1.4, 0.04), Isometry3::translation(0.95, 0.0, 0.70));
+/// let checker = GroupChecker::new(&pr2, &RobotSpheres::pr2(&pr2).unwrap(), &g.joints,
+///     pr2.link_id("torso_lift_link").unwrap(), pr2.link_id("r_gripper_tool_frame").unwrap(),
+///     &state, &[table], None, &[], &CheckerOptions::default()).unwrap();
+/// let start = [-2.0, 1.1, -1.6, -1.9, 0.0, -0.5, 0.0];
+/// let goal = [-0.3, 0.2, -1.0, -1.2, 0.0, -0.8, 0.0];
+/// let r = plan(&checker, &start, &Goal::Joints(goal.to_vec()), &PlanOptions::default());
+/// assert_eq!(r.status, PlanStatus::Solved);
+/// assert_eq!(r.path.first().unwrap(), &start.to_vec());
+/// ```
+pub fn plan(checker: &GroupChecker, start: &[f64], goal: &Goal, opts: &PlanOptions) -> PlanResult {
+    let t0 = Instant::now();
+    let fail = |status: PlanStatus, detail: String| PlanResult {
+        status,
+        path: Vec::new(),
+        iterations: 0,
+        elapsed: t0.elapsed(),
+        detail,
+    };
+    if !(opts.resolution.is_finite() && opts.resolution > 0.0) {
+        return fail(
+            PlanStatus::InvalidInput,
+            "resolution must be positive".into(),
+        );
+    }
+    if let Some(v) = limits_violation(checker, start) {
+        let status = if start.len() != checker.chain().dof() || start.iter().any(|x| !x.is_finite())
+        {
+            PlanStatus::InvalidInput
+        } else {
+            PlanStatus::StartOutsideLimits
+        };
+        return fail(status, format!("start: {v}"));
+    }
+    let validator = MotionValidator::new(checker, opts.resolution);
+    if !validator.state_valid(start) {
+        return fail(
+            PlanStatus::StartInCollision,
+            format!("start collides: {}", describe(validator.checker(), start)),
+        );
+    }
+    let goals: Vec<Vec<f64>> = match goal {
+        Goal::Joints(q) => vec![q.clone()],
+        Goal::Configurations(qs) => qs.clone(),
+        Goal::Pose(x) => {
+            if !x
+                .translation
+                .vector
+                .iter()
+                .chain(x.rotation.coords.iter())
+                .all(|v| v.is_finite())
+            {
+                return fail(PlanStatus::InvalidInput, "goal pose is not finite".into());
+            }
+            let ik = IkSolver::from_chain(checker.chain().clone());
+            let mut found = Vec::new();
+            let mut any_ik = false;
+            let mut colliding = String::new();
+            let budget = opts.rrt.timeout.mul_f64(0.3);
+            let mut k = 0u64;
+            while found.len() < opts.ik_goals && t0.elapsed() < budget && k < 64 {
+                let seed = if k == 0 {
+                    Seed::Given(start.to_vec())
+                } else {
+                    Seed::Random
+                };
+                let o = IkOptions {
+                    seed,
+                    rng_seed: opts.rrt.seed.wrapping_mul(1000).wrapping_add(k),
+                    timeout: Duration::from_millis(5),
+                    ..IkOptions::default()
+                };
+                k += 1;
+                if let Ok(s) = ik.solve(x, &o) {
+                    any_ik = true;
+                    if validator.state_valid(&s.q) {
+                        if !found.iter().any(|f: &Vec<f64>| {
+                            f.iter().zip(&s.q).all(|(a, b)| (a - b).abs() < 1e-3)
+                        }) {
+                            found.push(s.q);
+                        }
+                    } else if colliding.is_empty() {
+                        colliding = describe(validator.checker(), &s.q);
+                    }
+                }
+            }
+            if found.is_empty() {
+                return if any_ik {
+                    fail(
+                        PlanStatus::GoalInCollision,
+                        format!("every IK solution collides, e.g. {colliding}"),
+                    )
+                } else {
+                    fail(
+                        PlanStatus::GoalUnreachable,
+                        "no IK solution for the goal pose inside the limits".into(),
+                    )
+                };
+            }
+            found
+        }
+    };
+    if goals.is_empty() {
+        return fail(PlanStatus::InvalidInput, "empty goal set".into());
+    }
+    let mut valid_goals = Vec::new();
+    let mut last_reason = String::new();
+    let mut limit_fail = false;
+    for g in &goals {
+        if let Some(v) = limits_violation(checker, g) {
+            if g.len() != checker.chain().dof() || g.iter().any(|x| !x.is_finite()) {
+                return fail(PlanStatus::InvalidInput, format!("goal: {v}"));
+            }
+            limit_fail = true;
+            last_reason = v;
+        } else if !validator.state_valid(g) {
+            last_reason = describe(validator.checker(), g);
+        } else {
+            valid_goals.push(g.clone());
+        }
+    }
+    if valid_goals.is_empty() {
+        return if limit_fail {
+            fail(
+                PlanStatus::GoalOutsideLimits,
+                format!("goal: {last_reason}"),
+            )
+        } else {
+            fail(
+                PlanStatus::GoalInCollision,
+                format!("goal collides: {last_reason}"),
+            )
+        };
+    }
+    let mut rrt = RrtConnect::new(&validator, opts.rrt.clone());
+    let out = rrt.solve(start, &valid_goals, t0);
+    let mut result = PlanResult {
+        status: out.0,
+        path: out.1,
+        iterations: out.2,
+        elapsed: t0.elapsed(),
+        detail: String::new(),
+    };
+    if result.status == PlanStatus::Solved {
+        if opts.simplify {
+            result.path = simplify(
+                &validator,
+                &result.path,
+                opts.shortcut_attempts,
+                opts.rrt.seed,
+            );
+        }
+        result.detail = format!("{} waypoints", result.path.len());
+    } else {
+        result.detail = format!("no path after {} iterations", result.iterations);
+    }
+    result.elapsed = t0.elapsed();
+    result
+}

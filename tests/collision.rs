@@ -1,0 +1,311 @@
+//! The fast checker against parry's exact answer, point clouds, attached objects, PLY.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use pickplace::collision::convert::pose_to_parry;
+use pickplace::collision::{
+    AttachedObject, CheckerOptions, GroupChecker, Obstacle, ObstacleShape, PointCloud,
+    RobotGeometry, RobotSpheres,
+};
+use pickplace::kinematics::ik::random_config;
+use pickplace::kinematics::{FkWorkspace, Robot};
+use pickplace::plan::scenarios::{tabletop_problem, tabletop_state};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn checker(
+    robot: &Robot,
+    state: &[f64],
+    obstacles: &[Obstacle],
+    cloud: Option<&[Point3<f64>]>,
+    attached: &[AttachedObject],
+    opts: &CheckerOptions,
+) -> GroupChecker {
+    let g = robot.group("right_arm").unwrap();
+    GroupChecker::new(
+        robot,
+        &RobotSpheres::pr2(robot).unwrap(),
+        &g.joints,
+        robot.link_id("torso_lift_link").unwrap(),
+        robot.link_id("r_gripper_tool_frame").unwrap(),
+        state,
+        obstacles,
+        cloud,
+        attached,
+        opts,
+    )
+    .unwrap()
+}
+
+/// parry's exact answer: any right-arm-moved link primitive intersecting any obstacle.
+fn exact_obstacle_collision(
+    robot: &Robot,
+    geom: &RobotGeometry,
+    state: &[f64],
+    obstacles: &[Obstacle],
+) -> bool {
+    let mut ws = FkWorkspace::new(robot);
+    robot.forward(state, &mut ws);
+    let moved: Vec<usize> = (0..robot.links().len())
+        .filter(|&l| {
+            robot
+                .link(pickplace::kinematics::LinkId(l as u16))
+                .name
+                .starts_with("r_")
+        })
+        .collect();
+    moved.iter().any(|&l| {
+        let x = ws.poses[l];
+        geom.shapes[l].iter().any(|(o, s)| {
+            let p = pose_to_parry(&(x * o));
+            obstacles.iter().any(|ob| {
+                let (xo, so) = ob.exact_shape();
+                parry3d::query::intersection_test(&p, s.as_ref(), &pose_to_parry(&xo), so.as_ref())
+                    .unwrap()
+                    .intersecting
+            })
+        })
+    })
+}
+
+#[test]
+fn obstacle_checks_agree_with_parry() {
+    let robot = Robot::pr2();
+    let spheres = RobotSpheres::pr2(&robot).unwrap();
+    let geom = RobotGeometry::new(&robot);
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let (mut agree, mut total, mut hits) = (0, 0, 0);
+    for seed in 0..6 {
+        let p = tabletop_problem(&robot, &spheres, seed);
+        let c = checker(
+            &robot,
+            &p.state,
+            &p.obstacles,
+            None,
+            &[],
+            &CheckerOptions {
+                self_collision: false,
+                ..CheckerOptions::default()
+            },
+        );
+        for _ in 0..400 {
+            let q = random_config(c.chain(), &mut rng);
+            let mut state = p.state.clone();
+            c.chain().insert(&q, &mut state);
+            let exact = exact_obstacle_collision(&robot, &geom, &state, &p.obstacles);
+            let fast = !c.is_free(&q);
+            // Conservative: never free where parry finds a collision.
+            assert!(
+                !exact || fast,
+                "seed {seed}: parry collides but the checker says free at {q:?}"
+            );
+            agree += (exact == fast) as usize;
+            hits += exact as usize;
+            total += 1;
+        }
+    }
+    assert!(hits > 100, "scenes too easy: {hits} collisions");
+    assert!(
+        agree as f64 >= 0.995 * total as f64,
+        "agreement {agree}/{total}"
+    );
+}
+
+#[test]
+fn padding_is_monotone_and_contacts_are_named() {
+    let robot = Robot::pr2();
+    let spheres = RobotSpheres::pr2(&robot).unwrap();
+    let p = tabletop_problem(&robot, &spheres, 3);
+    let c0 = checker(
+        &robot,
+        &p.state,
+        &p.obstacles,
+        None,
+        &[],
+        &CheckerOptions::default(),
+    );
+    let c1 = c0.with_padding(0.02);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    for _ in 0..500 {
+        let q = random_config(c0.chain(), &mut rng);
+        if !c0.is_free(&q) {
+            assert!(!c1.is_free(&q));
+            let contacts = c0.contacts(&q);
+            assert!(!contacts.is_empty());
+            for k in contacts {
+                assert!(!c0.body_name(k.a).is_empty() && !c0.body_name(k.b).is_empty());
+            }
+        }
+    }
+}
+
+#[test]
+fn point_cloud_wall_blocks_the_arm() {
+    let robot = Robot::pr2();
+    let state = tabletop_state(&robot);
+    // A vertical wall of points 0.6 m in front of the robot.
+    let mut pts = Vec::new();
+    for i in 0..60 {
+        for j in 0..60 {
+            pts.push(Point3::new(
+                0.6,
+                -0.9 + 0.02 * i as f64,
+                0.5 + 0.02 * j as f64,
+            ));
+        }
+    }
+    let free_c = checker(&robot, &state, &[], None, &[], &CheckerOptions::default());
+    let wall_c = checker(
+        &robot,
+        &state,
+        &[],
+        Some(&pts),
+        &[],
+        &CheckerOptions::default(),
+    );
+    let reach = [0.0, 0.0, 0.0, -0.15, 0.0, -0.1, 0.0]; // arm straight forward, far past the wall
+    assert!(free_c.is_free(&reach));
+    assert!(!wall_c.is_free(&reach));
+    let side = [-2.0, 1.1, -1.6, -1.9, 0.0, -0.5, 0.0];
+    assert!(wall_c.is_free(&side));
+    let flags = wall_c.points_on_robot(&reach, &pts, 0.0);
+    assert!(flags.iter().any(|f| *f));
+}
+
+#[test]
+fn attached_object_collides_and_touch_links_do_not() {
+    let robot = Robot::pr2();
+    let state = tabletop_state(&robot);
+    let table = Obstacle::cuboid(
+        "table",
+        Vector3::new(0.8, 1.4, 0.04),
+        Isometry3::translation(0.95, 0.0, 0.70),
+    );
+    let held = AttachedObject {
+        id: "box".into(),
+        link: "r_gripper_tool_frame".into(),
+        shape: ObstacleShape::Box {
+            size: Vector3::new(0.06, 0.06, 0.4),
+        },
+        pose: Isometry3::identity(),
+        touch_links: [
+            "r_gripper_palm_link",
+            "r_gripper_l_finger_link",
+            "r_gripper_r_finger_link",
+            "r_gripper_l_finger_tip_link",
+            "r_gripper_r_finger_tip_link",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        allowed_obstacles: vec![],
+    };
+    let without = checker(
+        &robot,
+        &state,
+        std::slice::from_ref(&table),
+        None,
+        &[],
+        &CheckerOptions::default(),
+    );
+    let with = checker(
+        &robot,
+        &state,
+        std::slice::from_ref(&table),
+        None,
+        std::slice::from_ref(&held),
+        &CheckerOptions::default(),
+    );
+    // Find a configuration free without the object where the long held box reaches the table.
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let mut found = 0;
+    for _ in 0..20000 {
+        let q = random_config(without.chain(), &mut rng);
+        if without.is_free(&q) && !with.is_free(&q) {
+            found += 1;
+        }
+    }
+    assert!(found > 0, "the attached object never mattered");
+    // Holding it does not collide with the gripper itself.
+    let side = [-2.0, 1.1, -1.6, -1.9, 0.0, -0.5, 0.0];
+    let c = checker(
+        &robot,
+        &state,
+        &[],
+        None,
+        &[held],
+        &CheckerOptions::default(),
+    );
+    assert!(
+        c.contacts(&side)
+            .iter()
+            .all(|k| !matches!(k.b, pickplace::collision::Body::Link(_))
+                || c.body_name(k.a) != "box"
+                || !c.body_name(k.b).contains("gripper"))
+    );
+}
+
+#[test]
+fn invalid_obstacles_are_rejected() {
+    let robot = Robot::pr2();
+    let state = tabletop_state(&robot);
+    let g = robot.group("right_arm").unwrap();
+    let bad = Obstacle::cuboid(
+        "bad",
+        Vector3::new(f64::NAN, 1.0, 1.0),
+        Isometry3::identity(),
+    );
+    let r = GroupChecker::new(
+        &robot,
+        &RobotSpheres::pr2(&robot).unwrap(),
+        &g.joints,
+        robot.link_id("torso_lift_link").unwrap(),
+        robot.link_id("r_gripper_tool_frame").unwrap(),
+        &state,
+        &[bad],
+        None,
+        &[],
+        &CheckerOptions::default(),
+    );
+    assert!(
+        matches!(r, Err(pickplace::collision::CollisionError::InvalidObstacle(id)) if id == "bad")
+    );
+}
+
+#[test]
+fn ply_round_trips_and_bad_files_are_errors() {
+    let cloud = PointCloud {
+        points: vec![Point3::new(0.5, -0.25, 0.75), Point3::new(1.0, 0.0, 0.8)],
+        normals: Some(vec![Vector3::z(), Vector3::x()]),
+        colors: Some(vec![[200, 30, 30], [0, 0, 255]]),
+        labels: Some(vec![1, 0]),
+    };
+    let mut buf = Vec::new();
+    cloud.write_ply(&mut buf).unwrap();
+    let back = PointCloud::from_ply(&buf).unwrap();
+    assert_eq!(back.points.len(), 2);
+    assert!((back.points[0] - cloud.points[0]).norm() < 1e-4);
+    assert_eq!(back.colors, cloud.colors);
+    assert_eq!(back.labels, cloud.labels);
+    // Binary little endian.
+    let mut bin = b"ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec();
+    for v in [0.1f32, 0.2, 0.3] {
+        bin.extend_from_slice(&v.to_le_bytes());
+    }
+    let b = PointCloud::from_ply(&bin).unwrap();
+    assert!((b.points[0].z - 0.3).abs() < 1e-6);
+    assert!(
+        PointCloud::from_ply(&bin[..bin.len() - 2]).is_err(),
+        "truncated binary body"
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for _ in 0..300 {
+        let cut = rng.random_range(0..buf.len());
+        let mut junk = buf[..cut].to_vec();
+        if !junk.is_empty() {
+            let i = rng.random_range(0..junk.len());
+            junk[i] = rng.random();
+        }
+        let _ = PointCloud::from_ply(&junk); // must not panic
+    }
+    assert!(PointCloud::from_ply(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\nnan 0 0\n").is_err());
+}
