@@ -309,3 +309,52 @@ fn ply_round_trips_and_bad_files_are_errors() {
     }
     assert!(PointCloud::from_ply(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\nnan 0 0\n").is_err());
 }
+
+#[test]
+fn self_collision_checks_are_conservative_against_parry() {
+    let robot = Robot::pr2();
+    let geom = RobotGeometry::new(&robot);
+    let state = tabletop_state(&robot);
+    let c = checker(&robot, &state, &[], None, &[], &CheckerOptions::default());
+    let active = c.chain().joints().to_vec();
+    // The active joint carrying each link (None: static).
+    let carrier = |l: usize| {
+        let path = robot
+            .path(robot.root(), pickplace::kinematics::LinkId(l as u16))
+            .unwrap();
+        path.iter()
+            .rev()
+            .find_map(|j| active.iter().position(|a| a == j))
+    };
+    let links = geom.links_with_geometry();
+    let mut pairs = Vec::new();
+    for (i, &a) in links.iter().enumerate() {
+        for &b in &links[i + 1..] {
+            let (ca, cb) = (carrier(a.0 as usize), carrier(b.0 as usize));
+            let moving = ca.is_some() || cb.is_some();
+            if moving && ca != cb && !robot.semantic().is_disabled(a, b) {
+                pairs.push((a, b));
+            }
+        }
+    }
+    let mut ws = FkWorkspace::new(&robot);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let (mut exact_hits, mut agree) = (0, 0);
+    let n = 3000;
+    for _ in 0..n {
+        let q = random_config(c.chain(), &mut rng);
+        let mut s = state.clone();
+        c.chain().insert(&q, &mut s);
+        robot.forward(&s, &mut ws);
+        let exact = pairs.iter().any(|&(a, b)| geom.links_intersect(&ws, a, b));
+        let fast = !c.is_free(&q);
+        assert!(
+            !exact || fast,
+            "parry finds a self-collision the checker misses at {q:?}"
+        );
+        exact_hits += exact as usize;
+        agree += (exact == fast) as usize;
+    }
+    assert!(exact_hits > 100);
+    assert!(agree as f64 >= 0.99 * n as f64, "agreement {agree}/{n}");
+}

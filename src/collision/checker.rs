@@ -16,7 +16,8 @@ use super::cloud::PointGrid;
 use super::convert::{geometry_to_parry, pose_to_parry};
 use super::fit::{Primitive, Shape, cover_with_spheres};
 use super::shapes::{
-    CompiledObstacle, Kernel, Obstacle, ObstacleShape, geometry_kernel, kernel_hits, kernel_radius,
+    CompiledObstacle, Kernel, Obb, Obstacle, ObstacleShape, geometry_kernel, kernel_box,
+    kernel_hits, kernel_radius, obb_overlap,
 };
 use super::spheres::{LinkSpheres, RobotSpheres};
 use crate::kinematics::{Chain, DisableReason, FkWorkspace, JointId, LinkId, Robot};
@@ -95,6 +96,9 @@ struct MovingBody {
     shapes: Vec<(Isometry3<f64>, SharedShape)>,
     /// Primitive kernels in the body frame (the other side of self-collision tests).
     prims: Vec<(Kernel, Isometry3<f64>)>,
+    /// Spheres bounding each primitive (centre in the body frame, radius): the middle
+    /// level between the body's bounding sphere and its covering spheres.
+    prim_bounds: Vec<(Vector3<f64>, f64)>,
     /// Index of the active joint whose frame carries it.
     joint: usize,
     offset: Isometry3<f64>,
@@ -113,6 +117,8 @@ struct StaticBody {
     shapes: Vec<(Isometry3<f64>, SharedShape)>,
     /// Primitive kernels posed in the world: (kernel, world-to-local rotation, origin).
     prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>)>,
+    /// The same primitives as world poses.
+    prim_poses: Vec<(Kernel, Isometry3<f64>)>,
     bound_centre: Vector3<f64>,
     bound_radius: f64,
 }
@@ -189,6 +195,51 @@ fn link_prims(robot: &Robot, link: LinkId) -> Vec<(Kernel, Isometry3<f64>)> {
         .collisions
         .iter()
         .filter_map(|c| geometry_kernel(&c.geometry).map(|k| (k, c.origin)))
+        .collect()
+}
+
+/// Self-collision test of two bodies given their primitives posed in the world: oriented
+/// box separation first (exact for box pairs), parry for the rest.
+#[allow(clippy::too_many_arguments)]
+fn prims_collide(
+    a_prims: &[(Kernel, Isometry3<f64>)],
+    xa: &Isometry3<f64>,
+    a_shapes: &[(Isometry3<f64>, SharedShape)],
+    b_prims: &[(Kernel, Isometry3<f64>)],
+    xb: &Isometry3<f64>,
+    b_shapes: &[(Isometry3<f64>, SharedShape)],
+    pad: f64,
+) -> bool {
+    if a_prims.len() != a_shapes.len() || b_prims.len() != b_shapes.len() {
+        return shapes_within(a_shapes, xa, b_shapes, xb, pad);
+    }
+    let obb = |k: Kernel, x: Isometry3<f64>| Obb {
+        c: x.translation.vector,
+        r: *x.rotation.to_rotation_matrix().matrix(),
+        h: kernel_box(k),
+    };
+    for (ia, (ka, la)) in a_prims.iter().enumerate() {
+        let oa = obb(*ka, xa * la);
+        for (ib, (kb, lb)) in b_prims.iter().enumerate() {
+            let ob = obb(*kb, xb * lb);
+            if !obb_overlap(&oa, &ob, 0.5 * pad) {
+                continue;
+            }
+            if matches!((ka, kb), (Kernel::Box(_), Kernel::Box(_))) {
+                return true;
+            }
+            if shapes_within(&a_shapes[ia..=ia], xa, &b_shapes[ib..=ib], xb, pad) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+fn prim_bounds(prims: &[(Kernel, Isometry3<f64>)]) -> Vec<(Vector3<f64>, f64)> {
+    prims
+        .iter()
+        .map(|(k, o)| (o.translation.vector, kernel_radius(*k)))
         .collect()
 }
 
@@ -308,6 +359,7 @@ impl GroupChecker {
                         body: Body::Link(link),
                         shapes: link_shapes(robot, link),
                         prims: link_prims(robot, link),
+                        prim_bounds: prim_bounds(&link_prims(robot, link)),
                         joint: k,
                         offset,
                         spheres: ls.clone(),
@@ -333,7 +385,12 @@ impl GroupChecker {
                             )
                         })
                         .collect();
+                    let prim_poses: Vec<(Kernel, Isometry3<f64>)> = link_prims(robot, link)
+                        .into_iter()
+                        .map(|(k, o)| (k, x * o))
+                        .collect();
                     statics.push(StaticBody {
+                        prim_poses,
                         body: Body::Link(link),
                         shapes: link_shapes(robot, link)
                             .into_iter()
@@ -440,6 +497,7 @@ impl GroupChecker {
                 body: Body::Attached(ai),
                 shapes: vec![(att_iso, ash)],
                 prims: att_kernel.map(|k| vec![(k, att.pose)]).unwrap_or_default(),
+                prim_bounds: Vec::new(),
                 joint: k,
                 offset,
                 spheres: ls,
@@ -450,6 +508,7 @@ impl GroupChecker {
                 static_pairs: Vec::new(),
                 checks_cloud: true,
             };
+            mb.prim_bounds = prim_bounds(&mb.prims);
             for (si, s) in statics.iter().enumerate() {
                 if let Body::Link(b) = s.body
                     && !touch.contains(&b)
@@ -655,6 +714,14 @@ impl GroupChecker {
                 if m.allowed_obstacles[oi] || !o.sphere_hits(&bc, br) {
                     continue;
                 }
+                if !m.prim_bounds.is_empty()
+                    && !m
+                        .prim_bounds
+                        .iter()
+                        .any(|(c, pr)| o.sphere_hits(&(r * c + t), pr + pad))
+                {
+                    continue;
+                }
                 if !posed {
                     for k in 0..n {
                         centres[k] = r * m.spheres.centres[k] + t;
@@ -698,6 +765,18 @@ impl GroupChecker {
                 if (bc - s.bound_centre).norm_squared() > rr * rr {
                     continue;
                 }
+                if !m.prim_bounds.is_empty()
+                    && !m.prim_bounds.iter().any(|(c, pr)| {
+                        let wc = r * c + t;
+                        let rad = pr + pad;
+                        s.prims.iter().any(|(kind, ri, o)| {
+                            (wc - o).norm_squared() <= (rad + kernel_radius(*kind)).powi(2)
+                                && kernel_hits(*kind, ri, o, &wc, rad)
+                        })
+                    })
+                {
+                    continue;
+                }
                 if !posed {
                     for k in 0..n {
                         centres[k] = r * m.spheres.centres[k] + t;
@@ -713,7 +792,17 @@ impl GroupChecker {
                             .iter()
                             .any(|(kind, ri, o)| kernel_hits(*kind, ri, o, &c, ra))
                 });
-                if collides && shapes_within(&m.shapes, &isos[i], &s.shapes, &ident, pad) {
+                if collides
+                    && prims_collide(
+                        &m.prims,
+                        &isos[i],
+                        &m.shapes,
+                        &s.prim_poses,
+                        &ident,
+                        &s.shapes,
+                        pad,
+                    )
+                {
                     hit!(m.body, s.body);
                 }
             }
@@ -768,7 +857,17 @@ impl GroupChecker {
                             })
                     }
                 });
-            if collides && shapes_within(&a.shapes, &isos[i], &b.shapes, &isos[j], 2.0 * pad) {
+            if collides
+                && prims_collide(
+                    &a.prims,
+                    &isos[i],
+                    &a.shapes,
+                    &b.prims,
+                    &isos[j],
+                    &b.shapes,
+                    2.0 * pad,
+                )
+            {
                 hit!(a.body, b.body);
             }
         }

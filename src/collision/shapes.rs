@@ -348,3 +348,61 @@ fn local_centre(points: &[Point3<f64>]) -> Vector3<f64> {
     );
     (lo + hi) * 0.5
 }
+
+/// An oriented box: centre, axes (columns) and half extents.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Obb {
+    pub c: Vector3<f64>,
+    pub r: Matrix3<f64>,
+    pub h: Vector3<f64>,
+}
+
+/// The local box of a kernel (exact for boxes, bounding for the others).
+pub(crate) fn kernel_box(k: Kernel) -> Vector3<f64> {
+    match k {
+        Kernel::Box(h) => h,
+        Kernel::Cylinder(r, h) => Vector3::new(r, r, h),
+        Kernel::Sphere(r) => Vector3::repeat(r),
+        Kernel::Capsule(r, h) => Vector3::new(r, r, h + r),
+        Kernel::Parry => Vector3::repeat(f64::INFINITY),
+    }
+}
+
+/// Separating-axis test of two oriented boxes each inflated by `pad` (Gottschalk et al.
+/// 1996): false means they are certainly apart.
+#[inline]
+pub(crate) fn obb_overlap(a: &Obb, b: &Obb, pad: f64) -> bool {
+    let ha = a.h.add_scalar(pad);
+    let hb = b.h.add_scalar(pad);
+    // Rotation of b in a's frame and the translation in a's frame.
+    let r = a.r.transpose() * b.r;
+    let t = a.r.transpose() * (b.c - a.c);
+    let eps = 1e-9;
+    let ar = r.abs().add_scalar(eps);
+    for i in 0..3 {
+        let rb = hb[0] * ar[(i, 0)] + hb[1] * ar[(i, 1)] + hb[2] * ar[(i, 2)];
+        if t[i].abs() > ha[i] + rb {
+            return false;
+        }
+    }
+    for j in 0..3 {
+        let ra = ha[0] * ar[(0, j)] + ha[1] * ar[(1, j)] + ha[2] * ar[(2, j)];
+        let tj = t[0] * r[(0, j)] + t[1] * r[(1, j)] + t[2] * r[(2, j)];
+        if tj.abs() > ra + hb[j] {
+            return false;
+        }
+    }
+    for i in 0..3 {
+        let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
+        for j in 0..3 {
+            let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+            let ra = ha[i1] * ar[(i2, j)] + ha[i2] * ar[(i1, j)];
+            let rb = hb[j1] * ar[(i, j2)] + hb[j2] * ar[(i, j1)];
+            let tt = t[i2] * r[(i1, j)] - t[i1] * r[(i2, j)];
+            if tt.abs() > ra + rb {
+                return false;
+            }
+        }
+    }
+    true
+}
