@@ -467,17 +467,7 @@ fn run(prob_path: &str, t0: Instant) -> Out {
         })
         .collect();
     let traj = time_parameterize(&r.path, c.velocity_limits(), &amax, 0.05);
-    let length: f64 = r
-        .path
-        .windows(2)
-        .map(|w| {
-            w[0].iter()
-                .zip(&w[1])
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .sum();
+    let length = pickplace::plan::path_length(&r.path);
     let points: Vec<Value> = traj
         .points
         .iter()

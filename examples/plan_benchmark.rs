@@ -81,17 +81,7 @@ fn main() {
         times.push(dt);
         if r.status == PlanStatus::Solved {
             solved += 1;
-            let len: f64 = r
-                .path
-                .windows(2)
-                .map(|w| {
-                    w[0].iter()
-                        .zip(&w[1])
-                        .map(|(a, b)| (a - b).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-                })
-                .sum();
+            let len = pickplace::plan::path_length(&r.path);
             lengths.push(len);
             let obstacles: Vec<_> = p
                 .obstacles

@@ -462,26 +462,13 @@ impl GroupChecker {
             let child = robot.joint(active_joints[k]).child;
             let offset = ws.pose(child).inverse() * ws.pose(link);
             let mi = moving.len();
-            let att_obstacle = Obstacle {
+            // x_link_shape of the held object's exact shape (parry cylinders run along y).
+            let (att_iso, ash) = Obstacle {
                 id: att.id.clone(),
                 shape: att.shape.clone(),
-                pose: Isometry3::identity(),
-            };
-            let (ash, apose) = att_obstacle.to_parry();
-            let _ = apose;
-            let att_iso = match &att.shape {
-                ObstacleShape::Cylinder { .. } => {
-                    att.pose
-                        * Isometry3::from_parts(
-                            nalgebra::Translation3::identity(),
-                            nalgebra::UnitQuaternion::from_axis_angle(
-                                &Vector3::x_axis(),
-                                std::f64::consts::FRAC_PI_2,
-                            ),
-                        )
-                }
-                _ => att.pose,
-            };
+                pose: att.pose,
+            }
+            .exact_shape();
             let att_kernel = match &att.shape {
                 ObstacleShape::Box { size } => Some(Kernel::Box(size * 0.5)),
                 ObstacleShape::Cylinder { radius, length } => {

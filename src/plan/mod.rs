@@ -23,7 +23,7 @@ mod simplify;
 mod timing;
 
 pub use rrt_connect::{Extend, RrtConnect, RrtConnectOptions};
-pub use simplify::simplify;
+pub use simplify::{path_length, simplify};
 pub use timing::{Trajectory, TrajectoryPoint, time_parameterize};
 
 use std::time::{Duration, Instant};

@@ -10,7 +10,13 @@ fn lerp(a: &[f64], b: &[f64], t: f64) -> Vec<f64> {
     a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect()
 }
 
-fn length(path: &[Vec<f64>]) -> f64 {
+/// Euclidean joint-space length of a piecewise-linear path (rad).
+///
+/// # Examples
+/// ```
+/// assert_eq!(pickplace::plan::path_length(&[vec![0.0, 0.0], vec![3.0, 4.0]]), 5.0);
+/// ```
+pub fn path_length(path: &[Vec<f64>]) -> f64 {
     path.windows(2)
         .map(|w| {
             w[0].iter()
@@ -63,7 +69,7 @@ pub fn simplify(
         let (ti, tj) = (rng.random::<f64>(), rng.random::<f64>());
         let a = lerp(&p[i], &p[i + 1], ti);
         let b = lerp(&p[j], &p[j + 1], tj);
-        let old = length(
+        let old = path_length(
             &[a.clone()]
                 .iter()
                 .cloned()
@@ -71,7 +77,7 @@ pub fn simplify(
                 .chain([b.clone()])
                 .collect::<Vec<_>>(),
         );
-        let new_len = length(&[a.clone(), b.clone()]);
+        let new_len = path_length(&[a.clone(), b.clone()]);
         if new_len >= old - 1e-9 {
             continue;
         }
