@@ -1,0 +1,132 @@
+//! The contract binaries (`ik`, `plan`) run as a user runs them: JSON in, JSON out, with
+//! the fields `../shared/CONTRACTS.md` fixes. `cargo test` builds the examples beside the
+//! test binaries, which is where these tests find them.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use serde_json::Value;
+
+fn example(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().unwrap().parent().unwrap().join("examples");
+    let p = dir.join(name);
+    assert!(
+        p.exists(),
+        "example binary {} not built (cargo test builds examples)",
+        p.display()
+    );
+    p
+}
+
+fn data(name: &str) -> String {
+    format!("{}/examples/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(bin: &str, args: &[&str]) -> Value {
+    let out = Command::new(example(bin)).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{bin} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{bin} printed no JSON ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}
+
+#[test]
+fn ik_binary_follows_the_contract() {
+    let v = run("ik", &["--requests", &data("ik_request.json")]);
+    let names: Vec<&str> = v["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    assert_eq!(names.len(), 7);
+    assert_eq!(names[0], "r_shoulder_pan_joint");
+    let results = v["results"].as_array().unwrap();
+    assert_eq!(results.len(), 4);
+    for r in &results[..3] {
+        assert_eq!(r["ok"], true, "{r}");
+        assert_eq!(r["q"].as_array().unwrap().len(), 7);
+        assert!(r["pos_err"].as_f64().unwrap() <= 1e-4 && r["rot_err"].as_f64().unwrap() <= 1e-3);
+        assert!(r["solve_us"].as_f64().unwrap() > 0.0);
+    }
+    assert_eq!(results[3]["ok"], false, "2 m away is unreachable");
+    assert!(
+        results[3]["error"]
+            .as_str()
+            .unwrap()
+            .contains("unreachable")
+    );
+}
+
+#[test]
+fn plan_binary_follows_the_contract() {
+    let dir = std::env::temp_dir().join("pickplace_plan_contract");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out.json");
+    let o = Command::new(example("plan"))
+        .args([
+            "--problem",
+            &data("plan_problem.json"),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["ok"], true, "{v}");
+    assert_eq!(v["status"], "solved");
+    assert_eq!(v["joint_names"].as_array().unwrap().len(), 7);
+    let path = v["path"].as_array().unwrap();
+    assert!(path.len() >= 2);
+    assert_eq!(
+        path[0],
+        serde_json::json!([-2.0, 1.1, -1.6, -1.9, 0.0, -0.5, 0.0])
+    );
+    let pts = v["trajectory"]["points"].as_array().unwrap();
+    let mut last = -1.0;
+    for p in pts {
+        let t = p["time_from_start"].as_f64().unwrap();
+        assert!(t > last || t == 0.0);
+        last = t;
+        for k in ["positions", "velocities", "accelerations"] {
+            assert_eq!(p[k].as_array().unwrap().len(), 7);
+        }
+    }
+    assert!(v["plan_us"].as_f64().unwrap() > 0.0);
+
+    // Start in collision: the arm through the table.
+    let mut prob: Value =
+        serde_json::from_str(&std::fs::read_to_string(data("plan_problem.json")).unwrap()).unwrap();
+    prob["start"] = serde_json::json!([0.0, 0.4, 0.0, -0.15, 0.0, -0.1, 0.0]);
+    let bad = dir.join("start_in_collision.json");
+    std::fs::write(&bad, prob.to_string()).unwrap();
+    let v = run("plan", &["--problem", bad.to_str().unwrap()]);
+    assert_eq!(v["ok"], false);
+    assert_eq!(v["status"], "start_in_collision");
+    assert!(
+        v["detail"].as_str().unwrap().contains("table"),
+        "{}",
+        v["detail"]
+    );
+
+    // Malformed input: a clear status, still JSON.
+    let junk = dir.join("junk.json");
+    std::fs::write(&junk, "{\"start\": [1, 2").unwrap();
+    let v = run("plan", &["--problem", junk.to_str().unwrap()]);
+    assert_eq!(v["status"], "invalid_input");
+    prob["start"] = serde_json::json!([-2.0, 1.1, -1.6, -1.9, 0.0, -0.5, 0.0]);
+    prob["obstacles"][0]["size"] = serde_json::json!([0.9, -1.0, 0.04]);
+    std::fs::write(&bad, prob.to_string()).unwrap();
+    let v = run("plan", &["--problem", bad.to_str().unwrap()]);
+    assert_eq!(v["status"], "invalid_input");
+    assert!(v["detail"].as_str().unwrap().contains("obstacle 0"));
+}
