@@ -102,6 +102,9 @@ struct MovingBody {
     /// Index of the active joint whose frame carries it.
     joint: usize,
     offset: Isometry3<f64>,
+    /// `offset` as a rotation matrix and translation.
+    offset_r: Matrix3<f64>,
+    offset_t: Vector3<f64>,
     spheres: LinkSpheres,
     /// Obstacles it may touch.
     allowed_obstacles: Vec<bool>,
@@ -131,7 +134,8 @@ const MAX_BODIES: usize = 32;
 #[derive(Clone)]
 pub struct GroupChecker {
     chain: Chain,
-    x_world_base: Isometry3<f64>,
+    /// The chain with the world pose of its base folded in.
+    world_chain: Chain,
     moving: Vec<MovingBody>,
     statics: Vec<StaticBody>,
     obstacles: Vec<CompiledObstacle>,
@@ -362,6 +366,8 @@ impl GroupChecker {
                         prim_bounds: prim_bounds(&link_prims(robot, link)),
                         joint: k,
                         offset,
+                        offset_r: *offset.rotation.to_rotation_matrix().matrix(),
+                        offset_t: offset.translation.vector,
                         spheres: ls.clone(),
                         allowed_obstacles: obstacle_ids
                             .iter()
@@ -487,6 +493,8 @@ impl GroupChecker {
                 prim_bounds: Vec::new(),
                 joint: k,
                 offset,
+                offset_r: *offset.rotation.to_rotation_matrix().matrix(),
+                offset_t: offset.translation.vector,
                 spheres: ls,
                 allowed_obstacles: obstacle_ids
                     .iter()
@@ -572,8 +580,8 @@ impl GroupChecker {
         let link_names = robot.links().iter().map(|l| l.name.clone()).collect();
         let _ = link_body;
         Ok(GroupChecker {
+            world_chain: chain.rebased(&x_world_base),
             chain,
-            x_world_base,
             moving,
             statics,
             obstacles: obstacles.iter().map(CompiledObstacle::new).collect(),
@@ -623,15 +631,17 @@ impl GroupChecker {
         out: &mut [(Matrix3<f64>, Vector3<f64>)],
         isos: &mut [Isometry3<f64>],
     ) {
+        let n = self.world_chain.dof();
         let mut frames = [Isometry3::identity(); MAX_DOF];
-        self.chain.joint_frames(q, &mut frames[..self.chain.dof()]);
+        self.world_chain.joint_frames(q, &mut frames[..n]);
+        let mut mats = [Matrix3::zeros(); MAX_DOF];
+        for k in 0..n {
+            mats[k] = *frames[k].rotation.to_rotation_matrix().matrix();
+        }
         for (i, m) in self.moving.iter().enumerate() {
-            let x = self.x_world_base * frames[m.joint] * m.offset;
-            out[i] = (
-                *x.rotation.to_rotation_matrix().matrix(),
-                x.translation.vector,
-            );
-            isos[i] = x;
+            let (rk, tk) = (&mats[m.joint], &frames[m.joint].translation.vector);
+            out[i] = (rk * m.offset_r, rk * m.offset_t + tk);
+            isos[i] = frames[m.joint] * m.offset;
         }
     }
 

@@ -168,6 +168,13 @@ impl Chain {
         Ok(c)
     }
 
+    /// The same chain expressed in another frame: `fk` returns `x_new_base * fk_old`.
+    pub fn rebased(&self, x_new_old: &Isometry3<f64>) -> Chain {
+        let mut c = self.clone();
+        c.fixed[0] = x_new_old * c.fixed[0];
+        c
+    }
+
     /// Number of active joints.
     pub fn dof(&self) -> usize {
         self.joints.len()
