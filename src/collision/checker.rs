@@ -96,6 +96,8 @@ struct MovingBody {
     shapes: Vec<(Isometry3<f64>, SharedShape)>,
     /// Primitive kernels in the body frame (the other side of self-collision tests).
     prims: Vec<(Kernel, Isometry3<f64>)>,
+    /// The same as (kernel, rotation, translation, bounding radius).
+    prims_mat: Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)>,
     /// Spheres bounding each primitive (centre in the body frame, radius): the middle
     /// level between the body's bounding sphere and its covering spheres.
     prim_bounds: Vec<(Vector3<f64>, f64)>,
@@ -110,6 +112,8 @@ struct MovingBody {
     allowed_obstacles: Vec<bool>,
     /// Static bodies to test.
     static_pairs: Vec<usize>,
+    /// The same, grouped by static cluster: (cluster bound centre, radius, members).
+    static_groups: Vec<(Vector3<f64>, f64, Vec<usize>)>,
     checks_cloud: bool,
 }
 
@@ -119,7 +123,7 @@ struct StaticBody {
     /// Exact shapes posed in the world.
     shapes: Vec<(Isometry3<f64>, SharedShape)>,
     /// Primitive kernels posed in the world: (kernel, world-to-local rotation, origin).
-    prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>)>,
+    prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)>,
     /// The same primitives as world poses.
     prim_poses: Vec<(Kernel, Isometry3<f64>)>,
     bound_centre: Vector3<f64>,
@@ -155,6 +159,15 @@ impl std::fmt::Debug for GroupChecker {
             .field("moving_bodies", &self.moving.len())
             .field("static_bodies", &self.statics.len())
             .field("obstacles", &self.obstacle_ids)
+            .field(
+                "static_pairs",
+                &self
+                    .moving
+                    .iter()
+                    .map(|m| m.static_pairs.len())
+                    .sum::<usize>(),
+            )
+            .field("moving_pairs", &self.moving_pairs.len())
             .finish()
     }
 }
@@ -238,6 +251,20 @@ fn prims_collide(
         }
     }
     false
+}
+
+fn prims_mat(prims: &[(Kernel, Isometry3<f64>)]) -> Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)> {
+    prims
+        .iter()
+        .map(|(k, o)| {
+            (
+                *k,
+                *o.rotation.to_rotation_matrix().matrix(),
+                o.translation.vector,
+                kernel_radius(*k),
+            )
+        })
+        .collect()
 }
 
 fn prim_bounds(prims: &[(Kernel, Isometry3<f64>)]) -> Vec<(Vector3<f64>, f64)> {
@@ -364,6 +391,7 @@ impl GroupChecker {
                         shapes: link_shapes(robot, link),
                         prims: link_prims(robot, link),
                         prim_bounds: prim_bounds(&link_prims(robot, link)),
+                        prims_mat: prims_mat(&link_prims(robot, link)),
                         joint: k,
                         offset,
                         offset_r: *offset.rotation.to_rotation_matrix().matrix(),
@@ -374,23 +402,26 @@ impl GroupChecker {
                             .map(|o| allowed_pair(name, o))
                             .collect(),
                         static_pairs: Vec::new(),
+                        static_groups: Vec::new(),
                         checks_cloud: true,
                     });
                 }
                 None => {
                     let x = ws.pose(link);
                     link_body[li] = Some((false, statics.len()));
-                    let prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>)> = link_prims(robot, link)
-                        .into_iter()
-                        .map(|(k, o)| {
-                            let w = x * o;
-                            (
-                                k,
-                                w.rotation.to_rotation_matrix().matrix().transpose(),
-                                w.translation.vector,
-                            )
-                        })
-                        .collect();
+                    let prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)> =
+                        link_prims(robot, link)
+                            .into_iter()
+                            .map(|(k, o)| {
+                                let w = x * o;
+                                (
+                                    k,
+                                    w.rotation.to_rotation_matrix().matrix().transpose(),
+                                    w.translation.vector,
+                                    kernel_radius(k),
+                                )
+                            })
+                            .collect();
                     let prim_poses: Vec<(Kernel, Isometry3<f64>)> = link_prims(robot, link)
                         .into_iter()
                         .map(|(k, o)| (k, x * o))
@@ -491,6 +522,7 @@ impl GroupChecker {
                 shapes: vec![(att_iso, ash)],
                 prims: att_kernel.map(|k| vec![(k, att.pose)]).unwrap_or_default(),
                 prim_bounds: Vec::new(),
+                prims_mat: Vec::new(),
                 joint: k,
                 offset,
                 offset_r: *offset.rotation.to_rotation_matrix().matrix(),
@@ -501,9 +533,11 @@ impl GroupChecker {
                     .map(|o| att.allowed_obstacles.contains(o))
                     .collect(),
                 static_pairs: Vec::new(),
+                static_groups: Vec::new(),
                 checks_cloud: true,
             };
             mb.prim_bounds = prim_bounds(&mb.prims);
+            mb.prims_mat = prims_mat(&mb.prims);
             for (si, s) in statics.iter().enumerate() {
                 if let Body::Link(b) = s.body
                     && !touch.contains(&b)
@@ -558,6 +592,52 @@ impl GroupChecker {
                     (s.bound_centre - x0).norm() - s.bound_radius <= reach + slack
                 });
             }
+        }
+        // Cluster the static bodies (greedy, bound spheres merged while under 0.3 m) so that
+        // a moving body tests a few cluster bounds before the bodies inside them.
+        let mut clusters: Vec<(Vector3<f64>, f64, Vec<usize>)> = Vec::new();
+        for (si, s) in statics.iter().enumerate() {
+            let mut placed = false;
+            for c in clusters.iter_mut() {
+                let d = (s.bound_centre - c.0).norm();
+                let r = if d + s.bound_radius <= c.1 {
+                    c.1
+                } else if d + c.1 <= s.bound_radius {
+                    s.bound_radius
+                } else {
+                    0.5 * (d + c.1 + s.bound_radius)
+                };
+                if r <= 0.3 {
+                    if r > c.1 {
+                        let dir = if d > 1e-12 {
+                            (s.bound_centre - c.0) / d
+                        } else {
+                            Vector3::zeros()
+                        };
+                        c.0 += dir * (r - c.1);
+                        c.1 = r;
+                    }
+                    c.2.push(si);
+                    placed = true;
+                    break;
+                }
+            }
+            if !placed {
+                clusters.push((s.bound_centre, s.bound_radius, vec![si]));
+            }
+        }
+        for m in moving.iter_mut() {
+            m.static_groups = clusters
+                .iter()
+                .filter_map(|(c, r, members)| {
+                    let mine: Vec<usize> = members
+                        .iter()
+                        .copied()
+                        .filter(|si| m.static_pairs.contains(si))
+                        .collect();
+                    (!mine.is_empty()).then_some((*c, *r, mine))
+                })
+                .collect();
         }
         // Gripper links first: they collide most often, so early exits come sooner.
         let order: Vec<usize> = {
@@ -756,7 +836,11 @@ impl GroupChecker {
                 }
             }
             // The rest of the robot.
-            for &si in &m.static_pairs {
+            for &si in m.static_groups.iter().flat_map(|(gc, gr, members)| {
+                let rr = br + gr;
+                let near = (bc - gc).norm_squared() <= rr * rr;
+                members.iter().filter(move |_| near)
+            }) {
                 let s = &self.statics[si];
                 let rr = br + s.bound_radius;
                 if (bc - s.bound_centre).norm_squared() > rr * rr {
@@ -766,8 +850,8 @@ impl GroupChecker {
                     && !m.prim_bounds.iter().any(|(c, pr)| {
                         let wc = r * c + t;
                         let rad = pr + pad;
-                        s.prims.iter().any(|(kind, ri, o)| {
-                            (wc - o).norm_squared() <= (rad + kernel_radius(*kind)).powi(2)
+                        s.prims.iter().any(|(kind, ri, o, kr)| {
+                            (wc - o).norm_squared() <= (rad + kr).powi(2)
                                 && kernel_hits(*kind, ri, o, &wc, rad)
                         })
                     })
@@ -787,7 +871,7 @@ impl GroupChecker {
                     (c - s.bound_centre).norm_squared() <= rb * rb
                         && s.prims
                             .iter()
-                            .any(|(kind, ri, o)| kernel_hits(*kind, ri, o, &c, ra))
+                            .any(|(kind, ri, o, _)| kernel_hits(*kind, ri, o, &c, ra))
                 });
                 if collides
                     && prims_collide(
@@ -816,15 +900,10 @@ impl GroupChecker {
                 continue;
             }
             // a's spheres against b's primitives (or b's spheres when it has none).
-            let mut bprims = [(Kernel::Sphere(0.0), Matrix3::zeros(), Vector3::zeros()); 8];
-            let nbp = b.prims.len().min(8);
-            for (k, (kind, local)) in b.prims.iter().take(8).enumerate() {
-                let w = isos[j] * local;
-                bprims[k] = (
-                    *kind,
-                    w.rotation.to_rotation_matrix().matrix().transpose(),
-                    w.translation.vector,
-                );
+            let mut bprims = [(Kernel::Sphere(0.0), Matrix3::zeros(), Vector3::zeros(), 0.0); 8];
+            let nbp = b.prims_mat.len().min(8);
+            for (k, (kind, lr, lt, kr)) in b.prims_mat.iter().take(8).enumerate() {
+                bprims[k] = (*kind, (rb * lr).transpose(), rb * lt + tb, *kr);
             }
             let collides = a
                 .spheres
@@ -839,8 +918,8 @@ impl GroupChecker {
                         return false;
                     }
                     if nbp > 0 {
-                        bprims[..nbp].iter().any(|(kind, ri, o)| {
-                            (c - o).norm_squared() <= (r + kernel_radius(*kind)).powi(2)
+                        bprims[..nbp].iter().any(|(kind, ri, o, kr)| {
+                            (c - o).norm_squared() <= (r + kr).powi(2)
                                 && kernel_hits(*kind, ri, o, &c, r)
                         })
                     } else {
@@ -907,7 +986,7 @@ impl GroupChecker {
                         (c - s.bound_centre).norm() <= s.bound_radius + margin
                             && s.prims
                                 .iter()
-                                .any(|(k, ri, o)| kernel_hits(*k, ri, o, &c, margin))
+                                .any(|(k, ri, o, _)| kernel_hits(*k, ri, o, &c, margin))
                     })
             })
             .collect()
