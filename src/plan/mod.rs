@@ -94,7 +94,7 @@ pub struct PlanOptions {
     pub resolution: f64,
     /// Whether to shortcut the path [true].
     pub simplify: bool,
-    /// Random shortcut attempts [12].
+    /// Random shortcut attempts [6].
     pub shortcut_attempts: usize,
     /// IK goal configurations to collect for pose goals [6].
     pub ik_goals: usize,
@@ -106,7 +106,7 @@ impl Default for PlanOptions {
             rrt: RrtConnectOptions::default(),
             resolution: 0.01,
             simplify: true,
-            shortcut_attempts: 12,
+            shortcut_attempts: 6,
             ik_goals: 6,
         }
     }

@@ -54,6 +54,7 @@ pub fn simplify(
     }
     let mut p = reduce_vertices(validator, path);
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let mut changed = false;
     for _ in 0..attempts {
         if p.len() < 3 {
             break;
@@ -91,7 +92,13 @@ pub fn simplify(
             }
             q.extend_from_slice(&p[j + 1..]);
             p = q;
+            changed = true;
         }
     }
-    reduce_vertices(validator, &p)
+    // A second vertex pass only pays when shortcuts added vertices.
+    if changed {
+        reduce_vertices(validator, &p)
+    } else {
+        p
+    }
 }
