@@ -358,3 +358,37 @@ fn self_collision_checks_are_conservative_against_parry() {
     assert!(exact_hits > 100);
     assert!(agree as f64 >= 0.99 * n as f64, "agreement {agree}/{n}");
 }
+
+#[test]
+fn point_grid_agrees_with_brute_force() {
+    use pickplace::collision::PointGrid;
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for cell in [0.01, 0.04, 0.2] {
+        let pts: Vec<Point3<f64>> = (0..3000)
+            .map(|_| {
+                Point3::new(
+                    rng.random_range(0.3..1.3),
+                    rng.random_range(-0.7..0.7),
+                    rng.random_range(0.6..1.2),
+                )
+            })
+            .collect();
+        let grid = PointGrid::new(&pts, cell);
+        assert_eq!(grid.len(), pts.len());
+        for _ in 0..2000 {
+            let c = Vector3::new(
+                rng.random_range(0.0..1.6),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(0.4..1.4),
+            );
+            let r = rng.random_range(0.0..0.15);
+            let brute = pts.iter().any(|p| (p.coords - c).norm() <= r);
+            assert_eq!(
+                grid.any_within(&c, r),
+                brute,
+                "cell {cell} centre {c:?} r {r}"
+            );
+        }
+    }
+    assert!(!PointGrid::new(&[], 0.04).any_within(&Vector3::zeros(), 1.0));
+}

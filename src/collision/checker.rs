@@ -32,7 +32,7 @@ pub struct CheckerOptions {
     pub trust_never_pairs: bool,
     /// Whether robot links are checked against each other [true].
     pub self_collision: bool,
-    /// Grid cell of point-cloud queries, metres [0.02].
+    /// Grid cell of point-cloud queries, metres [0.04].
     pub cloud_cell: f64,
     /// Robot link / obstacle id pairs allowed to touch (e.g. the fingers and the target).
     pub allowed: Vec<(String, String)>,
@@ -44,7 +44,7 @@ impl Default for CheckerOptions {
             padding: 0.0,
             trust_never_pairs: true,
             self_collision: true,
-            cloud_cell: 0.02,
+            cloud_cell: 0.04,
             allowed: Vec::new(),
         }
     }
@@ -822,7 +822,19 @@ impl GroupChecker {
                     }
                     posed = true;
                 }
+                // Exact point-versus-primitive kernels for the body's primitives (parry for
+                // bodies without them).
+                let mut wp = [(Kernel::Sphere(0.0), Matrix3::zeros(), Vector3::zeros()); 8];
+                let nwp = m.prims_mat.len().min(8);
+                for (k, (kind, lr, lt, _)) in m.prims_mat.iter().take(8).enumerate() {
+                    wp[k] = (*kind, (r * lr).transpose(), r * lt + t);
+                }
                 let exact = |p: &Vector3<f64>| {
+                    if nwp > 0 && nwp == m.prims_mat.len() {
+                        return wp[..nwp]
+                            .iter()
+                            .any(|(kind, ri, o)| kernel_hits(*kind, ri, o, p, pad));
+                    }
                     let pt = parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32);
                     m.shapes.iter().any(|(o, sh)| {
                         let pose = pose_to_parry(&(isos[i] * o));

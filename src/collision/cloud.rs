@@ -1,6 +1,5 @@
 //! Point clouds: PLY reading and writing, and a uniform grid for sphere queries.
 
-use std::collections::HashMap;
 use std::io::Write;
 
 use nalgebra::{Point3, Vector3};
@@ -282,47 +281,77 @@ impl PointCloud {
     }
 }
 
-/// Points bucketed in a uniform grid for "any point within r of c" queries.
+/// Points bucketed in a dense uniform grid (cells in compressed rows) for "any point
+/// within r of c" queries.
 #[derive(Debug, Clone, Default)]
 pub struct PointGrid {
     cell: f64,
-    cells: HashMap<(i32, i32, i32), Vec<Vector3<f64>>>,
     lo: Vector3<f64>,
     hi: Vector3<f64>,
+    dims: [usize; 3],
+    starts: Vec<u32>,
+    points: Vec<Vector3<f64>>,
 }
 
 impl PointGrid {
-    /// Buckets `points` in cells of `cell` metres.
+    /// Buckets `points` in cells of `cell` metres (grown when the cloud is very large, so
+    /// that the grid has at most 2^22 cells).
     pub fn new(points: &[Point3<f64>], cell: f64) -> PointGrid {
-        let mut cells: HashMap<(i32, i32, i32), Vec<Vector3<f64>>> = HashMap::new();
+        if points.is_empty() {
+            return PointGrid::default();
+        }
         let mut lo = Vector3::repeat(f64::INFINITY);
         let mut hi = Vector3::repeat(f64::NEG_INFINITY);
         for p in points {
-            let k = (
-                (p.x / cell).floor() as i32,
-                (p.y / cell).floor() as i32,
-                (p.z / cell).floor() as i32,
-            );
-            cells.entry(k).or_default().push(p.coords);
             lo = lo.inf(&p.coords);
             hi = hi.sup(&p.coords);
         }
+        let mut cell = cell.max(1e-3);
+        let dims = loop {
+            let d = (hi - lo).map(|e| (e / cell).floor() as usize + 1);
+            if d.x * d.y * d.z <= 1 << 22 {
+                break [d.x, d.y, d.z];
+            }
+            cell *= 1.5;
+        };
+        let index = |p: &Vector3<f64>| {
+            let f = |v: f64, l: f64, n: usize| (((v - l) / cell).floor() as usize).min(n - 1);
+            (f(p.z, lo.z, dims[2]) * dims[1] + f(p.y, lo.y, dims[1])) * dims[0]
+                + f(p.x, lo.x, dims[0])
+        };
+        let n = dims[0] * dims[1] * dims[2];
+        let mut counts = vec![0u32; n + 1];
+        for p in points {
+            counts[index(&p.coords) + 1] += 1;
+        }
+        for k in 0..n {
+            counts[k + 1] += counts[k];
+        }
+        let mut fill = counts.clone();
+        let mut sorted = vec![Vector3::zeros(); points.len()];
+        for p in points {
+            let k = index(&p.coords);
+            sorted[fill[k] as usize] = p.coords;
+            fill[k] += 1;
+        }
         PointGrid {
             cell,
-            cells,
             lo,
             hi,
+            dims,
+            starts: counts,
+            points: sorted,
         }
     }
 
     /// Number of points.
     pub fn len(&self) -> usize {
-        self.cells.values().map(Vec::len).sum()
+        self.points.len()
     }
 
     /// True when empty.
     pub fn is_empty(&self) -> bool {
-        self.cells.is_empty()
+        self.points.is_empty()
     }
 
     /// Whether some point lies within `r` of `c`.
@@ -339,7 +368,7 @@ impl PointGrid {
         r: f64,
         mut pred: impl FnMut(&Vector3<f64>) -> bool,
     ) -> bool {
-        if self.cells.is_empty()
+        if self.points.is_empty()
             || c.x + r < self.lo.x
             || c.x - r > self.hi.x
             || c.y + r < self.lo.y
@@ -349,16 +378,27 @@ impl PointGrid {
         {
             return false;
         }
-        let f = |v: f64| (v / self.cell).floor() as i32;
+        let range = |v: f64, l: f64, n: usize| {
+            let a = ((v - r - l) / self.cell).floor().max(0.0) as usize;
+            let b = (((v + r - l) / self.cell).floor().max(0.0) as usize).min(n - 1);
+            (a.min(n - 1), b)
+        };
+        let (x0, x1) = range(c.x, self.lo.x, self.dims[0]);
+        let (y0, y1) = range(c.y, self.lo.y, self.dims[1]);
+        let (z0, z1) = range(c.z, self.lo.z, self.dims[2]);
         let r2 = r * r;
-        for i in f(c.x - r)..=f(c.x + r) {
-            for j in f(c.y - r)..=f(c.y + r) {
-                for k in f(c.z - r)..=f(c.z + r) {
-                    if let Some(ps) = self.cells.get(&(i, j, k))
-                        && ps.iter().any(|p| (p - c).norm_squared() <= r2 && pred(p))
-                    {
-                        return true;
-                    }
+        for z in z0..=z1 {
+            for y in y0..=y1 {
+                let row = (z * self.dims[1] + y) * self.dims[0];
+                let (a, b) = (
+                    self.starts[row + x0] as usize,
+                    self.starts[row + x1 + 1] as usize,
+                );
+                if self.points[a..b]
+                    .iter()
+                    .any(|p| (p - c).norm_squared() <= r2 && pred(p))
+                {
+                    return true;
                 }
             }
         }
