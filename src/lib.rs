@@ -6,3 +6,4 @@ pub mod collision;
 pub mod kinematics;
 pub mod plan;
 pub mod robots;
+pub mod world;

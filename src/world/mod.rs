@@ -1,0 +1,8 @@
+//! The tabletop world: scene files (as `../shared/CONTRACTS.md` defines them) and their
+//! validation. The simulated head camera, segmentation and physics build on these types.
+//!
+//! Entry points: [`Scene::from_json`], [`Scene::validate`], [`Category`], [`Color`].
+
+mod scene;
+
+pub use scene::{Category, Color, Scene, SceneError, SceneObject, Support, TABLE_RGB, Table};

@@ -1,0 +1,487 @@
+//! Scene files: a table, objects on it (or inside or on top of each other) and the robot's
+//! joint state, with validation that names what is wrong.
+
+use std::collections::BTreeMap;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Object categories of the contract.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Category {
+    /// A cylinder with a handle on one side.
+    Mug,
+    /// A cylinder narrowing towards its base, no handle.
+    Cup,
+    /// An open hemispherical shell (container).
+    Bowl,
+    /// An open-top box with thin walls (container).
+    Box,
+    /// A sphere.
+    Ball,
+    /// A curved, tapered elongated body.
+    Banana,
+    /// A cylinder with a narrow neck.
+    Bottle,
+    /// A short cylinder.
+    Can,
+    /// A flat disc.
+    Plate,
+    /// A cube.
+    Block,
+}
+
+impl Category {
+    /// Every category.
+    pub const ALL: [Category; 10] = [
+        Category::Mug,
+        Category::Cup,
+        Category::Bowl,
+        Category::Box,
+        Category::Ball,
+        Category::Banana,
+        Category::Bottle,
+        Category::Can,
+        Category::Plate,
+        Category::Block,
+    ];
+
+    /// Whether objects can be placed `inside` it.
+    pub fn is_container(self) -> bool {
+        matches!(self, Category::Bowl | Category::Box)
+    }
+
+    /// The contract's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Category::Mug => "mug",
+            Category::Cup => "cup",
+            Category::Bowl => "bowl",
+            Category::Box => "box",
+            Category::Ball => "ball",
+            Category::Banana => "banana",
+            Category::Bottle => "bottle",
+            Category::Can => "can",
+            Category::Plate => "plate",
+            Category::Block => "block",
+        }
+    }
+
+    /// Parses a contract name.
+    pub fn from_name(s: &str) -> Option<Category> {
+        Category::ALL.into_iter().find(|c| c.name() == s)
+    }
+}
+
+/// Colours of the contract (matte sRGB albedos).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[allow(missing_docs)]
+pub enum Color {
+    Red,
+    Green,
+    Blue,
+    Yellow,
+    Orange,
+    Purple,
+    White,
+    Black,
+    Pink,
+    Brown,
+}
+
+/// The table top's albedo.
+pub const TABLE_RGB: [u8; 3] = [180, 150, 110];
+
+impl Color {
+    /// Every colour.
+    pub const ALL: [Color; 10] = [
+        Color::Red,
+        Color::Green,
+        Color::Blue,
+        Color::Yellow,
+        Color::Orange,
+        Color::Purple,
+        Color::White,
+        Color::Black,
+        Color::Pink,
+        Color::Brown,
+    ];
+
+    /// sRGB albedo.
+    ///
+    /// # Examples
+    /// ```
+    /// assert_eq!(pickplace::world::Color::Red.rgb(), [200, 30, 30]);
+    /// ```
+    pub fn rgb(self) -> [u8; 3] {
+        match self {
+            Color::Red => [200, 30, 30],
+            Color::Green => [40, 160, 60],
+            Color::Blue => [40, 70, 200],
+            Color::Yellow => [230, 210, 40],
+            Color::Orange => [240, 130, 30],
+            Color::Purple => [130, 50, 160],
+            Color::White => [235, 235, 235],
+            Color::Black => [30, 30, 30],
+            Color::Pink => [240, 140, 180],
+            Color::Brown => [120, 75, 40],
+        }
+    }
+
+    /// The contract's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Color::Red => "red",
+            Color::Green => "green",
+            Color::Blue => "blue",
+            Color::Yellow => "yellow",
+            Color::Orange => "orange",
+            Color::Purple => "purple",
+            Color::White => "white",
+            Color::Black => "black",
+            Color::Pink => "pink",
+            Color::Brown => "brown",
+        }
+    }
+
+    /// Parses a contract name.
+    pub fn from_name(s: &str) -> Option<Color> {
+        Color::ALL.into_iter().find(|c| c.name() == s)
+    }
+}
+
+/// The table: a box whose top surface is at `xyz.z + size.z / 2`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Table {
+    /// Full extents (m).
+    pub size: [f64; 3],
+    /// Centre of the table-top box in `base_footprint` (m).
+    pub xyz: [f64; 3],
+}
+
+impl Table {
+    /// Height of the top surface.
+    pub fn top(&self) -> f64 {
+        self.xyz[2] + self.size[2] / 2.0
+    }
+
+    /// Whether a point's (x, y) lies on the table top, `margin` inside its edge.
+    pub fn contains_xy(&self, x: f64, y: f64, margin: f64) -> bool {
+        (x - self.xyz[0]).abs() <= self.size[0] / 2.0 - margin
+            && (y - self.xyz[1]).abs() <= self.size[1] / 2.0 - margin
+    }
+}
+
+/// One object of a scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneObject {
+    /// Identifier, unique in the scene.
+    pub id: String,
+    /// Category.
+    pub category: Category,
+    /// Colour.
+    pub color: Color,
+    /// Extent of its bounding box in its yawed frame (m).
+    pub size: [f64; 3],
+    /// Centre of that box in `base_footprint` (m).
+    pub xyz: [f64; 3],
+    /// Rotation about z (rad).
+    #[serde(default)]
+    pub yaw: f64,
+}
+
+impl SceneObject {
+    /// `x_world_object` (centre of the bounding box, yawed).
+    pub fn pose(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(self.xyz[0], self.xyz[1], self.xyz[2]),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw),
+        )
+    }
+
+    /// Bottom height.
+    pub fn bottom(&self) -> f64 {
+        self.xyz[2] - self.size[2] / 2.0
+    }
+
+    /// Top height.
+    pub fn top(&self) -> f64 {
+        self.xyz[2] + self.size[2] / 2.0
+    }
+
+    /// The footprint's corners in the world (counter-clockwise).
+    pub fn footprint(&self) -> [Vector2<f64>; 4] {
+        let (s, c) = self.yaw.sin_cos();
+        let (hx, hy) = (self.size[0] / 2.0, self.size[1] / 2.0);
+        let centre = Vector2::new(self.xyz[0], self.xyz[1]);
+        [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+            .map(|(x, y)| centre + Vector2::new(c * x - s * y, s * x + c * y))
+    }
+
+    /// Whether the world point (x, y) lies inside the footprint shrunk by `margin`.
+    pub fn footprint_contains(&self, x: f64, y: f64, margin: f64) -> bool {
+        let (s, c) = self.yaw.sin_cos();
+        let (dx, dy) = (x - self.xyz[0], y - self.xyz[1]);
+        let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+        lx.abs() <= self.size[0] / 2.0 - margin && ly.abs() <= self.size[1] / 2.0 - margin
+    }
+
+    /// Wall thickness of containers (m): the inner footprint is the footprint shrunk by it.
+    pub fn wall(&self) -> f64 {
+        match self.category {
+            Category::Box => 0.006,
+            Category::Bowl => 0.006 + 0.15 * self.size[0].min(self.size[1]),
+            _ => 0.0,
+        }
+    }
+}
+
+/// What an object rests on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Support {
+    /// The table top.
+    Table,
+    /// The top of another object (index).
+    OnTop(usize),
+    /// Inside a container (index).
+    Inside(usize),
+}
+
+/// A scene file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    /// The table.
+    pub table: Table,
+    /// The objects.
+    #[serde(default)]
+    pub objects: Vec<SceneObject>,
+    /// Robot joint values (name -> value); missing joints sit at 0 (torso at 0.0115).
+    #[serde(default)]
+    pub state: BTreeMap<String, f64>,
+}
+
+/// What is wrong with a scene.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// Not valid JSON or not the scene's shape (unknown category or colour included).
+    #[error("scene JSON: {0}")]
+    Json(String),
+    /// A number that must be finite is not.
+    #[error("non-finite number in {0}")]
+    NonFinite(String),
+    /// A size that must be positive is not, or is implausibly large.
+    #[error("{what} has an invalid size {size:?} (each extent must be in (0, {max}] m)")]
+    BadSize {
+        /// Which element.
+        what: String,
+        /// The size.
+        size: [f64; 3],
+        /// Largest allowed extent.
+        max: f64,
+    },
+    /// Two objects share an id.
+    #[error("duplicate object id `{0}`")]
+    DuplicateId(String),
+    /// An object's footprint leaves the table top.
+    #[error("object `{0}` is not on the table: its footprint leaves the table top")]
+    OffTable(String),
+    /// An object rests on nothing.
+    #[error(
+        "object `{id}` floats: its bottom at {bottom:.3} m touches neither the table top at {table_top:.3} m nor another object"
+    )]
+    Floating {
+        /// Object id.
+        id: String,
+        /// Its bottom height.
+        bottom: f64,
+        /// The table top height.
+        table_top: f64,
+    },
+    /// Two objects intersect.
+    #[error("objects `{0}` and `{1}` overlap")]
+    Overlap(String, String),
+    /// A joint name the robot does not have.
+    #[error("unknown joint `{0}` in state")]
+    UnknownJoint(String),
+}
+
+/// Height tolerance when deciding what supports an object (m).
+const SUPPORT_TOL: f64 = 0.005;
+
+fn polygons_overlap(a: &[Vector2<f64>; 4], b: &[Vector2<f64>; 4], margin: f64) -> bool {
+    // Separating axis test on the edge normals of both rectangles.
+    for poly in [a, b] {
+        for i in 0..4 {
+            let e = poly[(i + 1) % 4] - poly[i];
+            let n = Vector2::new(-e.y, e.x).normalize();
+            let (amin, amax) = a
+                .iter()
+                .map(|p| p.dot(&n))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v), h.max(v))
+                });
+            let (bmin, bmax) = b
+                .iter()
+                .map(|p| p.dot(&n))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v), h.max(v))
+                });
+            if amax <= bmin + margin || bmax <= amin + margin {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+impl Scene {
+    /// Parses and validates a scene file.
+    ///
+    /// # Examples
+    /// ```
+    /// let json = r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
+    ///   "objects": [{"id": "mug1", "category": "mug", "color": "red",
+    ///                "size": [0.08, 0.08, 0.10], "xyz": [0.75, 0.2, 0.77], "yaw": 0.3}],
+    ///   "state": {"torso_lift_joint": 0.2}}"#;
+    /// let scene = pickplace::world::Scene::from_json(json).unwrap();
+    /// assert_eq!(scene.objects[0].id, "mug1");
+    /// let bad = json.replace("\"mug\"", "\"teapot\"");
+    /// assert!(pickplace::world::Scene::from_json(&bad).is_err());
+    /// ```
+    pub fn from_json(text: &str) -> Result<Scene, SceneError> {
+        let scene: Scene = serde_json::from_str(text).map_err(|e| {
+            let m = e.to_string();
+            let hint = if m.contains("unknown variant") && m.contains("mug") {
+                " (categories: mug, cup, bowl, box, ball, banana, bottle, can, plate, block)"
+            } else if m.contains("unknown variant") && m.contains("red") {
+                " (colours: red, green, blue, yellow, orange, purple, white, black, pink, brown)"
+            } else {
+                ""
+            };
+            SceneError::Json(format!("{m}{hint}"))
+        })?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Checks finiteness, sizes, unique ids, support (table, on top, inside), the table's
+    /// extent and overlaps.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let finite = |v: &[f64], what: &str| {
+            if v.iter().all(|x| x.is_finite()) {
+                Ok(())
+            } else {
+                Err(SceneError::NonFinite(what.to_owned()))
+            }
+        };
+        finite(&self.table.size, "table.size")?;
+        finite(&self.table.xyz, "table.xyz")?;
+        if self.table.size.iter().any(|s| *s <= 0.0 || *s > 5.0) {
+            return Err(SceneError::BadSize {
+                what: "table".into(),
+                size: self.table.size,
+                max: 5.0,
+            });
+        }
+        for (k, v) in &self.state {
+            finite(&[*v], &format!("state.{k}"))?;
+        }
+        let mut ids = std::collections::HashSet::new();
+        for o in &self.objects {
+            finite(&o.size, &format!("size of `{}`", o.id))?;
+            finite(&o.xyz, &format!("xyz of `{}`", o.id))?;
+            finite(&[o.yaw], &format!("yaw of `{}`", o.id))?;
+            if o.size.iter().any(|s| *s <= 0.0 || *s > 0.6) {
+                return Err(SceneError::BadSize {
+                    what: format!("object `{}`", o.id),
+                    size: o.size,
+                    max: 0.6,
+                });
+            }
+            if !ids.insert(o.id.as_str()) {
+                return Err(SceneError::DuplicateId(o.id.clone()));
+            }
+        }
+        for i in 0..self.objects.len() {
+            let o = &self.objects[i];
+            if o.footprint()
+                .iter()
+                .any(|c| !self.table.contains_xy(c.x, c.y, 0.0))
+            {
+                return Err(SceneError::OffTable(o.id.clone()));
+            }
+            self.support(i)?;
+        }
+        for i in 0..self.objects.len() {
+            for j in (i + 1)..self.objects.len() {
+                let (a, b) = (&self.objects[i], &self.objects[j]);
+                // Nested objects (inside / on top) are not overlaps.
+                let nested = matches!(self.support(i)?, Support::Inside(k) | Support::OnTop(k) if k == j)
+                    || matches!(self.support(j)?, Support::Inside(k) | Support::OnTop(k) if k == i);
+                if nested {
+                    continue;
+                }
+                let z_overlap =
+                    a.bottom() < b.top() - SUPPORT_TOL && b.bottom() < a.top() - SUPPORT_TOL;
+                if z_overlap && polygons_overlap(&a.footprint(), &b.footprint(), 1e-4) {
+                    return Err(SceneError::Overlap(a.id.clone(), b.id.clone()));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// What object `i` rests on: a container whose inner footprint holds its footprint and
+    /// whose walls reach above its bottom, else the table top, else another object's top.
+    pub fn support(&self, i: usize) -> Result<Support, SceneError> {
+        let o = &self.objects[i];
+        for (j, s) in self.objects.iter().enumerate() {
+            if j != i
+                && s.category.is_container()
+                && o.bottom() >= s.bottom() - SUPPORT_TOL
+                && o.bottom() < s.top()
+                && o.footprint()
+                    .iter()
+                    .all(|c| s.footprint_contains(c.x, c.y, s.wall() - 0.003))
+            {
+                return Ok(Support::Inside(j));
+            }
+        }
+        let top = self.table.top();
+        if (o.bottom() - top).abs() <= SUPPORT_TOL {
+            return Ok(Support::Table);
+        }
+        for (j, s) in self.objects.iter().enumerate() {
+            if j != i
+                && s.footprint_contains(o.xyz[0], o.xyz[1], 0.0)
+                && (o.bottom() - s.top()).abs() <= SUPPORT_TOL
+            {
+                return Ok(Support::OnTop(j));
+            }
+        }
+        Err(SceneError::Floating {
+            id: o.id.clone(),
+            bottom: o.bottom(),
+            table_top: top,
+        })
+    }
+
+    /// Checks the state's joint names against a robot.
+    pub fn check_state(&self, robot: &crate::kinematics::Robot) -> Result<Vec<f64>, SceneError> {
+        robot
+            .state_from_map(self.state.iter().map(|(k, v)| (k.as_str(), *v)))
+            .map_err(|e| match e {
+                crate::kinematics::KinematicsError::UnknownJoint(j) => SceneError::UnknownJoint(j),
+                other => SceneError::Json(other.to_string()),
+            })
+    }
+
+    /// Index of an object by id.
+    pub fn object_index(&self, id: &str) -> Option<usize> {
+        self.objects.iter().position(|o| o.id == id)
+    }
+}
