@@ -142,3 +142,63 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn displacement_bounds_every_robot_point() {
+    use pickplace::kinematics::FkWorkspace;
+    use pickplace::kinematics::ik::random_config;
+    use pickplace::plan::MotionValidator;
+    use rand::SeedableRng;
+    let (r, s) = robot();
+    let p = tabletop_problem(r, s, 9);
+    let c = right_arm_checker(r, s, &p.state, &p.obstacles);
+    let v = MotionValidator::new(&c, 0.01);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut ws = FkWorkspace::new(r);
+    let points = |q: &[f64], ws: &mut FkWorkspace| -> Vec<nalgebra::Point3<f64>> {
+        let mut state = p.state.clone();
+        c.chain().insert(q, &mut state);
+        r.forward(&state, ws);
+        let mut out = Vec::new();
+        for (l, ls) in s.links.iter().enumerate() {
+            for (centre, rad) in ls.centres.iter().zip(&ls.radii) {
+                // The sphere's centre and its extreme points along the link axes.
+                for d in [
+                    nalgebra::Vector3::zeros(),
+                    nalgebra::Vector3::x() * *rad,
+                    nalgebra::Vector3::y() * *rad,
+                    nalgebra::Vector3::z() * *rad,
+                ] {
+                    out.push(ws.poses[l] * nalgebra::Point3::from(centre + d));
+                }
+            }
+        }
+        out
+    };
+    for _ in 0..60 {
+        let a = random_config(c.chain(), &mut rng);
+        let mut b = random_config(c.chain(), &mut rng);
+        // Short and long edges.
+        let shrink: f64 = rand::Rng::random_range(&mut rng, 0.02..1.0);
+        for j in 0..7 {
+            b[j] = a[j] + (b[j] - a[j]) * shrink;
+        }
+        let bound = v.displacement(&a, &b);
+        let pa = points(&a, &mut ws);
+        for k in 1..=20 {
+            let t = k as f64 / 20.0;
+            let q: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + (y - x) * t).collect();
+            let pq = points(&q, &mut ws);
+            let moved = pa
+                .iter()
+                .zip(&pq)
+                .map(|(x, y)| (x - y).norm())
+                .fold(0.0, f64::max);
+            assert!(
+                moved <= bound * t + 1e-9,
+                "a point moved {moved} m, bound {} at t={t}",
+                bound * t
+            );
+        }
+    }
+}

@@ -1004,6 +1004,39 @@ impl GroupChecker {
             .collect()
     }
 
+    /// Per active joint, the largest distance from its axis of any geometry it carries at
+    /// `q` (bodies by their bounding spheres; prismatic joints: 1): how far those points
+    /// move per radian of that joint at this configuration.
+    pub fn lever_arms(&self, q: &[f64], out: &mut [f64]) {
+        let n = self.world_chain.dof();
+        let mut frames = [Isometry3::identity(); MAX_DOF];
+        self.world_chain.joint_frames(q, &mut frames[..n]);
+        let mut centres = [Vector3::zeros(); MAX_BODIES];
+        for (k, m) in self.moving.iter().enumerate() {
+            centres[k] =
+                (frames[m.joint] * m.offset * nalgebra::Point3::from(m.spheres.bound_centre))
+                    .coords;
+        }
+        for i in 0..n {
+            if self.world_chain.prismatic()[i] {
+                out[i] = 1.0;
+                continue;
+            }
+            let o = frames[i].translation.vector;
+            let u = frames[i].rotation * self.world_chain.axes()[i].into_inner();
+            let mut best: f64 = 0.0;
+            for (k, m) in self.moving.iter().enumerate() {
+                if m.joint < i {
+                    continue;
+                }
+                let d = centres[k] - o;
+                let radial = (d - u * d.dot(&u)).norm();
+                best = best.max(radial + m.spheres.bound_radius);
+            }
+            out[i] = best;
+        }
+    }
+
     /// Largest distance any robot sphere centre can move per unit change of each joint,
     /// plus the sphere's radius: `sum_i bound[i] * |dq_i|` bounds every robot point's
     /// displacement between two configurations (revolute joints: distance to the axis;

@@ -11,7 +11,9 @@
 //! `D = sum_i bound_i |b_i - a_i|`, where `bound_i` is the largest distance from joint
 //! `i`'s origin to any point of the geometry it carries
 //! ([`GroupChecker::displacement_bounds`](crate::collision::GroupChecker::displacement_bounds)).
-//! An edge is checked at `ceil(D / resolution)` evenly spaced configurations with every
+//! [`MotionValidator::displacement`] tightens `D` per edge with the actual distances from
+//! each joint's axis at the edge's ends. An edge is checked at `ceil(D / resolution)`
+//! evenly spaced configurations with every
 //! robot sphere and shape inflated by `resolution / 2`, so every configuration along the
 //! edge is within `resolution / 2` of a checked one for every robot point: the inflated
 //! checks cover the swept volume. The spheres and primitives in turn cover the reference
@@ -156,14 +158,39 @@ impl MotionValidator {
         self.checker.is_free(q)
     }
 
+    /// An upper bound on how far any robot point moves along the edge from `a` to `b`.
+    ///
+    /// Joint `i` moves points by at most their distance from its axis per radian. That
+    /// distance, taken at whichever end gives less, grows along the edge by at most what
+    /// the joints after `i` move the points (their global bounds times their change); the
+    /// global bound caps it.
+    pub fn displacement(&self, a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len();
+        let mut global = 0.0;
+        let mut delta = [0.0f64; 16];
+        for i in 0..n {
+            delta[i] = (b[i] - a[i]).abs();
+            global += self.bounds[i] * delta[i];
+        }
+        if global <= self.resolution {
+            return global;
+        }
+        let (mut la, mut lb) = ([0.0f64; 16], [0.0f64; 16]);
+        self.checker.lever_arms(a, &mut la[..n]);
+        self.checker.lever_arms(b, &mut lb[..n]);
+        let mut tail = 0.0;
+        let mut d = 0.0;
+        for i in (0..n).rev() {
+            let lever = (la[i].min(lb[i]) + tail).min(self.bounds[i]);
+            d += lever * delta[i];
+            tail += self.bounds[i] * delta[i];
+        }
+        d.min(global)
+    }
+
     /// Number of checks an edge needs.
     pub fn steps(&self, a: &[f64], b: &[f64]) -> usize {
-        let d: f64 = a
-            .iter()
-            .zip(b)
-            .zip(&self.bounds)
-            .map(|((x, y), w)| (x - y).abs() * w)
-            .sum();
+        let d = self.displacement(a, b);
         ((d / self.resolution).ceil() as usize).max(1)
     }
 
