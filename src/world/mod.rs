@@ -3,6 +3,7 @@
 //!
 //! Entry points: [`Scene::from_json`], [`Scene::validate`], [`Category`], [`Color`].
 
+pub mod models;
 mod scene;
 
 pub use scene::{Category, Color, Scene, SceneError, SceneObject, Support, TABLE_RGB, Table};
