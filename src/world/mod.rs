@@ -3,6 +3,7 @@
 //!
 //! Entry points: [`Scene::from_json`], [`Scene::validate`], [`Category`], [`Color`].
 
+pub mod camera;
 pub mod models;
 mod scene;
 
