@@ -6,5 +6,6 @@
 pub mod camera;
 pub mod models;
 mod scene;
+pub mod segment;
 
 pub use scene::{Category, Color, Scene, SceneError, SceneObject, Support, TABLE_RGB, Table};
