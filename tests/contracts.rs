@@ -130,3 +130,78 @@ fn plan_binary_follows_the_contract() {
     assert_eq!(v["status"], "invalid_input");
     assert!(v["detail"].as_str().unwrap().contains("obstacle 0"));
 }
+
+#[test]
+fn perceive_binary_follows_the_contract() {
+    let dir = std::env::temp_dir().join("pickplace_perceive_contract");
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = Command::new(example("perceive"))
+        .args([
+            "--scene",
+            &data("scene.json"),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["rgb.png", "depth.png", "cloud.ply", "segments.json"] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("segments.json")).unwrap()).unwrap();
+    let segs = v["segments"].as_array().unwrap();
+    assert_eq!(segs.len(), 3, "three objects in the scene");
+    for s in segs {
+        assert!(s["label"].as_u64().unwrap() >= 1);
+        assert_eq!(s["xyz"].as_array().unwrap().len(), 3);
+        assert_eq!(s["bbox"].as_array().unwrap().len(), 4);
+        assert!(s["points"].as_u64().unwrap() > 100);
+    }
+    assert!(v["perceive_us"].as_f64().unwrap() > 0.0);
+    let cloud =
+        pickplace::collision::PointCloud::from_ply(&std::fs::read(dir.join("cloud.ply")).unwrap())
+            .unwrap();
+    assert!(cloud.normals.is_some() && cloud.colors.is_some() && cloud.labels.is_some());
+    let depth =
+        pickplace::world::image_io::decode(&std::fs::read(dir.join("depth.png")).unwrap()).unwrap();
+    assert_eq!(
+        (depth.width, depth.height, depth.channels, depth.bit_depth),
+        (640, 480, 1, 16)
+    );
+    // Round trip: the written frame, read back as a "real" camera frame, segments the same.
+    let cam = serde_json::json!({"width": 640, "height": 480, "fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5,
+        "depth_scale": 0.001, "frame": "wide_stereo_optical_frame", "pose": camera_pose_json()});
+    std::fs::write(dir.join("camera.json"), cam.to_string()).unwrap();
+    let dir2 = dir.join("again");
+    let o = Command::new(example("perceive"))
+        .args([
+            "--rgb",
+            dir.join("rgb.png").to_str().unwrap(),
+            "--depth",
+            dir.join("depth.png").to_str().unwrap(),
+            "--camera",
+            dir.join("camera.json").to_str().unwrap(),
+            "--out",
+            dir2.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v2: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir2.join("segments.json")).unwrap())
+            .unwrap();
+    assert_eq!(v2["segments"].as_array().unwrap().len(), 3);
+}
+
+fn camera_pose_json() -> Value {
+    let scene =
+        pickplace::world::Scene::from_json(&std::fs::read_to_string(data("scene.json")).unwrap())
+            .unwrap();
+    let robot = pickplace::kinematics::Robot::pr2();
+    let q = scene.check_state(&robot).unwrap();
+    let x = pickplace::world::camera::camera_pose(&robot, &q).unwrap();
+    let t = x.translation.vector;
+    let r = x.rotation.coords;
+    serde_json::json!({"xyz": [t.x, t.y, t.z], "quat_xyzw": [r.x, r.y, r.z, r.w]})
+}

@@ -343,3 +343,68 @@ impl Frame {
         })
     }
 }
+
+impl Frame {
+    /// Kinect-like depth noise, seeded: error growing with distance squared
+    /// (sigma = 1.5 mm * z^2), quantisation to 1 mm, and dropped pixels at depth edges.
+    pub fn add_kinect_noise(&mut self, seed: u64) {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        let orig = self.depth.clone();
+        for v in 0..h {
+            for u in 0..w {
+                let i = v * w + u;
+                let z = orig[i];
+                if z <= 0.0 {
+                    continue;
+                }
+                let edge = [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .any(|(du, dv)| {
+                        let (uu, vv) = (u as i64 + du, v as i64 + dv);
+                        uu >= 0 && vv >= 0 && (uu as usize) < w && (vv as usize) < h && {
+                            let o = orig[vv as usize * w + uu as usize];
+                            o <= 0.0 || (o - z).abs() > 0.03
+                        }
+                    });
+                if edge && rng.random_bool(0.5) {
+                    self.depth[i] = 0.0;
+                    continue;
+                }
+                // Box-Muller.
+                let (a, b): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());
+                let n = (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos();
+                let zz = z as f64 + n * 0.0015 * (z as f64) * (z as f64);
+                self.depth[i] = ((zz * 1000.0).round() / 1000.0) as f32;
+            }
+        }
+    }
+
+    /// Unit normals per pixel from neighbouring depth points, facing the camera (zero
+    /// where a neighbour is missing).
+    pub fn normals(&self) -> Vec<Vector3<f64>> {
+        let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        let mut out = vec![Vector3::zeros(); w * h];
+        let cam = self.pose.translation.vector;
+        for v in 0..h.saturating_sub(1) {
+            for u in 0..w.saturating_sub(1) {
+                let (Some(p), Some(r), Some(d)) =
+                    (self.point(u, v), self.point(u + 1, v), self.point(u, v + 1))
+                else {
+                    continue;
+                };
+                let n = (r - p).cross(&(d - p));
+                if n.norm() < 1e-12 {
+                    continue;
+                }
+                let mut n = n.normalize();
+                if n.dot(&(cam - p.coords)) < 0.0 {
+                    n = -n;
+                }
+                out[v * w + u] = n;
+            }
+        }
+        out
+    }
+}

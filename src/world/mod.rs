@@ -4,6 +4,7 @@
 //! Entry points: [`Scene::from_json`], [`Scene::validate`], [`Category`], [`Color`].
 
 pub mod camera;
+pub mod image_io;
 pub mod models;
 mod scene;
 pub mod segment;

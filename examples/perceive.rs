@@ -1,0 +1,178 @@
+//! The `perceive` contract binary (see `../shared/CONTRACTS.md`):
+//! `cargo run --release --example perceive -- --scene SCENE.json --out DIR [--noise]`, or
+//! `--rgb RGB.png --depth DEPTH.png --camera CAMERA.json --out DIR` for a real frame.
+//! DIR gets rgb.png, depth.png (16-bit mm), cloud.ply and segments.json.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use nalgebra::Point3;
+use pickplace::collision::PointCloud;
+use pickplace::kinematics::Robot;
+use pickplace::kinematics::ik::pose_from_xyz_quat;
+use pickplace::world::Scene;
+use pickplace::world::camera::{Frame, Intrinsics, render};
+use pickplace::world::image_io::{decode, encode_depth, encode_rgb};
+use pickplace::world::segment::{SegmentOptions, segment};
+use serde_json::json;
+
+fn fail(msg: &str) -> ! {
+    eprintln!("perceive: {msg}");
+    std::process::exit(2)
+}
+
+fn frame_from_files(rgb: &str, depth: &str, camera: &str) -> Frame {
+    let read =
+        |p: &str| std::fs::read(p).unwrap_or_else(|e| fail(&format!("cannot read {p}: {e}")));
+    let cam: serde_json::Value = serde_json::from_slice(&read(camera))
+        .unwrap_or_else(|e| fail(&format!("bad camera JSON: {e}")));
+    let num = |k: &str| {
+        cam[k]
+            .as_f64()
+            .unwrap_or_else(|| fail(&format!("camera JSON lacks `{k}`")))
+    };
+    let intr = Intrinsics {
+        width: num("width") as usize,
+        height: num("height") as usize,
+        fx: num("fx"),
+        fy: num("fy"),
+        cx: num("cx"),
+        cy: num("cy"),
+    };
+    let scale = cam["depth_scale"].as_f64().unwrap_or(0.001);
+    let arr = |v: &serde_json::Value, n: usize| -> Vec<f64> {
+        v.as_array()
+            .filter(|a| a.len() == n)
+            .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+            .unwrap_or_else(|| fail("camera pose needs xyz[3] and quat_xyzw[4]"))
+    };
+    let xyz = arr(&cam["pose"]["xyz"], 3);
+    let q = arr(&cam["pose"]["quat_xyzw"], 4);
+    let pose = pose_from_xyz_quat([xyz[0], xyz[1], xyz[2]], [q[0], q[1], q[2], q[3]])
+        .unwrap_or_else(|e| fail(&e.to_string()));
+    let im = decode(&read(rgb)).unwrap_or_else(|e| fail(&format!("{rgb}: {e}")));
+    let dm = decode(&read(depth)).unwrap_or_else(|e| fail(&format!("{depth}: {e}")));
+    if (im.width, im.height) != (intr.width, intr.height)
+        || (dm.width, dm.height) != (intr.width, intr.height)
+    {
+        fail("image sizes do not match the camera's width and height");
+    }
+    if dm.channels != 1 {
+        fail("depth PNG must be single-channel (16-bit)");
+    }
+    let n = intr.width * intr.height;
+    let rgb: Vec<[u8; 3]> = (0..n)
+        .map(|i| {
+            let c = &im.samples[i * im.channels..];
+            let s = |k: usize| {
+                if im.bit_depth == 16 {
+                    (c[k.min(im.channels - 1)] >> 8) as u8
+                } else {
+                    c[k.min(im.channels - 1)] as u8
+                }
+            };
+            if im.channels >= 3 {
+                [s(0), s(1), s(2)]
+            } else {
+                [s(0), s(0), s(0)]
+            }
+        })
+        .collect();
+    let depth: Vec<f32> = dm
+        .samples
+        .iter()
+        .map(|&d| (d as f64 * scale) as f32)
+        .collect();
+    Frame {
+        intrinsics: intr,
+        pose,
+        rgb,
+        depth,
+        labels: vec![0; n],
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let flag = |n: &str| {
+        args.iter()
+            .position(|a| a == n)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
+    let out = PathBuf::from(flag("--out").unwrap_or_else(|| "perceive_out".into()));
+    let t0 = Instant::now();
+    let frame = if let Some(scene_path) = flag("--scene") {
+        let text = std::fs::read_to_string(&scene_path)
+            .unwrap_or_else(|e| fail(&format!("cannot read {scene_path}: {e}")));
+        let scene = Scene::from_json(&text).unwrap_or_else(|e| fail(&e.to_string()));
+        let mut f = render(&scene, &Robot::pr2(), Intrinsics::default())
+            .unwrap_or_else(|e| fail(&e.to_string()));
+        if args.iter().any(|a| a == "--noise") {
+            f.add_kinect_noise(0);
+        }
+        f
+    } else {
+        match (flag("--rgb"), flag("--depth"), flag("--camera")) {
+            (Some(r), Some(d), Some(c)) => frame_from_files(&r, &d, &c),
+            _ => fail("give --scene SCENE.json, or --rgb, --depth and --camera"),
+        }
+    };
+    let t_seg = Instant::now();
+    let (_, segs) = segment(
+        &frame.depth,
+        &frame.rgb,
+        &frame.intrinsics,
+        &frame.pose,
+        &SegmentOptions::default(),
+    );
+    let perceive_us = (t_seg.elapsed() + (t_seg - t0)).as_secs_f64() * 1e6;
+    std::fs::create_dir_all(&out)
+        .unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", out.display())));
+    let (w, h) = (frame.intrinsics.width, frame.intrinsics.height);
+    std::fs::write(out.join("rgb.png"), encode_rgb(w, h, &frame.rgb).unwrap()).unwrap();
+    std::fs::write(
+        out.join("depth.png"),
+        encode_depth(w, h, &frame.depth, 1000.0).unwrap(),
+    )
+    .unwrap();
+    let mut label = vec![0u32; w * h];
+    for s in &segs {
+        for &i in &s.pixels {
+            label[i] = s.label;
+        }
+    }
+    let normals = frame.normals();
+    let mut cloud = PointCloud {
+        normals: Some(vec![]),
+        colors: Some(vec![]),
+        labels: Some(vec![]),
+        ..Default::default()
+    };
+    for i in 0..w * h {
+        if let Some(p) = frame.point(i % w, i / w) {
+            cloud.points.push(Point3::from(p.coords));
+            cloud.normals.as_mut().unwrap().push(normals[i]);
+            cloud.colors.as_mut().unwrap().push(frame.rgb[i]);
+            cloud.labels.as_mut().unwrap().push(label[i]);
+        }
+    }
+    let f = std::fs::File::create(out.join("cloud.ply")).unwrap_or_else(|e| fail(&e.to_string()));
+    cloud.write_ply(std::io::BufWriter::new(f)).unwrap();
+    let segments: Vec<_> = segs
+        .iter()
+        .map(|s| json!({"label": s.label, "xyz": [s.centroid.x, s.centroid.y, s.centroid.z], "bbox": s.bbox,
+                        "points": s.points.len(), "mean_rgb": s.mean_rgb}))
+        .collect();
+    let doc = json!({"segments": segments, "perceive_us": perceive_us});
+    std::fs::write(
+        out.join("segments.json"),
+        serde_json::to_string_pretty(&doc).unwrap(),
+    )
+    .unwrap();
+    println!(
+        "{} segments, {:.1} ms; wrote {}",
+        segs.len(),
+        perceive_us / 1e3,
+        out.display()
+    );
+}
