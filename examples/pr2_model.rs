@@ -284,15 +284,7 @@ fn main() {
                                 .iter()
                                 .map(round_up_primitive)
                                 .collect();
-                            let outside = pts
-                                .iter()
-                                .map(|p| {
-                                    prims
-                                        .iter()
-                                        .map(|q| q.signed_distance(p))
-                                        .fold(f64::INFINITY, f64::min)
-                                })
-                                .fold(f64::NEG_INFINITY, f64::max);
+                            let outside = pickplace::collision::fit::max_outside(&pts, &prims);
                             let hull = hull_volume(&verts);
                             let vol: f64 = prims.iter().map(Primitive::volume).sum();
                             (prims, hull, vol, outside)

@@ -154,15 +154,7 @@ fn primitives_cover_every_reference_mesh_vertex_within_2mm() {
                 .all(|c| !matches!(c.geometry, Geometry::Mesh { .. })),
             "{link} still has a mesh"
         );
-        let worst = verts
-            .iter()
-            .map(|p| {
-                prims
-                    .iter()
-                    .map(|q| q.signed_distance(p))
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .fold(f64::NEG_INFINITY, f64::max);
+        let worst = pickplace::collision::fit::max_outside(&verts, &prims);
         assert!(
             worst <= 0.002,
             "{link}: a vertex lies {worst} m outside the primitives"

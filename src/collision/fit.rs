@@ -531,3 +531,25 @@ impl Primitive {
         })
     }
 }
+
+/// The largest distance by which any point lies outside all of `prims` (negative when every
+/// point is inside one): the coverage figure of a fit.
+///
+/// # Examples
+/// ```
+/// use nalgebra::{Isometry3, Point3};
+/// use pickplace::collision::fit::{Primitive, Shape, max_outside};
+/// let s = [Primitive { pose: Isometry3::identity(), shape: Shape::Sphere { radius: 1.0 } }];
+/// assert!((max_outside(&[Point3::new(1.5, 0.0, 0.0)], &s) - 0.5).abs() < 1e-12);
+/// ```
+pub fn max_outside(points: &[Point3<f64>], prims: &[Primitive]) -> f64 {
+    points
+        .iter()
+        .map(|p| {
+            prims
+                .iter()
+                .map(|q| q.signed_distance(p))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
+}
