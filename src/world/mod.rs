@@ -7,6 +7,7 @@ pub mod camera;
 pub mod image_io;
 pub mod models;
 mod scene;
+pub mod scenes;
 pub mod segment;
 
 pub use scene::{Category, Color, Scene, SceneError, SceneObject, Support, TABLE_RGB, Table};

@@ -1,0 +1,70 @@
+//! Segmentation evaluation on generated scenes (the world issue's protocol): objects found
+//! as exactly one segment (centroid within the object's footprint, 1 cm slack), extra
+//! segments, and time per frame (render, segment), with and without Kinect-like noise.
+//!
+//! `cargo run --release --example perceive_eval -- [N] [--first SEED] [--gap M]`
+
+use std::time::Instant;
+
+use pickplace::kinematics::Robot;
+use pickplace::world::camera::{Intrinsics, render};
+use pickplace::world::scenes::random_scene;
+use pickplace::world::segment::{SegmentOptions, segment};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let flag = |n: &str| {
+        args.iter()
+            .position(|a| a == n)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
+    let n: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(50);
+    let first: u64 = flag("--first")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10_000);
+    let gap: f64 = flag("--gap").and_then(|s| s.parse().ok()).unwrap_or(0.03);
+    let robot = Robot::pr2();
+    for noise in [false, true] {
+        let (mut objects, mut found, mut extra) = (0usize, 0usize, 0usize);
+        let (mut t_render, mut t_seg) = (0.0, 0.0);
+        for k in 0..n {
+            let scene = random_scene(first + k, gap);
+            let t = Instant::now();
+            let mut f = render(&scene, &robot, Intrinsics::default()).expect("render");
+            if noise {
+                f.add_kinect_noise(k);
+            }
+            t_render += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let (_, segs) = segment(
+                &f.depth,
+                &f.rgb,
+                &f.intrinsics,
+                &f.pose,
+                &SegmentOptions::default(),
+            );
+            t_seg += t.elapsed().as_secs_f64();
+            let mut used = vec![false; segs.len()];
+            for o in &scene.objects {
+                objects += 1;
+                let hits: Vec<usize> = (0..segs.len())
+                    .filter(|&s| {
+                        o.footprint_contains(segs[s].centroid.x, segs[s].centroid.y, -0.01)
+                    })
+                    .collect();
+                if hits.len() == 1 {
+                    found += 1;
+                    used[hits[0]] = true;
+                }
+            }
+            extra += used.iter().filter(|u| !**u).count();
+        }
+        println!(
+            "noise={noise}: {n} scenes, {objects} objects, found {:.1}%, extra segments {:.1}%, render {:.1} ms, segment {:.1} ms per frame",
+            100.0 * found as f64 / objects as f64,
+            100.0 * extra as f64 / objects as f64,
+            1e3 * t_render / n as f64,
+            1e3 * t_seg / n as f64
+        );
+    }
+}

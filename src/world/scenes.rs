@@ -1,0 +1,99 @@
+//! Generated tabletop scenes: 3 to 6 objects of random categories and colours in front of
+//! the robot, with the arms at the side and the head looking at the table.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::{Category, Color, Scene, SceneObject, Table};
+
+/// A typical size for a category (m).
+pub fn typical_size(c: Category) -> [f64; 3] {
+    match c {
+        Category::Plate => [0.18, 0.18, 0.025],
+        Category::Banana => [0.18, 0.06, 0.04],
+        Category::Bottle => [0.07, 0.07, 0.22],
+        Category::Bowl => [0.15, 0.15, 0.07],
+        Category::Box => [0.14, 0.12, 0.09],
+        Category::Mug => [0.11, 0.08, 0.1],
+        Category::Cup => [0.08, 0.08, 0.1],
+        Category::Can => [0.07, 0.07, 0.12],
+        Category::Ball => [0.07, 0.07, 0.07],
+        Category::Block => [0.06, 0.06, 0.06],
+    }
+}
+
+/// The contract's typical state: torso 0.2, head tilted at the table, arms at the side.
+pub fn typical_state() -> std::collections::BTreeMap<String, f64> {
+    [
+        ("torso_lift_joint", 0.2),
+        ("head_tilt_joint", 0.75),
+        ("r_shoulder_pan_joint", -2.0),
+        ("r_shoulder_lift_joint", 1.1),
+        ("r_upper_arm_roll_joint", -1.6),
+        ("r_elbow_flex_joint", -1.9),
+        ("r_wrist_flex_joint", -0.5),
+        ("l_shoulder_pan_joint", 2.0),
+        ("l_shoulder_lift_joint", 1.1),
+        ("l_upper_arm_roll_joint", 1.6),
+        ("l_elbow_flex_joint", -1.9),
+        ("l_wrist_flex_joint", -0.5),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_owned(), v))
+    .collect()
+}
+
+/// Scene `seed`: 3 to 6 objects on the table, at least `gap` metres apart (between their
+/// bounding circles), sizes varied by up to 20%.
+///
+/// # Examples
+/// ```
+/// let s = pickplace::world::scenes::random_scene(7, 0.03);
+/// assert!((3..=6).contains(&s.objects.len()));
+/// assert!(s.validate().is_ok());
+/// ```
+pub fn random_scene(seed: u64, gap: f64) -> Scene {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let table = Table {
+        size: [0.9, 1.4, 0.04],
+        xyz: [0.95, 0.0, 0.70],
+    };
+    let mut scene = Scene {
+        table,
+        objects: vec![],
+        state: typical_state(),
+    };
+    let n = rng.random_range(3..=6);
+    let mut tries = 0;
+    while scene.objects.len() < n && tries < 1000 {
+        tries += 1;
+        let c = Category::ALL[rng.random_range(0..Category::ALL.len())];
+        let k = rng.random_range(0.8..1.2);
+        let s = typical_size(c).map(|v| v * k);
+        let o = SceneObject {
+            id: format!("{}{}", c.name(), scene.objects.len() + 1),
+            category: c,
+            color: Color::ALL[rng.random_range(0..Color::ALL.len())],
+            size: s,
+            xyz: [
+                rng.random_range(0.62..1.05),
+                rng.random_range(-0.4..0.4),
+                0.72 + s[2] / 2.0,
+            ],
+            yaw: rng.random_range(-1.5..1.5),
+        };
+        let r = |o: &SceneObject| 0.5 * (o.size[0] * o.size[0] + o.size[1] * o.size[1]).sqrt();
+        let spaced = scene.objects.iter().all(|p| {
+            let d = ((p.xyz[0] - o.xyz[0]).powi(2) + (p.xyz[1] - o.xyz[1]).powi(2)).sqrt();
+            d > r(p) + r(&o) + gap
+        });
+        if spaced {
+            let mut cand = scene.clone();
+            cand.objects.push(o);
+            if cand.validate().is_ok() {
+                scene = cand;
+            }
+        }
+    }
+    scene
+}
