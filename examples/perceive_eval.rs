@@ -9,7 +9,7 @@ use std::time::Instant;
 use pickplace::kinematics::Robot;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::scenes::random_scene;
-use pickplace::world::segment::{SegmentOptions, segment};
+use pickplace::world::segment::{SegmentOptions, score, segment};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -44,20 +44,10 @@ fn main() {
                 &SegmentOptions::default(),
             );
             t_seg += t.elapsed().as_secs_f64();
-            let mut used = vec![false; segs.len()];
-            for o in &scene.objects {
-                objects += 1;
-                let hits: Vec<usize> = (0..segs.len())
-                    .filter(|&s| {
-                        o.footprint_contains(segs[s].centroid.x, segs[s].centroid.y, -0.01)
-                    })
-                    .collect();
-                if hits.len() == 1 {
-                    found += 1;
-                    used[hits[0]] = true;
-                }
-            }
-            extra += used.iter().filter(|u| !**u).count();
+            let sc = score(&scene, &segs);
+            objects += sc.objects;
+            found += sc.found;
+            extra += sc.extra;
         }
         println!(
             "noise={noise}: {n} scenes, {objects} objects, found {:.1}%, extra segments {:.1}%, render {:.1} ms, segment {:.1} ms per frame",

@@ -25,18 +25,10 @@ fn separated_objects_are_found_as_one_segment_each() {
             "table height {}",
             plane.d
         );
-        let mut used = vec![false; segs.len()];
-        for o in &scene.objects {
-            objects += 1;
-            let hits: Vec<usize> = (0..segs.len())
-                .filter(|&k| o.footprint_contains(segs[k].centroid.x, segs[k].centroid.y, -0.01))
-                .collect();
-            if hits.len() == 1 {
-                found += 1;
-                used[hits[0]] = true;
-            }
-        }
-        extra += used.iter().filter(|u| !**u).count();
+        let sc = pickplace::world::segment::score(&scene, &segs);
+        objects += sc.objects;
+        found += sc.found;
+        extra += sc.extra;
     }
     assert!(
         found as f64 >= 0.95 * objects as f64,

@@ -276,3 +276,37 @@ pub fn segment(
     }
     (Some(plane), segs)
 }
+
+/// How a segmentation matches a scene's true objects (the world issue's measure).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Score {
+    /// Objects in the scene.
+    pub objects: usize,
+    /// Objects found as exactly one segment (its centroid within the object's footprint,
+    /// with 1 cm slack).
+    pub found: usize,
+    /// Segments that matched no object.
+    pub extra: usize,
+}
+
+/// Scores `segments` against the scene's objects.
+pub fn score(scene: &super::Scene, segments: &[Segment]) -> Score {
+    let mut used = vec![false; segments.len()];
+    let mut s = Score {
+        objects: scene.objects.len(),
+        ..Score::default()
+    };
+    for o in &scene.objects {
+        let hits: Vec<usize> = (0..segments.len())
+            .filter(|&k| {
+                o.footprint_contains(segments[k].centroid.x, segments[k].centroid.y, -0.01)
+            })
+            .collect();
+        if hits.len() == 1 {
+            s.found += 1;
+            used[hits[0]] = true;
+        }
+    }
+    s.extra = used.iter().filter(|u| !**u).count();
+    s
+}
