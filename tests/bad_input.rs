@@ -175,7 +175,7 @@ fn bad_targets_and_seeds_are_rejected() {
                 ..IkOptions::default()
             }
         ),
-        Err(KinematicsError::OutsideLimits { .. })
+        Err(KinematicsError::OutsideLimits { joint, .. }) if joint == "r_shoulder_pan_joint"
     ));
     assert!(matches!(
         ik.solve(

@@ -363,13 +363,20 @@ impl GroupChecker {
         robot.forward(state, &mut ws);
         let x_world_base = *ws.pose(base);
         let obstacle_ids: Vec<String> = obstacles.iter().map(|o| o.id.clone()).collect();
+        for (l, o) in &opts.allowed {
+            robot.require_link(l)?;
+            if !obstacle_ids.contains(o) {
+                return Err(CollisionError::InvalidObstacle(format!(
+                    "allowed contact of `{l}` names no obstacle `{o}`"
+                )));
+            }
+        }
         let allowed_pair = |link: &str, obstacle: &str| {
             opts.allowed.iter().any(|(l, o)| l == link && o == obstacle)
         };
         let active_joints = chain.joints().to_vec();
         let mut moving = Vec::new();
         let mut statics = Vec::new();
-        let mut link_body: Vec<Option<(bool, usize)>> = vec![None; robot.links().len()];
         for (li, ls) in spheres.links.iter().enumerate() {
             if ls.is_empty() {
                 continue;
@@ -385,7 +392,6 @@ impl GroupChecker {
                     let child = robot.joint(active_joints[k]).child;
                     let offset = ws.pose(child).inverse() * ws.pose(link);
                     let name = &robot.link(link).name;
-                    link_body[li] = Some((true, moving.len()));
                     moving.push(MovingBody {
                         body: Body::Link(link),
                         shapes: link_shapes(robot, link),
@@ -408,7 +414,6 @@ impl GroupChecker {
                 }
                 None => {
                     let x = ws.pose(link);
-                    link_body[li] = Some((false, statics.len()));
                     let prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)> =
                         link_prims(robot, link)
                             .into_iter()
@@ -658,7 +663,6 @@ impl GroupChecker {
             .map(|(a, b)| (remap[a], remap[b]))
             .collect();
         let link_names = robot.links().iter().map(|l| l.name.clone()).collect();
-        let _ = link_body;
         Ok(GroupChecker {
             world_chain: chain.rebased(&x_world_base),
             chain,
@@ -770,7 +774,6 @@ impl GroupChecker {
         let pad = self.padding;
         let mut free = true;
         let mut centres = [Vector3::zeros(); MAX_SPHERES];
-        let _ = &centres;
         macro_rules! hit {
             ($a:expr, $b:expr) => {{
                 free = false;
@@ -1060,13 +1063,9 @@ impl GroupChecker {
                 bounds[i] = 1.0;
                 continue;
             }
-            // Joint i's origin in the chain base; for every body downstream, its farthest
-            // point from that origin bounds its lever arm whatever the other joints do
-            // (distance from the origin is invariant under joint i's and later rotations
-            // only for points rigidly downstream; we take the max over the kinematic
-            // reach: distance from joint origin to the body's bound centre along the
-            // chain links + bound radius).
-            let oi = frames[i].translation.vector;
+            // A point carried by joint i is no farther from its origin than the chain of
+            // rigid offsets from joint i to the point's body (whatever the later joints do),
+            // plus the body's bounding radius: that bounds its distance from the axis too.
             let mut best: f64 = 0.0;
             for m in &self.moving {
                 if m.joint < i {
@@ -1085,7 +1084,6 @@ impl GroupChecker {
                     + m.spheres.bound_radius;
                 best = best.max(reach);
             }
-            let _ = oi;
             bounds[i] = best;
         }
         bounds

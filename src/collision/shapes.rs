@@ -135,7 +135,6 @@ impl Obstacle {
 
     /// The shape for parry's exact queries, and its pose.
     pub fn to_parry(&self) -> (SharedShape, parry3d::math::Pose) {
-        use super::convert::vec_to_parry;
         let y_to_z = Isometry3::from_parts(
             nalgebra::Translation3::identity(),
             nalgebra::UnitQuaternion::from_axis_angle(
@@ -172,7 +171,6 @@ impl Obstacle {
             }
             ObstacleShape::Mesh { mesh } => {
                 let v: Vec<_> = mesh.vertices.iter().map(point_to_parry).collect();
-                let _ = vec_to_parry;
                 (
                     SharedShape::trimesh(v, mesh.triangles.clone())
                         .unwrap_or_else(|_| SharedShape::ball(0.0)),

@@ -224,8 +224,9 @@ impl Chain {
         &self.fixed
     }
 
+    /// The motion of active joint `i` for value `q`.
     #[inline]
-    fn motion(&self, i: usize, q: f64) -> Isometry3<f64> {
+    pub(crate) fn motion(&self, i: usize, q: f64) -> Isometry3<f64> {
         if self.prismatic[i] {
             Isometry3::from_parts(
                 Translation3::from(self.axes[i].into_inner() * q),

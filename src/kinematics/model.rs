@@ -620,14 +620,10 @@ impl Robot {
                 )));
             }
             let jt = &self.joints[id.0 as usize];
-            match (jt.variable, jt.mimic) {
-                (Some(i), _) => q[i] = v,
-                (None, Some(_)) => {} // mimic joints follow their master
-                (None, None) => {
-                    if jt.is_movable() {
-                        unreachable!("movable non-mimic joints are variables")
-                    }
-                }
+            // Mimic joints follow their masters and fixed joints have no value: only
+            // independent joints take the given value.
+            if let Some(i) = jt.variable {
+                q[i] = v;
             }
         }
         Ok(q)

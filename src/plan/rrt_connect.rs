@@ -153,9 +153,8 @@ impl<'a> RrtConnect<'a> {
             tb.push(g, u32::MAX);
         }
         // Direct connection first.
-        for (gi, g) in goals.iter().enumerate() {
+        for g in goals {
             if self.validator.edge_valid(start, g) {
-                let _ = gi;
                 return (PlanStatus::Solved, vec![start.to_vec(), g.clone()], 0);
             }
         }

@@ -94,15 +94,7 @@ impl Pr2ArmAnalytic {
         let f = chain.fixed();
         let mut t = f[0];
         for (i, &v) in qp.iter().enumerate() {
-            let m = if chain.prismatic()[i] {
-                Isometry3::translation(0.0, 0.0, 0.0)
-                    * nalgebra::Translation3::from(chain.axes()[i].into_inner() * v)
-            } else {
-                Isometry3::from_parts(
-                    nalgebra::Translation3::identity(),
-                    nalgebra::UnitQuaternion::from_axis_angle(&chain.axes()[i], v),
-                )
-            };
+            let m = chain.motion(i, v);
             t = t * m * f[i + 1];
         }
         t

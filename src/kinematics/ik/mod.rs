@@ -101,6 +101,8 @@ pub struct IkSolution {
 pub struct IkSolver {
     chain: Chain,
     analytic: Option<Pr2ArmAnalytic>,
+    /// Names of the chain's joints, for error messages.
+    names: Vec<String>,
 }
 
 pub(crate) fn wrap_angle(a: f64) -> f64 {
@@ -149,13 +151,29 @@ impl IkSolver {
     ) -> Result<IkSolver, KinematicsError> {
         let chain = Chain::with_state(robot, base, tip, Some(active), state)?;
         let analytic = Pr2ArmAnalytic::detect(&chain);
-        Ok(IkSolver { chain, analytic })
+        let names = chain
+            .joints()
+            .iter()
+            .map(|&j| robot.joint(j).name.clone())
+            .collect();
+        Ok(IkSolver {
+            chain,
+            analytic,
+            names,
+        })
     }
 
     /// A solver over an existing chain.
     pub fn from_chain(chain: Chain) -> IkSolver {
         let analytic = Pr2ArmAnalytic::detect(&chain);
-        IkSolver { chain, analytic }
+        let names = (0..chain.dof())
+            .map(|i| format!("chain joint {i}"))
+            .collect();
+        IkSolver {
+            chain,
+            analytic,
+            names,
+        }
     }
 
     /// The chain solved for.
@@ -204,7 +222,7 @@ impl IkSolver {
                     }
                     if !c.continuous()[i] && (v < c.lower()[i] - 1e-9 || v > c.upper()[i] + 1e-9) {
                         return Err(KinematicsError::OutsideLimits {
-                            joint: format!("chain joint {i}"),
+                            joint: self.names[i].clone(),
                             value: v,
                             lower: c.lower()[i],
                             upper: c.upper()[i],

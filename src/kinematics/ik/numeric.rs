@@ -129,6 +129,5 @@ pub(super) fn solve(
             }
         }
     }
-    let _ = x;
     q
 }
