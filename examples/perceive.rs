@@ -117,7 +117,6 @@ fn main() {
             _ => fail("give --scene SCENE.json, or --rgb, --depth and --camera"),
         }
     };
-    let t_seg = Instant::now();
     let (_, segs) = segment(
         &frame.depth,
         &frame.rgb,
@@ -125,16 +124,23 @@ fn main() {
         &frame.pose,
         &SegmentOptions::default(),
     );
-    let perceive_us = (t_seg.elapsed() + (t_seg - t0)).as_secs_f64() * 1e6;
+    // From reading the input to the segments (rendering included for --scene).
+    let perceive_us = t0.elapsed().as_secs_f64() * 1e6;
     std::fs::create_dir_all(&out)
         .unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", out.display())));
     let (w, h) = (frame.intrinsics.width, frame.intrinsics.height);
-    std::fs::write(out.join("rgb.png"), encode_rgb(w, h, &frame.rgb).unwrap()).unwrap();
-    std::fs::write(
-        out.join("depth.png"),
-        encode_depth(w, h, &frame.depth, 1000.0).unwrap(),
-    )
-    .unwrap();
+    let write = |name: &str, bytes: Vec<u8>| {
+        std::fs::write(out.join(name), bytes)
+            .unwrap_or_else(|e| fail(&format!("cannot write {name}: {e}")))
+    };
+    write(
+        "rgb.png",
+        encode_rgb(w, h, &frame.rgb).unwrap_or_else(|e| fail(&e.to_string())),
+    );
+    write(
+        "depth.png",
+        encode_depth(w, h, &frame.depth, 1000.0).unwrap_or_else(|e| fail(&e.to_string())),
+    );
     let mut label = vec![0u32; w * h];
     for s in &segs {
         for &i in &s.pixels {
@@ -142,33 +148,37 @@ fn main() {
         }
     }
     let normals = frame.normals();
-    let mut cloud = PointCloud {
-        normals: Some(vec![]),
-        colors: Some(vec![]),
-        labels: Some(vec![]),
-        ..Default::default()
-    };
+    let (mut points, mut ns, mut colors, mut labels) = (vec![], vec![], vec![], vec![]);
     for i in 0..w * h {
         if let Some(p) = frame.point(i % w, i / w) {
-            cloud.points.push(Point3::from(p.coords));
-            cloud.normals.as_mut().unwrap().push(normals[i]);
-            cloud.colors.as_mut().unwrap().push(frame.rgb[i]);
-            cloud.labels.as_mut().unwrap().push(label[i]);
+            points.push(Point3::from(p.coords));
+            ns.push(normals[i]);
+            colors.push(frame.rgb[i]);
+            labels.push(label[i]);
         }
     }
+    let cloud = PointCloud {
+        points,
+        normals: Some(ns),
+        colors: Some(colors),
+        labels: Some(labels),
+    };
     let f = std::fs::File::create(out.join("cloud.ply")).unwrap_or_else(|e| fail(&e.to_string()));
-    cloud.write_ply(std::io::BufWriter::new(f)).unwrap();
+    cloud
+        .write_ply(std::io::BufWriter::new(f))
+        .unwrap_or_else(|e| fail(&format!("cannot write cloud.ply: {e}")));
     let segments: Vec<_> = segs
         .iter()
         .map(|s| json!({"label": s.label, "xyz": [s.centroid.x, s.centroid.y, s.centroid.z], "bbox": s.bbox,
                         "points": s.points.len(), "mean_rgb": s.mean_rgb}))
         .collect();
     let doc = json!({"segments": segments, "perceive_us": perceive_us});
-    std::fs::write(
-        out.join("segments.json"),
-        serde_json::to_string_pretty(&doc).unwrap(),
-    )
-    .unwrap();
+    write(
+        "segments.json",
+        serde_json::to_string_pretty(&doc)
+            .expect("JSON values serialise")
+            .into_bytes(),
+    );
     println!(
         "{} segments, {:.1} ms; wrote {}",
         segs.len(),

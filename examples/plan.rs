@@ -132,6 +132,13 @@ fn shape_of(s: &Shape) -> Result<ObstacleShape, String> {
     })
 }
 
+/// A shape and its pose from a contract obstacle (or attached object) entry.
+fn shape_and_pose(s: &Shape) -> Result<(ObstacleShape, nalgebra::Isometry3<f64>), String> {
+    let shape = shape_of(s)?;
+    let pose = pose_from_xyz_quat(s.xyz, s.quat_xyzw).map_err(|e| e.to_string())?;
+    Ok((shape, pose))
+}
+
 struct Out {
     v: Value,
 }
@@ -222,19 +229,8 @@ fn run(prob_path: &str, t0: Instant) -> Out {
     };
     let mut obstacles = Vec::new();
     for (i, o) in prob.obstacles.iter().enumerate() {
-        let shape = match shape_of(o) {
-            Ok(s) => s,
-            Err(e) => {
-                return failure(
-                    "invalid_input",
-                    format!("obstacle {i}: {e}"),
-                    &joint_names,
-                    t0,
-                );
-            }
-        };
-        let pose = match pose_from_xyz_quat(o.xyz, o.quat_xyzw) {
-            Ok(p) => p,
+        let (shape, pose) = match shape_and_pose(o) {
+            Ok(sp) => sp,
             Err(e) => {
                 return failure(
                     "invalid_input",
@@ -252,12 +248,8 @@ fn run(prob_path: &str, t0: Instant) -> Out {
     }
     let mut attached = Vec::new();
     if let Some(a) = &prob.attached {
-        let shape = match shape_of(a) {
-            Ok(s) => s,
-            Err(e) => return failure("invalid_input", format!("attached: {e}"), &joint_names, t0),
-        };
-        let pose = match pose_from_xyz_quat(a.xyz, a.quat_xyzw) {
-            Ok(p) => p,
+        let (shape, pose) = match shape_and_pose(a) {
+            Ok(sp) => sp,
             Err(e) => return failure("invalid_input", format!("attached: {e}"), &joint_names, t0),
         };
         let link = a

@@ -14,7 +14,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use nalgebra::{Isometry3, Point3};
 use pickplace::collision::TriMesh;
@@ -417,7 +417,6 @@ fn main() {
     .unwrap();
     std::fs::write(out.join("FIT.md"), &report).expect("write report");
     print!("{report}");
-    let _ = Path::new(".");
 }
 
 fn srdf_semantics() -> String {
