@@ -3,6 +3,7 @@
 #![allow(clippy::needless_range_loop, clippy::type_complexity)]
 
 pub mod collision;
+pub mod grasp;
 pub mod kinematics;
 pub mod plan;
 pub mod robots;

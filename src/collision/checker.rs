@@ -36,6 +36,9 @@ pub struct CheckerOptions {
     pub cloud_cell: f64,
     /// Robot link / obstacle id pairs allowed to touch (e.g. the fingers and the target).
     pub allowed: Vec<(String, String)>,
+    /// Robot link pairs not checked beyond the SRDF's disabled pairs (a MoveIt-style
+    /// allowed-collision-matrix edit).
+    pub allowed_self: Vec<(String, String)>,
 }
 
 impl Default for CheckerOptions {
@@ -46,6 +49,7 @@ impl Default for CheckerOptions {
             self_collision: true,
             cloud_cell: 0.04,
             allowed: Vec::new(),
+            allowed_self: Vec::new(),
         }
     }
 }
@@ -445,11 +449,19 @@ impl GroupChecker {
                 }
             }
         }
+        let mut extra = Vec::new();
+        for (a, b) in &opts.allowed_self {
+            let (a, b) = (robot.require_link(a)?, robot.require_link(b)?);
+            extra.push((a.min(b), a.max(b)));
+        }
         let skip = |a: LinkId, b: LinkId| {
             let (a, b) = (a.min(b), a.max(b));
-            robot.semantic().disabled.iter().any(|p| {
-                p.a == a && p.b == b && (opts.trust_never_pairs || p.reason != DisableReason::Never)
-            })
+            extra.contains(&(a, b))
+                || robot.semantic().disabled.iter().any(|p| {
+                    p.a == a
+                        && p.b == b
+                        && (opts.trust_never_pairs || p.reason != DisableReason::Never)
+                })
         };
         let mut moving_pairs = Vec::new();
         if opts.self_collision {

@@ -84,3 +84,20 @@ pub fn primitive_to_parry(p: &Primitive) -> (SharedShape, Isometry3<f64>) {
         ),
     }
 }
+
+/// parry vector to nalgebra vector.
+#[inline]
+pub fn vec_from_parry(v: &Vector) -> Vector3<f64> {
+    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
+}
+
+/// Our triangle mesh as a parry shape (`None` for a degenerate mesh).
+pub fn trimesh_to_parry(m: &super::TriMesh) -> Option<SharedShape> {
+    let verts: Vec<_> = m.vertices.iter().map(point_to_parry).collect();
+    SharedShape::trimesh(verts, m.triangles.clone()).ok()
+}
+
+/// A box of half extents `half` as a parry shape.
+pub fn cuboid_to_parry(half: &Vector3<f64>) -> SharedShape {
+    SharedShape::new(Cuboid::new(vec_to_parry(half)))
+}

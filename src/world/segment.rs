@@ -310,3 +310,34 @@ pub fn score(scene: &super::Scene, segments: &[Segment]) -> Score {
     s.extra = used.iter().filter(|u| !**u).count();
     s
 }
+
+/// The frame's points in `base_footprint` with normals, colours and segment labels
+/// (0 = table or background), as the `perceive` example writes `cloud.ply`.
+pub fn labelled_cloud(
+    frame: &super::camera::Frame,
+    segments: &[Segment],
+) -> crate::collision::PointCloud {
+    let (w, h) = (frame.intrinsics.width, frame.intrinsics.height);
+    let mut label = vec![0u32; w * h];
+    for s in segments {
+        for &i in &s.pixels {
+            label[i] = s.label;
+        }
+    }
+    let normals = frame.normals();
+    let (mut points, mut ns, mut colors, mut labels) = (vec![], vec![], vec![], vec![]);
+    for i in 0..w * h {
+        if let Some(p) = frame.point(i % w, i / w) {
+            points.push(p);
+            ns.push(normals[i]);
+            colors.push(frame.rgb[i]);
+            labels.push(label[i]);
+        }
+    }
+    crate::collision::PointCloud {
+        points,
+        normals: Some(ns),
+        colors: Some(colors),
+        labels: Some(labels),
+    }
+}

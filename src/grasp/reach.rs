@@ -1,0 +1,237 @@
+//! Reachability as MoveIt checked it in the paper: IK for the grasp and a pre-grasp
+//! backed off along the approach axis, robot collisions against the scene cloud, and a
+//! collision-free straight approach between the two.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+use super::{Grasp, GraspError};
+use crate::collision::{CheckerOptions, GroupChecker, PointCloud, RobotSpheres};
+use crate::kinematics::{IkMode, IkOptions, IkSolver, Robot, Seed};
+use crate::plan::MotionValidator;
+
+/// Options of [`Reachability`]. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReachabilityOptions {
+    /// Group that reaches [`right_arm_and_torso`].
+    pub group: String,
+    /// Pre-grasp distance back along the approach axis (m) [0.10].
+    pub pregrasp_distance: f64,
+    /// IK seeds tried per grasp (midpoint, then seeded random) [12].
+    pub ik_seeds: usize,
+    /// Voxel the cloud is reduced to for robot collision checks (m) [0.01].
+    pub voxel: f64,
+    /// Resolution of the approach's edge check (m) [0.01].
+    pub resolution: f64,
+}
+
+impl Default for ReachabilityOptions {
+    fn default() -> Self {
+        ReachabilityOptions {
+            group: "right_arm_and_torso".into(),
+            pregrasp_distance: 0.10,
+            ik_seeds: 12,
+            voxel: 0.01,
+            resolution: 0.01,
+        }
+    }
+}
+
+/// The PR2 gripper's finger joint angle for an opening (m), by the gripper's linear map
+/// (0.548 rad at 0.088 m).
+pub fn finger_angle(opening: f64) -> f64 {
+    (0.548 * opening / 0.088).clamp(0.0, 0.548)
+}
+
+/// IK and collision checks of grasps for one scene.
+#[derive(Debug, Clone)]
+pub struct Reachability {
+    ik: IkSolver,
+    /// The cloud without the target: the grasp itself may touch the target.
+    free: GroupChecker,
+    /// The whole cloud: the pre-grasp must not touch anything.
+    full: GroupChecker,
+    opts: ReachabilityOptions,
+}
+
+fn voxel(points: &[Point3<f64>], v: f64) -> Vec<Point3<f64>> {
+    let mut seen = std::collections::BTreeSet::new();
+    points
+        .iter()
+        .filter(|p| {
+            seen.insert((
+                (p.x / v).floor() as i64,
+                (p.y / v).floor() as i64,
+                (p.z / v).floor() as i64,
+            ))
+        })
+        .copied()
+        .collect()
+}
+
+impl Reachability {
+    /// Compiles the checks for `cloud` (world frame) with segment `target` to be grasped;
+    /// the rest of the robot sits at `state` (full robot state), fingers open.
+    pub fn new(
+        robot: &Robot,
+        spheres: &RobotSpheres,
+        state: &[f64],
+        cloud: &PointCloud,
+        target: u32,
+        opts: &ReachabilityOptions,
+    ) -> Result<Reachability, GraspError> {
+        let mut state = state.to_vec();
+        for j in [
+            "r_gripper_l_finger_joint",
+            "r_gripper_r_finger_joint",
+            "r_gripper_l_finger_tip_joint",
+            "r_gripper_r_finger_tip_joint",
+        ] {
+            if let Some(id) = robot.joint_id(j)
+                && let Some(k) = robot.variable_index(id)
+            {
+                state[k] = finger_angle(0.05);
+            }
+        }
+        let g = robot.require_group(&opts.group)?;
+        let base = robot.require_link("base_footprint")?;
+        let tip = robot.require_link("r_gripper_tool_frame")?;
+        let ik = IkSolver::new(robot, &g.joints, base, tip, &state)?;
+        let labels = cloud.labels.as_deref();
+        let all = voxel(&cloud.points, opts.voxel);
+        let others: Vec<Point3<f64>> = cloud
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| labels.is_none_or(|l| l[*i] != target))
+            .map(|(_, p)| *p)
+            .collect();
+        let others = voxel(&others, opts.voxel);
+        // The fitted boxes of the proximal finger links cover the finger meshes generously
+        // and touch the forearm's boxes at full wrist flex, where the meshes never meet (the
+        // reference PR2 SRDF disables these pairs as Never): grasps from above need that flex.
+        let mut allowed_self = Vec::new();
+        for f in ["r_gripper_l_finger_link", "r_gripper_r_finger_link"] {
+            allowed_self.push(("r_forearm_link".to_owned(), f.to_owned()));
+        }
+        let copts = CheckerOptions {
+            allowed_self,
+            ..CheckerOptions::default()
+        };
+        let free = GroupChecker::new(
+            robot,
+            spheres,
+            &g.joints,
+            base,
+            tip,
+            &state,
+            &[],
+            Some(&others),
+            &[],
+            &copts,
+        )?;
+        let full = GroupChecker::new(
+            robot,
+            spheres,
+            &g.joints,
+            base,
+            tip,
+            &state,
+            &[],
+            Some(&all),
+            &[],
+            &copts,
+        )?;
+        Ok(Reachability {
+            ik,
+            free,
+            full,
+            opts: opts.clone(),
+        })
+    }
+
+    /// The IK solver used (its chain orders the returned joint values).
+    pub fn ik(&self) -> &IkSolver {
+        &self.ik
+    }
+
+    /// The checker against the scene without the target.
+    pub fn checker(&self) -> &GroupChecker {
+        &self.free
+    }
+
+    /// Joint values at the grasp and at the pre-grasp when `x_world_tool` is reachable
+    /// without collision along a straight approach. Tries the pose and its half turn about
+    /// the approach axis (the same grasp for a symmetric gripper).
+    /// Returns the pose reached (either way round), the grasp and the pre-grasp joints.
+    pub fn solve(
+        &self,
+        x_world_tool: &Isometry3<f64>,
+    ) -> Option<(Isometry3<f64>, Vec<f64>, Vec<f64>)> {
+        let flip = Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+        );
+        let validator = MotionValidator::new(&self.free, self.opts.resolution);
+        for pose in [*x_world_tool, x_world_tool * flip] {
+            let pre = pose * Isometry3::translation(-self.opts.pregrasp_distance, 0.0, 0.0);
+            for s in 0..self.opts.ik_seeds.max(1) {
+                let seed = if s == 0 { Seed::Midpoint } else { Seed::Random };
+                let o = IkOptions {
+                    mode: IkMode::Pose,
+                    seed,
+                    rng_seed: s as u64,
+                    ..IkOptions::default()
+                };
+                let Ok(qg) = self.ik.solve(&pose, &o) else {
+                    continue;
+                };
+                if !self.free.is_free(&qg.q) {
+                    continue;
+                }
+                // The pre-grasp near the grasp's solution: seed it there.
+                let op = IkOptions {
+                    seed: Seed::Given(qg.q.clone()),
+                    ..o.clone()
+                };
+                let Ok(qp) = self.ik.solve(&pre, &op) else {
+                    continue;
+                };
+                if !self.full.is_free(&qp.q) {
+                    continue;
+                }
+                // The approach: joint-space interpolation must stay close to the straight
+                // line (same IK branch) and collision-free.
+                let far = qg
+                    .q
+                    .iter()
+                    .zip(&qp.q)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                if far > 1.0 || !validator.edge_valid(&qp.q, &qg.q) {
+                    continue;
+                }
+                return Some((pose, qg.q, qp.q));
+            }
+        }
+        None
+    }
+
+    /// Marks each grasp reachable (with its joint values) or not, and moves the reachable
+    /// ones first, keeping their order.
+    pub fn filter(&self, grasps: &mut [Grasp]) {
+        for g in grasps.iter_mut() {
+            match self.solve(&g.pose) {
+                Some((pose, q, _)) => {
+                    g.pose = pose;
+                    g.reachable = true;
+                    g.q = Some(q);
+                }
+                None => {
+                    g.reachable = false;
+                    g.q = None;
+                }
+            }
+        }
+        grasps.sort_by_key(|g| !g.reachable);
+    }
+}

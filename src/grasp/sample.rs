@@ -1,0 +1,752 @@
+//! GPD-style candidate generation: local frames, hand orientations, depth and finger
+//! placement search on occupancy grids of the hand's slab, antipodal test, ranking.
+
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, SymmetricEigen, Translation3, UnitQuaternion, Vector3};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{
+    Grasp, GraspError, GraspFeatures, GraspOptions, GraspResult, GraspScorer, GraspStats,
+    GripperModel, NoGraspReason,
+};
+use crate::collision::{PointCloud, PointGrid};
+
+/// Grid cell of the hand-slab occupancy grids (m).
+const CELL: f64 = 0.005;
+/// Hand-frame x range of the grids (m).
+const GX0: f64 = -0.22;
+const GX1: f64 = 0.11;
+/// Hand-frame y half range of the grids (m).
+const GY: f64 = 0.13;
+/// Width added to the measured one for silhouette points the camera missed (m).
+const SILHOUETTE: f64 = 0.004;
+/// Least room between a finger and the object when the hand arrives (m).
+const MIN_CLEARANCE: f64 = 0.008;
+/// Approach depths searched past the sampled surface point (m).
+const MAX_DEPTH: f64 = 0.08;
+
+/// Voxel-averages points (and the matching normals), keeping voxel order deterministic.
+fn voxelize(
+    points: &[Point3<f64>],
+    normals: Option<&[Vector3<f64>]>,
+    voxel: f64,
+) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
+    let mut map: std::collections::BTreeMap<(i64, i64, i64), (Vector3<f64>, Vector3<f64>, usize)> =
+        std::collections::BTreeMap::new();
+    for (i, p) in points.iter().enumerate() {
+        let key = (
+            (p.x / voxel).floor() as i64,
+            (p.y / voxel).floor() as i64,
+            (p.z / voxel).floor() as i64,
+        );
+        let e = map.entry(key).or_insert((Vector3::zeros(), Vector3::zeros(), 0));
+        e.0 += p.coords;
+        if let Some(n) = normals {
+            e.1 += n[i];
+        }
+        e.2 += 1;
+    }
+    map.values()
+        .map(|(s, n, k)| (Point3::from(s / *k as f64), *n))
+        .unzip()
+}
+
+/// Summed-area table over a `rows x cols` count grid.
+struct Sat {
+    cols: usize,
+    sums: Vec<u32>,
+}
+
+impl Sat {
+    fn new(counts: &[u32], rows: usize, cols: usize) -> Sat {
+        let w = cols + 1;
+        let mut sums = vec![0u32; (rows + 1) * w];
+        for r in 0..rows {
+            let mut run = 0;
+            for c in 0..cols {
+                run += counts[r * cols + c];
+                sums[(r + 1) * w + c + 1] = sums[r * w + c + 1] + run;
+            }
+        }
+        Sat { cols, sums }
+    }
+
+    /// Count in rows `r0..r1`, cols `c0..c1` (half open, clamped).
+    fn rect(&self, r0: i64, r1: i64, c0: i64, c1: i64) -> u32 {
+        let rows = (self.sums.len() / (self.cols + 1) - 1) as i64;
+        let (r0, r1) = (r0.clamp(0, rows), r1.clamp(0, rows));
+        let (c0, c1) = (c0.clamp(0, self.cols as i64), c1.clamp(0, self.cols as i64));
+        if r1 <= r0 || c1 <= c0 {
+            return 0;
+        }
+        let w = self.cols + 1;
+        let at = |r: i64, c: i64| self.sums[r as usize * w + c as usize];
+        at(r1, c1) + at(r0, c0) - at(r0, c1) - at(r1, c0)
+    }
+}
+
+fn row_of(x: f64) -> i64 {
+    ((x - GX0) / CELL).floor() as i64
+}
+fn col_of(y: f64) -> i64 {
+    ((y + GY) / CELL).floor() as i64
+}
+
+struct Scene<'a> {
+    gripper: &'a GripperModel,
+    opts: &'a GraspOptions,
+    /// Target points (visible, voxelised) and the unseen volume under them.
+    solid: Vec<Point3<f64>>,
+    /// Other points that stand above the table.
+    obstacles: Vec<Point3<f64>>,
+    table_z: f64,
+    /// Segment's centroid.
+    centre: Point3<f64>,
+}
+
+/// One hand placement that passed the fit and collision tests.
+struct Placement {
+    pose: Isometry3<f64>,
+    width: f64,
+    opening: f64,
+}
+
+enum Outcome {
+    TooWide,
+    Collides,
+    TooFew,
+    Found(Vec<Placement>),
+}
+
+impl Scene<'_> {
+    /// Searches depth and finger placements for hand rotation `r` at surface point `p`.
+    fn search(&self, p: &Point3<f64>, r: &Rotation3<f64>) -> Outcome {
+        let g = self.gripper;
+        let rows = ((GX1 - GX0) / CELL).ceil() as usize;
+        let cols = (2.0 * GY / CELL).ceil() as usize;
+        let mut pad = vec![0u32; rows * cols];
+        let mut fing = vec![0u32; rows * cols];
+        let mut obst = vec![0u32; rows * cols];
+        let mut palm = vec![0u32; rows * cols];
+        let rt = r.inverse();
+        let reach2 = (GX0.abs() + 0.05).powi(2);
+        let mut bin = |q: &Point3<f64>, solid: bool| {
+            let d = q - p;
+            if d.norm_squared() > reach2 {
+                return;
+            }
+            let h = rt * d;
+            if h.z.abs() > g.palm_half_z || h.y.abs() >= GY || h.x < GX0 || h.x >= GX1 {
+                return;
+            }
+            let k = row_of(h.x) as usize * cols + col_of(h.y) as usize;
+            palm[k] += 1;
+            if h.z.abs() <= g.finger_half_z {
+                if solid {
+                    fing[k] += 1;
+                    if h.z.abs() <= g.pad_half_z {
+                        pad[k] += 1;
+                    }
+                } else {
+                    obst[k] += 1;
+                }
+            }
+        };
+        for q in &self.solid {
+            bin(q, true);
+        }
+        for q in &self.obstacles {
+            bin(q, false);
+        }
+        let pad_s = Sat::new(&pad, rows, cols);
+        let fing_s = Sat::new(&fing, rows, cols);
+        let obst_s = Sat::new(&obst, rows, cols);
+        let palm_s = Sat::new(&palm, rows, cols);
+        let max_w = g.max_opening - 2.0 * MIN_CLEARANCE;
+        let (mut any_fit, mut any_points) = (false, false);
+        let steps = (MAX_DEPTH / CELL).round() as i64;
+        for k in (0..=steps).rev() {
+            let s = k as f64 * CELL;
+            let (pr0, pr1) = (row_of(s + g.pad_x[0]), row_of(s + g.pad_x[1]) + 1);
+            // Runs of occupied columns in the pad rows.
+            let occupied: Vec<bool> = (0..cols as i64)
+                .map(|c| pad_s.rect(pr0, pr1, c, c + 1) > 0)
+                .collect();
+            let mut c = 0usize;
+            let mut found = Vec::new();
+            while c < cols {
+                if !occupied[c] {
+                    c += 1;
+                    continue;
+                }
+                // A run ends at two empty columns in a row (a gap of at least 1 cm).
+                let start = c;
+                let mut end = c;
+                let mut j = c + 1;
+                while j < cols && (occupied[j] || (j + 1 < cols && occupied[j + 1])) {
+                    if occupied[j] {
+                        end = j;
+                    }
+                    j += 1;
+                }
+                c = j;
+                any_points = true;
+                let y0 = -GY + start as f64 * CELL;
+                let y1 = -GY + (end + 1) as f64 * CELL;
+                // Silhouette pixels are the first a depth camera drops: allow for them.
+                let width = y1 - y0 + SILHOUETTE;
+                let npts = pad_s.rect(pr0, pr1, start as i64, end as i64 + 1);
+                if npts < self.opts.min_points as u32 {
+                    continue;
+                }
+                if width > max_w {
+                    continue;
+                }
+                any_fit = true;
+                let cy = (y0 + y1) / 2.0;
+                let opening = (width + 2.0 * self.opts.clearance).min(g.max_opening);
+                // Fingers: no solid or obstacle point.
+                let (fr0, fr1) = (row_of(s + g.finger_x[0]), row_of(s + g.finger_x[1]) + 1);
+                let t = g.finger_thickness;
+                let fl = (col_of(cy + opening / 2.0), col_of(cy + opening / 2.0 + t) + 1);
+                let fr = (col_of(cy - opening / 2.0 - t), col_of(cy - opening / 2.0) + 1);
+                let hits = |sat: &Sat| sat.rect(fr0, fr1, fl.0, fl.1) + sat.rect(fr0, fr1, fr.0, fr.1);
+                if hits(&fing_s) > 0 || hits(&obst_s) > 0 {
+                    continue;
+                }
+                // Nothing foreign between the fingers.
+                let inner = (col_of(cy - opening / 2.0), col_of(cy + opening / 2.0) + 1);
+                if obst_s.rect(fr0, fr1, inner.0, inner.1) > 0 {
+                    continue;
+                }
+                // Palm: nothing at all.
+                let (qr0, qr1) = (row_of(s + g.palm_x[0]), row_of(s + g.palm_x[1]) + 1);
+                if palm_s.rect(qr0, qr1, col_of(cy - g.palm_half_y), col_of(cy + g.palm_half_y) + 1) > 0 {
+                    continue;
+                }
+                let pose = Isometry3::from_parts(
+                    Translation3::from(p.coords + r * Vector3::new(s, cy, 0.0)),
+                    UnitQuaternion::from_rotation_matrix(r),
+                );
+                if g.lowest_z(&pose, opening) < self.table_z + self.opts.table_clearance {
+                    continue;
+                }
+                found.push(Placement {
+                    pose,
+                    width,
+                    opening,
+                });
+            }
+            if !found.is_empty() {
+                return Outcome::Found(found);
+            }
+        }
+        if !any_points {
+            Outcome::TooFew
+        } else if !any_fit {
+            Outcome::TooWide
+        } else {
+            Outcome::Collides
+        }
+    }
+
+    /// Worst envelope angle of the two contact surfaces (rad) and the points between the
+    /// pads: the extreme y of the (visible or inferred) object points in rows along x and
+    /// slices along z, with a line fit near the contact on each side.
+    fn antipodal(&self, pl: &Placement) -> (f64, usize) {
+        let g = self.gripper;
+        let inv = pl.pose.inverse();
+        const NR: usize = 10;
+        const NZ: usize = 3;
+        let (x0, x1) = (g.pad_x[0], g.pad_x[1]);
+        let mut hi = [[f64::NEG_INFINITY; NZ]; NR];
+        let mut lo = [[f64::INFINITY; NZ]; NR];
+        let mut n = 0;
+        for q in &self.solid {
+            let h = inv * q;
+            if h.x < x0 || h.x > x1 || h.z.abs() > g.pad_half_z || h.y.abs() > pl.opening / 2.0 {
+                continue;
+            }
+            n += 1;
+            let r = (((h.x - x0) / (x1 - x0)) * NR as f64)
+                .floor()
+                .clamp(0.0, NR as f64 - 1.0) as usize;
+            let z = (((h.z + g.pad_half_z) / (2.0 * g.pad_half_z)) * NZ as f64)
+                .floor()
+                .clamp(0.0, NZ as f64 - 1.0) as usize;
+            hi[r][z] = hi[r][z].max(h.y);
+            lo[r][z] = lo[r][z].min(h.y);
+        }
+        if n == 0 {
+            return (std::f64::consts::FRAC_PI_2, 0);
+        }
+        let dx = (x1 - x0) / NR as f64;
+        let dz = 2.0 * g.pad_half_z / NZ as f64;
+        let fit = |samples: &[(f64, f64)]| -> f64 {
+            if samples.len() < 2 {
+                return 0.0;
+            }
+            let m = samples.len() as f64;
+            let mx = samples.iter().map(|s| s.0).sum::<f64>() / m;
+            let my = samples.iter().map(|s| s.1).sum::<f64>() / m;
+            let sxx: f64 = samples.iter().map(|s| (s.0 - mx).powi(2)).sum();
+            let sxy: f64 = samples.iter().map(|s| (s.0 - mx) * (s.1 - my)).sum();
+            if sxx < 1e-12 { 0.0 } else { sxy / sxx }
+        };
+        let side_angle = |vals: &[[f64; NZ]; NR], sign: f64| -> f64 {
+            // Values as distance towards the finger on this side.
+            let v = |r: usize, z: usize| sign * vals[r][z];
+            let best = (0..NR)
+                .flat_map(|r| (0..NZ).map(move |z| (r, z)))
+                .map(|(r, z)| v(r, z))
+                .filter(|x| x.is_finite())
+                .fold(f64::NEG_INFINITY, f64::max);
+            let near = 0.008;
+            // Along x, the rows near the contact; across the pad's height every slice
+            // counts (a surface falling away to one side is not a face).
+            let along_x: Vec<(f64, f64)> = (0..NR)
+                .filter_map(|r| {
+                    let m = (0..NZ).map(|z| v(r, z)).fold(f64::NEG_INFINITY, f64::max);
+                    (m.is_finite() && m >= best - near).then_some((r as f64 * dx, m))
+                })
+                .collect();
+            let along_z: Vec<(f64, f64)> = (0..NZ)
+                .filter_map(|z| {
+                    let m = (0..NR).map(|r| v(r, z)).fold(f64::NEG_INFINITY, f64::max);
+                    m.is_finite().then_some((z as f64 * dz, m))
+                })
+                .collect();
+            let (bx, bz) = (fit(&along_x), fit(&along_z));
+            let mut a = (bx * bx + bz * bz).sqrt().atan();
+            // A contact seen in one row or slice only cannot show a face.
+            if along_x.len() < 2 || along_z.len() < 2 {
+                a = a.max(0.5 * std::f64::consts::FRAC_PI_4);
+            }
+            a
+        };
+        let a = side_angle(&hi, 1.0).max(side_angle(&lo, -1.0));
+        (a, n)
+    }
+}
+
+/// Points for the side the camera does not see, by the symmetry most tabletop objects
+/// have ("mind the gap" completion, Bohg et al. 2011): a surface of revolution about a
+/// fitted vertical axis when the footprint is round, otherwise the point reflection
+/// through the centre of the footprint's principal-axes rectangle.
+fn complete_by_symmetry(vis: &[Point3<f64>], table_z: f64) -> Vec<Point3<f64>> {
+    if vis.len() < 10 {
+        return Vec::new();
+    }
+    // Algebraic circle fit (Kasa) to the footprint.
+    let mut a = nalgebra::Matrix3::zeros();
+    let mut b = Vector3::zeros();
+    for p in vis {
+        let r = Vector3::new(p.x, p.y, 1.0);
+        a += r * r.transpose();
+        b += r * -(p.x * p.x + p.y * p.y);
+    }
+    let round = a.lu().solve(&b).and_then(|sol| {
+        let (cx, cy) = (-sol.x / 2.0, -sol.y / 2.0);
+        let r2 = cx * cx + cy * cy - sol.z;
+        if r2 <= 0.0 {
+            return None;
+        }
+        let r = r2.sqrt();
+        // Round when the points hug the circle from the inside (walls, tops and all).
+        let outside = vis
+            .iter()
+            .filter(|p| ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt() > r * 1.12)
+            .count();
+        let near_rim = vis
+            .iter()
+            .filter(|p| ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt() > r * 0.8)
+            .count();
+        (r < 0.15 && outside * 20 < vis.len() && near_rim * 3 > vis.len()).then_some((cx, cy))
+    });
+    let mut out = Vec::with_capacity(vis.len() * 3);
+    if let Some((cx, cy)) = round {
+        for p in vis {
+            let (dx, dy) = (p.x - cx, p.y - cy);
+            for k in 1..8 {
+                let t = std::f64::consts::TAU * k as f64 / 8.0;
+                let (s, c) = t.sin_cos();
+                out.push(Point3::new(cx + c * dx - s * dy, cy + s * dx + c * dy, p.z));
+            }
+        }
+    } else {
+        let n = vis.len() as f64;
+        let m = vis.iter().map(|p| p.coords.xy()).sum::<nalgebra::Vector2<f64>>() / n;
+        let mut c = nalgebra::Matrix2::zeros();
+        for p in vis {
+            let d = p.coords.xy() - m;
+            c += d * d.transpose();
+        }
+        let e = nalgebra::SymmetricEigen::new(c);
+        let u = e.eigenvectors.column(0).into_owned();
+        let w = nalgebra::Vector2::new(-u.y, u.x);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in vis {
+            let d = p.coords.xy() - m;
+            let (a, b) = (d.dot(&u), d.dot(&w));
+            lo = [lo[0].min(a), lo[1].min(b)];
+            hi = [hi[0].max(a), hi[1].max(b)];
+        }
+        let centre = m + u * (lo[0] + hi[0]) / 2.0 + w * (lo[1] + hi[1]) / 2.0;
+        for p in vis {
+            let q = 2.0 * centre - p.coords.xy();
+            out.push(Point3::new(q.x, q.y, p.z));
+        }
+    }
+    out.retain(|p| p.z > table_z);
+    out
+}
+
+/// The PCA normal and curvature axis at each point: normal = least-variance direction of
+/// the neighbours, oriented like `hint` (or towards the viewpoint); axis = least-variance
+/// direction of the neighbours' normals (the direction along which the surface does not
+/// bend), falling back to a horizontal tangent on flat patches.
+fn local_frames(
+    pts: &[Point3<f64>],
+    hints: &[Vector3<f64>],
+    radius: f64,
+    viewpoint: Option<Point3<f64>>,
+    centre: &Point3<f64>,
+) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+    let grid = PointGrid::new(pts, radius);
+    let index: std::collections::HashMap<[u64; 3], usize> = pts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()], i))
+        .collect();
+    let mut normals = Vec::with_capacity(pts.len());
+    let mut neigh: Vec<Vec<usize>> = Vec::with_capacity(pts.len());
+    for (i, p) in pts.iter().enumerate() {
+        let mut nb = Vec::new();
+        grid.any_within_where(&p.coords, radius, |q| {
+            if let Some(&j) = index.get(&[q.x.to_bits(), q.y.to_bits(), q.z.to_bits()]) {
+                nb.push(j);
+            }
+            false
+        });
+        let m = nb.len().max(1) as f64;
+        let mean = nb.iter().map(|&j| pts[j].coords).sum::<Vector3<f64>>() / m;
+        let mut cov = Matrix3::zeros();
+        for &j in &nb {
+            let d = pts[j].coords - mean;
+            cov += d * d.transpose();
+        }
+        let eig = SymmetricEigen::new(cov);
+        let k = eig.eigenvalues.imin();
+        let mut n: Vector3<f64> = eig.eigenvectors.column(k).into();
+        let want = if hints[i].norm() > 0.1 {
+            hints[i]
+        } else if let Some(v) = viewpoint {
+            v - p
+        } else {
+            p - centre
+        };
+        if n.dot(&want) < 0.0 {
+            n = -n;
+        }
+        normals.push(n);
+        neigh.push(nb);
+        let _ = i;
+    }
+    let up = Vector3::z();
+    (0..pts.len())
+        .map(|i| {
+            let n = normals[i];
+            let mut s = Matrix3::zeros();
+            for &j in &neigh[i] {
+                s += normals[j] * normals[j].transpose();
+            }
+            let eig = SymmetricEigen::new(s);
+            let mut order = [0usize, 1, 2];
+            order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+            let spread = eig.eigenvalues[order[1]] / eig.eigenvalues[order[2]].max(1e-12);
+            let mut axis: Vector3<f64> = eig.eigenvectors.column(order[0]).into();
+            if spread < 0.02 {
+                // Flat: no curvature direction; take a horizontal tangent.
+                axis = n.cross(&up);
+                if axis.norm() < 1e-6 {
+                    axis = Vector3::y();
+                }
+            }
+            // Make it exactly tangent.
+            let axis = (axis - n * n.dot(&axis)).normalize();
+            (n, axis)
+        })
+        .collect()
+}
+
+fn frame(x: Vector3<f64>, y: Vector3<f64>) -> Option<Rotation3<f64>> {
+    let x = x.try_normalize(1e-9)?;
+    let y = (y - x * x.dot(&y)).try_normalize(1e-9)?;
+    let z = x.cross(&y);
+    Some(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])))
+}
+
+/// Samples, tests and ranks grasps of segment `target` in `cloud` (points in
+/// `base_footprint`, label 0 = table and background).
+///
+/// # Examples
+/// ```
+/// use nalgebra::Point3;
+/// use pickplace::collision::PointCloud;
+/// use pickplace::grasp::{sample_grasps, GraspOptions, GripperModel, HeuristicScorer};
+/// // A 6 cm block (label 1) on a table (label 0), as points.
+/// let mut points = vec![];
+/// let mut labels = vec![];
+/// for i in 0..60 { for j in 0..60 {
+///     points.push(Point3::new(0.5 + i as f64 * 0.01, -0.3 + j as f64 * 0.01, 0.72)); labels.push(0);
+/// }}
+/// for i in 0..13 { for j in 0..13 { for k in 0..13 {
+///     if i % 12 == 0 || j % 12 == 0 || k == 12 {
+///         points.push(Point3::new(0.77 + i as f64 * 0.005, -0.03 + j as f64 * 0.005, 0.72 + k as f64 * 0.005));
+///         labels.push(1);
+///     }
+/// }}}
+/// let cloud = PointCloud { points, normals: None, colors: None, labels: Some(labels) };
+/// let r = sample_grasps(&cloud, 1, &GripperModel::pr2(), &GraspOptions::default(), &HeuristicScorer).unwrap();
+/// assert!(!r.grasps.is_empty());
+/// assert!(r.grasps[0].width < 0.088);
+/// ```
+pub fn sample_grasps(
+    cloud: &PointCloud,
+    target: u32,
+    gripper: &GripperModel,
+    opts: &GraspOptions,
+    scorer: &dyn GraspScorer,
+) -> Result<GraspResult, GraspError> {
+    if cloud.points.is_empty() {
+        return Err(GraspError::EmptyCloud);
+    }
+    let labels = cloud.labels.as_ref().ok_or(GraspError::NoLabels)?;
+    if target == 0 {
+        return Err(GraspError::BackgroundTarget);
+    }
+    if !(opts.voxel > 0.0 && opts.normal_radius > 0.0 && opts.friction_deg > 0.0 && opts.friction_deg < 90.0)
+    {
+        return Err(GraspError::InvalidOptions(
+            "voxel, normal_radius and friction_deg must be positive (friction below 90)".into(),
+        ));
+    }
+    if let Some(i) = cloud.points.iter().position(|p| !p.coords.iter().all(|v| v.is_finite())) {
+        return Err(GraspError::NonFinite(i));
+    }
+    let normals = cloud.normals.as_deref();
+    let mut tp = Vec::new();
+    let mut tn = Vec::new();
+    for (i, p) in cloud.points.iter().enumerate() {
+        if labels[i] == target {
+            tp.push(*p);
+            tn.push(normals.map(|n| n[i]).unwrap_or_else(Vector3::zeros));
+        }
+    }
+    if tp.is_empty() {
+        let mut present: Vec<u32> = labels.iter().copied().filter(|&l| l != 0).collect();
+        present.sort_unstable();
+        present.dedup();
+        return Err(GraspError::UnknownTarget {
+            label: target,
+            present,
+        });
+    }
+    let (vis, vis_hint) = voxelize(&tp, Some(&tn), opts.voxel);
+    let centre = Point3::from(vis.iter().map(|p| p.coords).sum::<Vector3<f64>>() / vis.len() as f64);
+    let radius_xy = vis
+        .iter()
+        .map(|p| (p.xy() - centre.xy()).norm())
+        .fold(0.0, f64::max);
+    let min_z = vis.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    // The table under the object: background points around it, a little below its lowest
+    // visible point.
+    let mut table: Vec<f64> = cloud
+        .points
+        .iter()
+        .zip(labels)
+        .filter(|(p, l)| {
+            **l == 0 && (p.xy() - centre.xy()).norm() < radius_xy + 0.15 && p.z < min_z + 0.02
+        })
+        .map(|(p, _)| p.z)
+        .collect();
+    let table_z = if table.len() >= 20 {
+        table.sort_by(f64::total_cmp);
+        table[table.len() / 2]
+    } else {
+        min_z
+    };
+    // Solid: the visible surface and the unseen volume under it, down to the table, and
+    // (when the viewpoint is known) the volume it hides from the camera, within the
+    // segment's footprint: a hidden inner wall may be anywhere in that shadow.
+    let mut solid = vis.clone();
+    for p in &vis {
+        let mut z = p.z - 0.01;
+        while z > table_z + 0.004 {
+            solid.push(Point3::new(p.x, p.y, z));
+            z -= 0.01;
+        }
+        if let Some(v) = opts.viewpoint {
+            let d = (p - v).normalize();
+            let mut q = p + d * 0.008;
+            while q.z > table_z + 0.004 && (q.xy() - centre.xy()).norm() <= radius_xy {
+                solid.push(q);
+                q += d * 0.008;
+            }
+        }
+    }
+    solid.extend(complete_by_symmetry(&vis, table_z));
+    let reach = radius_xy + 0.3;
+    let others: Vec<Point3<f64>> = cloud
+        .points
+        .iter()
+        .zip(labels)
+        .filter(|(p, l)| {
+            **l != target
+                && (p.xy() - centre.xy()).norm() < reach
+                && (**l != 0 || p.z > table_z + 0.012)
+        })
+        .map(|(p, _)| *p)
+        .collect();
+    let (obstacles, _) = voxelize(&others, None, opts.voxel);
+    let frames = local_frames(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre);
+    // Principal axes of the segment's footprint.
+    let mut cxy = nalgebra::Matrix2::zeros();
+    for p in &vis {
+        let d = p.xy() - centre.xy();
+        cxy += d * d.transpose();
+    }
+    let e2 = nalgebra::SymmetricEigen::new(cxy);
+    let major2 = e2.eigenvectors.column(e2.eigenvalues.imax()).into_owned();
+    let major = Vector3::new(major2.x, major2.y, 0.0);
+    let minor = Vector3::new(-major2.y, major2.x, 0.0);
+
+    let scene = Scene {
+        gripper,
+        opts,
+        solid,
+        obstacles,
+        table_z,
+        centre,
+    };
+    let mut order: Vec<usize> = (0..vis.len()).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    order.shuffle(&mut rng);
+    order.truncate(opts.samples.max(1));
+    let friction = opts.friction_deg.to_radians();
+    let mut stats = GraspStats::default();
+    let mut candidates = 0;
+    let mut out: Vec<Grasp> = Vec::new();
+    let down = -Vector3::z();
+    for &i in &order {
+        let p = vis[i];
+        let (n, a) = frames[i];
+        let b = a.cross(&n);
+        let mut rots: Vec<Rotation3<f64>> = Vec::new();
+        let k = opts.rotations.max(1);
+        for j in 0..k {
+            let th = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * (j as f64 + 0.5) / k as f64;
+            let x = -(n * th.cos() + b * th.sin());
+            // GPD's hand: fingers' height along the curvature axis, closing across it ...
+            if let Some(r) = frame(x, a.cross(&x)) {
+                rots.push(r);
+            }
+            // ... and the hand turned a quarter about the approach, closing along the axis.
+            if let Some(r) = frame(x, a) {
+                rots.push(r);
+            }
+        }
+        // Top-down hands closing along the footprint's axes and radially (rims).
+        let radial = Vector3::new(p.x - centre.x, p.y - centre.y, 0.0);
+        for y in [minor, major, radial, (minor + major) * 0.5f64.sqrt(), (minor - major) * 0.5f64.sqrt()] {
+            if let Some(r) = frame(down, y) {
+                rots.push(r);
+            }
+        }
+        for r in rots {
+            let x = r * Vector3::x();
+            // The PR2 cannot approach from below the table or from behind the object.
+            if x.z > 0.35 || x.x < -0.25 {
+                continue;
+            }
+            stats.orientations += 1;
+            match scene.search(&p, &r) {
+                Outcome::TooWide => stats.too_wide += 1,
+                Outcome::Collides => stats.collisions += 1,
+                Outcome::TooFew => stats.too_few_points += 1,
+                Outcome::Found(pls) => {
+                    for pl in pls {
+                        candidates += 1;
+                        let (angle, npts) = scene.antipodal(&pl);
+                        if angle > friction || npts < opts.min_points {
+                            stats.not_antipodal += 1;
+                            continue;
+                        }
+                        stats.passed += 1;
+                        let x = pl.pose.rotation * Vector3::x();
+                        let centre_pt = pl.pose * Point3::new((gripper.pad_x[0] + gripper.pad_x[1]) / 2.0, 0.0, 0.0);
+                        let features = GraspFeatures {
+                            antipodal_angle: angle,
+                            points: npts,
+                            centring: (centre_pt.xy() - scene.centre.xy()).norm(),
+                            clearance: (pl.opening - pl.width) / 2.0,
+                            approach_down: -x.z,
+                            approach_forward: x.x,
+                            height: centre_pt.z - table_z,
+                        };
+                        out.push(Grasp {
+                            pose: pl.pose,
+                            width: pl.width,
+                            opening: pl.opening,
+                            score: scorer.score(&features, friction),
+                            features,
+                            reachable: false,
+                            q: None,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    candidates += stats.too_wide + stats.collisions + stats.too_few_points;
+    out.sort_by(|a, b| b.score.total_cmp(&a.score));
+    // Non-maximum suppression: one grasp per 1 cm and 20 degrees (the hand is symmetric
+    // under a half turn about its approach axis).
+    let mut kept: Vec<Grasp> = Vec::new();
+    for g in out {
+        let similar = kept.iter().any(|k| {
+            let dp = (k.pose.translation.vector - g.pose.translation.vector).norm();
+            let ax = (k.pose.rotation * Vector3::x()).dot(&(g.pose.rotation * Vector3::x()));
+            let ay = (k.pose.rotation * Vector3::y())
+                .dot(&(g.pose.rotation * Vector3::y()))
+                .abs();
+            dp < 0.01 && ax > 20f64.to_radians().cos() && ay > 20f64.to_radians().cos()
+        });
+        if !similar {
+            kept.push(g);
+            if kept.len() >= opts.max_grasps {
+                break;
+            }
+        }
+    }
+    let reason = if kept.is_empty() {
+        Some(if stats.not_antipodal > 0 {
+            NoGraspReason::NotAntipodal
+        } else if stats.collisions > 0 {
+            NoGraspReason::Collisions
+        } else if stats.too_wide > 0 {
+            NoGraspReason::TooWide
+        } else {
+            NoGraspReason::TooFewPoints
+        })
+    } else {
+        None
+    };
+    Ok(GraspResult {
+        grasps: kept,
+        candidates,
+        stats,
+        reason,
+    })
+}
