@@ -39,10 +39,14 @@ fn main() {
     let out_path = flag("--out");
     let mut opts = GraspOptions::default();
     if let Some(s) = flag("--seed") {
-        opts.seed = s.parse().unwrap_or_else(|_| fail("--seed must be an integer"));
+        opts.seed = s
+            .parse()
+            .unwrap_or_else(|_| fail("--seed must be an integer"));
     }
     if let Some(s) = flag("--max") {
-        opts.max_grasps = s.parse().unwrap_or_else(|_| fail("--max must be an integer"));
+        opts.max_grasps = s
+            .parse()
+            .unwrap_or_else(|_| fail("--max must be an integer"));
     }
     let reachable = args.iter().any(|a| a == "--reachable");
     let doc = match PointCloud::from_ply(&bytes) {
@@ -51,7 +55,9 @@ fn main() {
     };
     let text = serde_json::to_string_pretty(&doc).expect("JSON values serialise");
     match out_path {
-        Some(p) => std::fs::write(&p, text).unwrap_or_else(|e| fail(&format!("cannot write {p}: {e}"))),
+        Some(p) => {
+            std::fs::write(&p, text).unwrap_or_else(|e| fail(&format!("cannot write {p}: {e}")))
+        }
         None => println!("{text}"),
     }
 }
@@ -92,7 +98,14 @@ fn run(
             Ok(s) => s,
             Err(e) => return empty(&e.to_string(), t0),
         };
-        match Reachability::new(&robot, &spheres, &state, cloud, target, &ReachabilityOptions::default()) {
+        match Reachability::new(
+            &robot,
+            &spheres,
+            &state,
+            cloud,
+            target,
+            &ReachabilityOptions::default(),
+        ) {
             Ok(reach) => {
                 joint_names = reach
                     .ik()
@@ -103,7 +116,11 @@ fn run(
                     .collect();
                 reach.filter(&mut result.grasps);
                 if !result.grasps.iter().any(|g| g.reachable) {
-                    reason = Some(pickplace::grasp::NoGraspReason::Unreachable.explain().to_owned());
+                    reason = Some(
+                        pickplace::grasp::NoGraspReason::Unreachable
+                            .explain()
+                            .to_owned(),
+                    );
                 }
             }
             Err(e) => return empty(&e.to_string(), t0),

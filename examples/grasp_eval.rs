@@ -10,8 +10,8 @@ use std::time::Instant;
 
 use pickplace::collision::RobotSpheres;
 use pickplace::grasp::{
-    GraspOptions, GripperModel, HeuristicScorer, Reachability, ReachabilityOptions,
-    check_on_shape, sample_grasps,
+    GraspOptions, GripperModel, HeuristicScorer, Reachability, ReachabilityOptions, check_on_shape,
+    sample_grasps,
 };
 use pickplace::kinematics::Robot;
 use pickplace::world::camera::{Intrinsics, render};
@@ -56,7 +56,9 @@ fn main() {
             .and_then(|i| args.get(i + 1).cloned())
     };
     let per: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(10);
-    let first: u64 = flag("--first").and_then(|s| s.parse().ok()).unwrap_or(50_000);
+    let first: u64 = flag("--first")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(50_000);
     let reachable = args.iter().any(|a| a == "--reachable");
     let noise = !args.iter().any(|a| a == "--clean");
     let robot = Robot::pr2();
@@ -76,7 +78,13 @@ fn main() {
             if noise {
                 f.add_kinect_noise(seed);
             }
-            let (_, segs) = segment(&f.depth, &f.rgb, &f.intrinsics, &f.pose, &SegmentOptions::default());
+            let (_, segs) = segment(
+                &f.depth,
+                &f.rgb,
+                &f.intrinsics,
+                &f.pose,
+                &SegmentOptions::default(),
+            );
             let o = &scene.objects[0];
             let Some(seg) = segs
                 .iter()
@@ -97,8 +105,15 @@ fn main() {
                     .state_from_map(scene.state.iter().map(|(k, v)| (k.as_str(), *v)))
                     .expect("state");
                 let t = Instant::now();
-                let reach = Reachability::new(&robot, &spheres, &state, &cloud, seg.label, &ReachabilityOptions::default())
-                    .expect("reachability");
+                let reach = Reachability::new(
+                    &robot,
+                    &spheres,
+                    &state,
+                    &cloud,
+                    seg.label,
+                    &ReachabilityOptions::default(),
+                )
+                .expect("reachability");
                 reach.filter(&mut r.grasps);
                 t_reach += t.elapsed().as_secs_f64();
                 n_reach += r.grasps.iter().filter(|g| g.reachable).count().min(1);
@@ -110,7 +125,12 @@ fn main() {
             };
             if r.grasps.is_empty() {
                 cnone += 1;
-                println!("  {} seed {seed}: no grasp ({:?}, {:?})", c.name(), r.reason, r.stats);
+                println!(
+                    "  {} seed {seed}: no grasp ({:?}, {:?})",
+                    c.name(),
+                    r.reason,
+                    r.stats
+                );
                 continue;
             }
             let j1 = judge(&r.grasps[0]);
@@ -120,7 +140,16 @@ fn main() {
                     let y = g.pose.rotation * nalgebra::Vector3::y();
                     let rel = g.pose.translation.vector - nalgebra::Vector3::from(o.xyz);
                     let j = judge(g);
-                    println!("    grasp rel {:.3?} x {:.2?} y {:.2?} w {:.3} open {:.3} f {:?} -> {:?}", rel.as_slice(), x.as_slice(), y.as_slice(), g.width, g.opening, g.features, j);
+                    println!(
+                        "    grasp rel {:.3?} x {:.2?} y {:.2?} w {:.3} open {:.3} f {:?} -> {:?}",
+                        rel.as_slice(),
+                        x.as_slice(),
+                        y.as_slice(),
+                        g.width,
+                        g.opening,
+                        g.features,
+                        j
+                    );
                 }
             }
             if j1.ok {

@@ -8,8 +8,7 @@ use parry3d::query::Ray;
 use super::GripperModel;
 use crate::collision::TriMesh;
 use crate::collision::convert::{
-    cuboid_to_parry, point_to_parry, pose_to_parry, trimesh_to_parry, vec_from_parry,
-    vec_to_parry,
+    cuboid_to_parry, point_to_parry, pose_to_parry, trimesh_to_parry, vec_from_parry, vec_to_parry,
 };
 
 /// The verdict of [`check_on_shape`].
@@ -76,7 +75,8 @@ pub fn check_on_shape(
     let mut hits: [Vec<(f64, Vector3<f64>)>; 2] = [Vec::new(), Vec::new()];
     for i in 0..7 {
         for k in 0..3 {
-            let x = gripper.pad_x[0] + (gripper.pad_x[1] - gripper.pad_x[0]) * (i as f64 + 0.5) / 7.0;
+            let x =
+                gripper.pad_x[0] + (gripper.pad_x[1] - gripper.pad_x[0]) * (i as f64 + 0.5) / 7.0;
             let z = -gripper.pad_half_z + 2.0 * gripper.pad_half_z * (k as f64 + 0.5) / 3.0;
             for (side, h) in [(1.0, 0usize), (-1.0, 1)] {
                 let o = x_world_tool * Point3::new(x, side * opening / 2.0, z);

@@ -101,14 +101,8 @@ impl GripperModel {
                 [self.palm_x[0], -self.palm_half_y, -self.palm_half_z],
                 [self.palm_x[1], self.palm_half_y, self.palm_half_z],
             ),
-            HandBox::from_bounds(
-                [self.finger_x[0], h, -fz],
-                [self.finger_x[1], h + t, fz],
-            ),
-            HandBox::from_bounds(
-                [self.finger_x[0], -h - t, -fz],
-                [self.finger_x[1], -h, fz],
-            ),
+            HandBox::from_bounds([self.finger_x[0], h, -fz], [self.finger_x[1], h + t, fz]),
+            HandBox::from_bounds([self.finger_x[0], -h - t, -fz], [self.finger_x[1], -h, fz]),
         ]
     }
 

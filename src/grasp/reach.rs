@@ -201,12 +201,11 @@ impl Reachability {
                 }
                 // The approach: joint-space interpolation must stay close to the straight
                 // line (same IK branch) and collision-free.
-                let far = qg
-                    .q
-                    .iter()
-                    .zip(&qp.q)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
+                let far =
+                    qg.q.iter()
+                        .zip(&qp.q)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0, f64::max);
                 if far > 1.0 || !validator.edge_valid(&qp.q, &qg.q) {
                     continue;
                 }

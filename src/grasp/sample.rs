@@ -1,9 +1,11 @@
 //! GPD-style candidate generation: local frames, hand orientations, depth and finger
 //! placement search on occupancy grids of the hand's slab, antipodal test, ranking.
 
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, SymmetricEigen, Translation3, UnitQuaternion, Vector3};
-use rand::seq::SliceRandom;
+use nalgebra::{
+    Isometry3, Matrix3, Point3, Rotation3, SymmetricEigen, Translation3, UnitQuaternion, Vector3,
+};
 use rand::SeedableRng;
+use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
 use super::{
@@ -40,7 +42,9 @@ fn voxelize(
             (p.y / voxel).floor() as i64,
             (p.z / voxel).floor() as i64,
         );
-        let e = map.entry(key).or_insert((Vector3::zeros(), Vector3::zeros(), 0));
+        let e = map
+            .entry(key)
+            .or_insert((Vector3::zeros(), Vector3::zeros(), 0));
         e.0 += p.coords;
         if let Some(n) = normals {
             e.1 += n[i];
@@ -209,9 +213,16 @@ impl Scene<'_> {
                 // Fingers: no solid or obstacle point.
                 let (fr0, fr1) = (row_of(s + g.finger_x[0]), row_of(s + g.finger_x[1]) + 1);
                 let t = g.finger_thickness;
-                let fl = (col_of(cy + opening / 2.0), col_of(cy + opening / 2.0 + t) + 1);
-                let fr = (col_of(cy - opening / 2.0 - t), col_of(cy - opening / 2.0) + 1);
-                let hits = |sat: &Sat| sat.rect(fr0, fr1, fl.0, fl.1) + sat.rect(fr0, fr1, fr.0, fr.1);
+                let fl = (
+                    col_of(cy + opening / 2.0),
+                    col_of(cy + opening / 2.0 + t) + 1,
+                );
+                let fr = (
+                    col_of(cy - opening / 2.0 - t),
+                    col_of(cy - opening / 2.0) + 1,
+                );
+                let hits =
+                    |sat: &Sat| sat.rect(fr0, fr1, fl.0, fl.1) + sat.rect(fr0, fr1, fr.0, fr.1);
                 if hits(&fing_s) > 0 || hits(&obst_s) > 0 {
                     continue;
                 }
@@ -222,7 +233,13 @@ impl Scene<'_> {
                 }
                 // Palm: nothing at all.
                 let (qr0, qr1) = (row_of(s + g.palm_x[0]), row_of(s + g.palm_x[1]) + 1);
-                if palm_s.rect(qr0, qr1, col_of(cy - g.palm_half_y), col_of(cy + g.palm_half_y) + 1) > 0 {
+                if palm_s.rect(
+                    qr0,
+                    qr1,
+                    col_of(cy - g.palm_half_y),
+                    col_of(cy + g.palm_half_y) + 1,
+                ) > 0
+                {
                     continue;
                 }
                 let pose = Isometry3::from_parts(
@@ -376,7 +393,11 @@ fn complete_by_symmetry(vis: &[Point3<f64>], table_z: f64) -> Vec<Point3<f64>> {
         }
     } else {
         let n = vis.len() as f64;
-        let m = vis.iter().map(|p| p.coords.xy()).sum::<nalgebra::Vector2<f64>>() / n;
+        let m = vis
+            .iter()
+            .map(|p| p.coords.xy())
+            .sum::<nalgebra::Vector2<f64>>()
+            / n;
         let mut c = nalgebra::Matrix2::zeros();
         for p in vis {
             let d = p.coords.xy() - m;
@@ -484,7 +505,9 @@ fn frame(x: Vector3<f64>, y: Vector3<f64>) -> Option<Rotation3<f64>> {
     let x = x.try_normalize(1e-9)?;
     let y = (y - x * x.dot(&y)).try_normalize(1e-9)?;
     let z = x.cross(&y);
-    Some(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])))
+    Some(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+        x, y, z,
+    ])))
 }
 
 /// Samples, tests and ranks grasps of segment `target` in `cloud` (points in
@@ -526,13 +549,20 @@ pub fn sample_grasps(
     if target == 0 {
         return Err(GraspError::BackgroundTarget);
     }
-    if !(opts.voxel > 0.0 && opts.normal_radius > 0.0 && opts.friction_deg > 0.0 && opts.friction_deg < 90.0)
+    if !(opts.voxel > 0.0
+        && opts.normal_radius > 0.0
+        && opts.friction_deg > 0.0
+        && opts.friction_deg < 90.0)
     {
         return Err(GraspError::InvalidOptions(
             "voxel, normal_radius and friction_deg must be positive (friction below 90)".into(),
         ));
     }
-    if let Some(i) = cloud.points.iter().position(|p| !p.coords.iter().all(|v| v.is_finite())) {
+    if let Some(i) = cloud
+        .points
+        .iter()
+        .position(|p| !p.coords.iter().all(|v| v.is_finite()))
+    {
         return Err(GraspError::NonFinite(i));
     }
     let normals = cloud.normals.as_deref();
@@ -554,7 +584,8 @@ pub fn sample_grasps(
         });
     }
     let (vis, vis_hint) = voxelize(&tp, Some(&tn), opts.voxel);
-    let centre = Point3::from(vis.iter().map(|p| p.coords).sum::<Vector3<f64>>() / vis.len() as f64);
+    let centre =
+        Point3::from(vis.iter().map(|p| p.coords).sum::<Vector3<f64>>() / vis.len() as f64);
     let radius_xy = vis
         .iter()
         .map(|p| (p.xy() - centre.xy()).norm())
@@ -646,7 +677,8 @@ pub fn sample_grasps(
         let mut rots: Vec<Rotation3<f64>> = Vec::new();
         let k = opts.rotations.max(1);
         for j in 0..k {
-            let th = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * (j as f64 + 0.5) / k as f64;
+            let th =
+                -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * (j as f64 + 0.5) / k as f64;
             let x = -(n * th.cos() + b * th.sin());
             // GPD's hand: fingers' height along the curvature axis, closing across it ...
             if let Some(r) = frame(x, a.cross(&x)) {
@@ -659,7 +691,13 @@ pub fn sample_grasps(
         }
         // Top-down hands closing along the footprint's axes and radially (rims).
         let radial = Vector3::new(p.x - centre.x, p.y - centre.y, 0.0);
-        for y in [minor, major, radial, (minor + major) * 0.5f64.sqrt(), (minor - major) * 0.5f64.sqrt()] {
+        for y in [
+            minor,
+            major,
+            radial,
+            (minor + major) * 0.5f64.sqrt(),
+            (minor - major) * 0.5f64.sqrt(),
+        ] {
             if let Some(r) = frame(down, y) {
                 rots.push(r);
             }
@@ -685,7 +723,8 @@ pub fn sample_grasps(
                         }
                         stats.passed += 1;
                         let x = pl.pose.rotation * Vector3::x();
-                        let centre_pt = pl.pose * Point3::new((gripper.pad_x[0] + gripper.pad_x[1]) / 2.0, 0.0, 0.0);
+                        let centre_pt = pl.pose
+                            * Point3::new((gripper.pad_x[0] + gripper.pad_x[1]) / 2.0, 0.0, 0.0);
                         let features = GraspFeatures {
                             antipodal_angle: angle,
                             points: npts,
