@@ -9,10 +9,9 @@ use std::time::Instant;
 use nalgebra::Point3;
 use pickplace::collision::PointCloud;
 use pickplace::kinematics::Robot;
-use pickplace::kinematics::ik::pose_from_xyz_quat;
 use pickplace::world::Scene;
 use pickplace::world::camera::{Frame, Intrinsics, render};
-use pickplace::world::image_io::{decode, encode_depth, encode_rgb};
+use pickplace::world::image_io::{encode_depth, encode_rgb, load_frame};
 use pickplace::world::segment::{SegmentOptions, segment};
 use serde_json::json;
 
@@ -24,72 +23,8 @@ fn fail(msg: &str) -> ! {
 fn frame_from_files(rgb: &str, depth: &str, camera: &str) -> Frame {
     let read =
         |p: &str| std::fs::read(p).unwrap_or_else(|e| fail(&format!("cannot read {p}: {e}")));
-    let cam: serde_json::Value = serde_json::from_slice(&read(camera))
-        .unwrap_or_else(|e| fail(&format!("bad camera JSON: {e}")));
-    let num = |k: &str| {
-        cam[k]
-            .as_f64()
-            .unwrap_or_else(|| fail(&format!("camera JSON lacks `{k}`")))
-    };
-    let intr = Intrinsics {
-        width: num("width") as usize,
-        height: num("height") as usize,
-        fx: num("fx"),
-        fy: num("fy"),
-        cx: num("cx"),
-        cy: num("cy"),
-    };
-    let scale = cam["depth_scale"].as_f64().unwrap_or(0.001);
-    let arr = |v: &serde_json::Value, n: usize| -> Vec<f64> {
-        v.as_array()
-            .filter(|a| a.len() == n)
-            .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-            .unwrap_or_else(|| fail("camera pose needs xyz[3] and quat_xyzw[4]"))
-    };
-    let xyz = arr(&cam["pose"]["xyz"], 3);
-    let q = arr(&cam["pose"]["quat_xyzw"], 4);
-    let pose = pose_from_xyz_quat([xyz[0], xyz[1], xyz[2]], [q[0], q[1], q[2], q[3]])
-        .unwrap_or_else(|e| fail(&e.to_string()));
-    let im = decode(&read(rgb)).unwrap_or_else(|e| fail(&format!("{rgb}: {e}")));
-    let dm = decode(&read(depth)).unwrap_or_else(|e| fail(&format!("{depth}: {e}")));
-    if (im.width, im.height) != (intr.width, intr.height)
-        || (dm.width, dm.height) != (intr.width, intr.height)
-    {
-        fail("image sizes do not match the camera's width and height");
-    }
-    if dm.channels != 1 {
-        fail("depth PNG must be single-channel (16-bit)");
-    }
-    let n = intr.width * intr.height;
-    let rgb: Vec<[u8; 3]> = (0..n)
-        .map(|i| {
-            let c = &im.samples[i * im.channels..];
-            let s = |k: usize| {
-                if im.bit_depth == 16 {
-                    (c[k.min(im.channels - 1)] >> 8) as u8
-                } else {
-                    c[k.min(im.channels - 1)] as u8
-                }
-            };
-            if im.channels >= 3 {
-                [s(0), s(1), s(2)]
-            } else {
-                [s(0), s(0), s(0)]
-            }
-        })
-        .collect();
-    let depth: Vec<f32> = dm
-        .samples
-        .iter()
-        .map(|&d| (d as f64 * scale) as f32)
-        .collect();
-    Frame {
-        intrinsics: intr,
-        pose,
-        rgb,
-        depth,
-        labels: vec![0; n],
-    }
+    let cam = String::from_utf8_lossy(&read(camera)).into_owned();
+    load_frame(&read(rgb), &read(depth), &cam).unwrap_or_else(|e| fail(&e.to_string()))
 }
 
 fn main() {

@@ -5,6 +5,7 @@
 pub mod collision;
 pub mod grasp;
 pub mod kinematics;
+pub mod lang;
 pub mod place;
 pub mod plan;
 pub mod robots;

@@ -112,3 +112,97 @@ pub fn decode(bytes: &[u8]) -> Result<DecodedImage, ImageError> {
         samples,
     })
 }
+
+/// Reads a real RGB-D frame as the contract gives it: an RGB PNG, a 16-bit depth PNG
+/// (0 = no reading) and the camera JSON (`width`, `height`, `fx`, `fy`, `cx`, `cy`,
+/// `depth_scale`, `pose` of the optical frame in `base_footprint`). The labels are all 0:
+/// nothing but the pixels is known.
+pub fn load_frame(
+    rgb: &[u8],
+    depth: &[u8],
+    camera_json: &str,
+) -> Result<super::camera::Frame, ImageError> {
+    let cam: serde_json::Value = serde_json::from_str(camera_json)
+        .map_err(|e| ImageError::Format(format!("camera JSON: {e}")))?;
+    let num = |k: &str| {
+        cam[k]
+            .as_f64()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| ImageError::Format(format!("camera JSON lacks a number `{k}`")))
+    };
+    let intr = super::camera::Intrinsics {
+        width: num("width")? as usize,
+        height: num("height")? as usize,
+        fx: num("fx")?,
+        fy: num("fy")?,
+        cx: num("cx")?,
+        cy: num("cy")?,
+    };
+    if intr.width == 0 || intr.height == 0 || intr.fx <= 0.0 || intr.fy <= 0.0 {
+        return Err(ImageError::Format(
+            "camera size and focal lengths must be positive".into(),
+        ));
+    }
+    let scale = cam["depth_scale"].as_f64().unwrap_or(0.001);
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(ImageError::Format("depth_scale must be positive".into()));
+    }
+    let arr = |v: &serde_json::Value, n: usize| -> Result<Vec<f64>, ImageError> {
+        v.as_array()
+            .filter(|a| a.len() == n && a.iter().all(|x| x.as_f64().is_some_and(f64::is_finite)))
+            .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+            .ok_or_else(|| ImageError::Format("camera pose needs xyz[3] and quat_xyzw[4]".into()))
+    };
+    let xyz = arr(&cam["pose"]["xyz"], 3)?;
+    let q = arr(&cam["pose"]["quat_xyzw"], 4)?;
+    let pose = crate::kinematics::ik::pose_from_xyz_quat(
+        [xyz[0], xyz[1], xyz[2]],
+        [q[0], q[1], q[2], q[3]],
+    )
+    .map_err(|e| ImageError::Format(format!("camera pose: {e}")))?;
+    let im = decode(rgb)?;
+    let dm = decode(depth)?;
+    if (im.width, im.height) != (intr.width, intr.height)
+        || (dm.width, dm.height) != (intr.width, intr.height)
+    {
+        return Err(ImageError::Format(
+            "image sizes do not match the camera's width and height".into(),
+        ));
+    }
+    if dm.channels != 1 {
+        return Err(ImageError::Format(
+            "depth PNG must be single-channel (16-bit)".into(),
+        ));
+    }
+    let n = intr.width * intr.height;
+    let rgb: Vec<[u8; 3]> = (0..n)
+        .map(|i| {
+            let c = &im.samples[i * im.channels..];
+            let s = |k: usize| {
+                let v = c[k.min(im.channels - 1)];
+                if im.bit_depth == 16 {
+                    (v >> 8) as u8
+                } else {
+                    v as u8
+                }
+            };
+            if im.channels >= 3 {
+                [s(0), s(1), s(2)]
+            } else {
+                [s(0), s(0), s(0)]
+            }
+        })
+        .collect();
+    let depth: Vec<f32> = dm
+        .samples
+        .iter()
+        .map(|&d| (d as f64 * scale) as f32)
+        .collect();
+    Ok(super::camera::Frame {
+        intrinsics: intr,
+        pose,
+        rgb,
+        depth,
+        labels: vec![0; n],
+    })
+}

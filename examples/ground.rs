@@ -1,0 +1,132 @@
+//! The `ground` contract binary (see `../shared/CONTRACTS.md`):
+//! `cargo run --release --example ground -- --scene SCENE.json --expr "..." --out OUT.json`,
+//! or `--rgb RGB.png --depth DEPTH.png --camera CAMERA.json` for a real frame.
+//!
+//! Renders (or reads) the frame, segments it and grounds the expression from the pixels and
+//! depth alone. The expression may be a referring expression ("the left red bowl") or a
+//! whole instruction ("pick up the yellow thing and put it behind the red bowl"), whose
+//! place clause gives `relation` and `reference`. Extra output fields: `error` (parse or
+//! grounding failures, with `target` null), `target.label`, `target.description`,
+//! `reference.score`, `segments`. `--noise` adds Kinect-like noise to a rendered frame.
+
+use std::time::Instant;
+
+use pickplace::kinematics::Robot;
+use pickplace::lang::features::{CategoryModel, view_segments};
+use pickplace::lang::ground::{GroundOptions, best_reading, describe, ground, question};
+use pickplace::lang::parse::{parse_expression, parse_instruction};
+use pickplace::world::Scene;
+use pickplace::world::camera::{Intrinsics, render};
+use pickplace::world::image_io::load_frame;
+use pickplace::world::segment::{SegmentOptions, segment};
+use serde_json::{Value, json};
+
+fn fail(msg: &str) -> ! {
+    eprintln!("ground: {msg}");
+    std::process::exit(2)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let flag = |n: &str| {
+        args.iter()
+            .position(|a| a == n)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
+    let expr = flag("--expr").unwrap_or_else(|| fail("give --expr \"...\""));
+    let t0 = Instant::now();
+    let read =
+        |p: &str| std::fs::read(p).unwrap_or_else(|e| fail(&format!("cannot read {p}: {e}")));
+    let frame = if let Some(sp) = flag("--scene") {
+        let text = String::from_utf8_lossy(&read(&sp)).into_owned();
+        let scene = Scene::from_json(&text).unwrap_or_else(|e| fail(&e.to_string()));
+        let mut f = render(&scene, &Robot::pr2(), Intrinsics::default())
+            .unwrap_or_else(|e| fail(&e.to_string()));
+        if args.iter().any(|a| a == "--noise") {
+            f.add_kinect_noise(0);
+        }
+        f
+    } else {
+        match (flag("--rgb"), flag("--depth"), flag("--camera")) {
+            (Some(r), Some(d), Some(c)) => {
+                let cam = String::from_utf8_lossy(&read(&c)).into_owned();
+                load_frame(&read(&r), &read(&d), &cam).unwrap_or_else(|e| fail(&e.to_string()))
+            }
+            _ => fail("give --scene SCENE.json, or --rgb, --depth and --camera"),
+        }
+    };
+    let (plane, segs) = segment(
+        &frame.depth,
+        &frame.rgb,
+        &frame.intrinsics,
+        &frame.pose,
+        &SegmentOptions::default(),
+    );
+    let views = view_segments(&frame, plane.as_ref(), &segs, &CategoryModel::pr2());
+    let doc = run(&expr, &views, t0);
+    let text = serde_json::to_string_pretty(&doc).expect("JSON values serialise");
+    match flag("--out") {
+        Some(p) => {
+            std::fs::write(&p, text).unwrap_or_else(|e| fail(&format!("cannot write {p}: {e}")))
+        }
+        None => println!("{text}"),
+    }
+}
+
+fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant) -> Value {
+    let us = |t0: Instant| t0.elapsed().as_secs_f64() * 1e6;
+    let error = |msg: String| {
+        json!({"target": null, "score": 0.0, "ambiguous": false, "candidates": [], "question": null,
+               "relation": null, "reference": null, "error": msg, "ground_us": us(t0)})
+    };
+    // An instruction with a place clause, or a plain referring expression.
+    let (target, place) = match parse_instruction(expr) {
+        Ok(i) if i.steps[0].place.is_some() => best_reading(views, &i.steps[0], None),
+        _ => match parse_expression(expr) {
+            Ok(e) => (e, None),
+            Err(e) => return error(e.to_string()),
+        },
+    };
+    let opts = GroundOptions::default();
+    let g = match ground(views, &target, None, &opts) {
+        Ok(g) => g,
+        Err(e) => return error(e.to_string()),
+    };
+    let v = &views[g.best];
+    let candidates: Vec<Value> = g
+        .candidates
+        .iter()
+        .map(|&k| json!({"xyz": [views[k].centroid.x, views[k].centroid.y, views[k].centroid.z], "score": g.scores[k], "label": views[k].label}))
+        .collect();
+    let (relation, reference) = match &place {
+        Some((rel, rexpr)) => {
+            // The target is the held object by then: "it" in the reference means it.
+            match ground(views, rexpr, Some(g.best), &opts) {
+                Ok(r) => {
+                    let rv = &views[r.best];
+                    (
+                        json!(rel.name()),
+                        json!({"xyz": [rv.centroid.x, rv.centroid.y, rv.centroid.z], "score": r.scores[r.best],
+                                               "label": rv.label, "ambiguous": r.ambiguous, "bbox": rv.bbox}),
+                    )
+                }
+                Err(e) => (
+                    json!(rel.name()),
+                    json!({"xyz": null, "error": e.to_string()}),
+                ),
+            }
+        }
+        None => (Value::Null, Value::Null),
+    };
+    json!({
+        "target": {"xyz": [v.centroid.x, v.centroid.y, v.centroid.z], "bbox": v.bbox, "label": v.label,
+                   "description": describe(views, g.best).0},
+        "score": g.scores[g.best],
+        "ambiguous": g.ambiguous,
+        "candidates": candidates,
+        "question": if g.ambiguous { json!(question(views, g.best)) } else { Value::Null },
+        "relation": relation,
+        "reference": reference,
+        "ground_us": us(t0),
+    })
+}

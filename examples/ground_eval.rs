@@ -1,0 +1,162 @@
+//! Grounding evaluation: generated scenes rendered by the head camera (half with Kinect-like
+//! noise), segmented; instructions from the grammar (a quarter of them deliberately
+//! ambiguous); the clarifying dialogue answered by a truthful operator (yes when the robot
+//! asks about the true target, otherwise no, and now and then a correction). Reports target
+//! selection without and with dialogue, questions per instruction, and placing-base
+//! (reference) grounding. Scenes from seed 2,000,000 on: not used to train the category
+//! model.
+//!
+//! `cargo run --release --example ground_eval -- [SCENES] [--first SEED]`
+
+use pickplace::kinematics::Robot;
+use pickplace::lang::dialogue::{Dialogue, Turn};
+use pickplace::lang::features::{CategoryModel, SegmentView, view_segments};
+use pickplace::lang::grammar::{instruction, referring_expression};
+use pickplace::lang::ground::{GroundOptions, best_reading, ground};
+use pickplace::lang::parse::parse_instruction;
+use pickplace::place::Relation;
+use pickplace::world::Scene;
+use pickplace::world::camera::{Intrinsics, render};
+use pickplace::world::scenes::random_scene;
+use pickplace::world::segment::{SegmentOptions, segment};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn truth(scene: &Scene, views: &[SegmentView], t: usize) -> Option<usize> {
+    let o = &scene.objects[t];
+    let hits: Vec<usize> = (0..views.len())
+        .filter(|&k| o.footprint_contains(views[k].centroid.x, views[k].centroid.y, -0.01))
+        .collect();
+    (hits.len() == 1).then(|| hits[0])
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let flag = |n: &str| {
+        args.iter()
+            .position(|a| a == n)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
+    let n: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(60);
+    let first: u64 = flag("--first")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2_000_000);
+    let verbose = args.iter().any(|a| a == "-v");
+    let robot = Robot::pr2();
+    let model = CategoryModel::pr2();
+    let (mut total, mut top1, mut resolved_right, mut questions, mut unseg, mut parse_fail) =
+        (0, 0, 0, 0, 0, 0);
+    let (mut refs, mut refs_right) = (0, 0);
+    for k in 0..n {
+        let seed = first + k;
+        let scene = random_scene(seed, 0.03);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut f = render(&scene, &robot, Intrinsics::default()).expect("render");
+        if seed % 2 == 1 {
+            f.add_kinect_noise(seed);
+        }
+        let (plane, segs) = segment(
+            &f.depth,
+            &f.rgb,
+            &f.intrinsics,
+            &f.pose,
+            &SegmentOptions::default(),
+        );
+        let views = view_segments(&f, plane.as_ref(), &segs, &model);
+        for _ in 0..3 {
+            let t = rng.random_range(0..scene.objects.len());
+            let Some(tv) = truth(&scene, &views, t) else {
+                unseg += 1;
+                total += 1;
+                continue;
+            };
+            let ambiguous = rng.random_bool(0.25);
+            let place = if rng.random_bool(0.5) {
+                let r = (0..scene.objects.len())
+                    .filter(|&i| i != t)
+                    .nth(rng.random_range(0..scene.objects.len() - 1));
+                r.map(|r| {
+                    let rels = if scene.objects[r].category.is_container() {
+                        &Relation::ALL[..]
+                    } else {
+                        &Relation::ALL[..5]
+                    };
+                    (rels[rng.random_range(0..rels.len())], r)
+                })
+            } else {
+                None
+            };
+            let (text, _) = instruction(&scene, t, place, ambiguous, &mut rng);
+            total += 1;
+            let step = match parse_instruction(&text) {
+                Ok(i) => {
+                    let mut s = i.steps[0].clone();
+                    let (t, p) = best_reading(&views, &s, None);
+                    s.target = t;
+                    s.place = p;
+                    s
+                }
+                Err(e) => {
+                    parse_fail += 1;
+                    println!("  parse failed: `{text}`: {e}");
+                    continue;
+                }
+            };
+            let opts = GroundOptions::default();
+            if let Ok(g) = ground(&views, &step.target, None, &opts)
+                && g.best == tv
+            {
+                top1 += 1;
+            }
+            let (mut d, mut turn) = Dialogue::start(&views, &step.target, None, opts);
+            let mut steps = 0;
+            let chosen = loop {
+                match turn {
+                    Turn::Resolved(k) => break Some(k),
+                    Turn::Failed(_) => break None,
+                    Turn::Ask(_) if steps > 6 => break None,
+                    Turn::Ask(q) => {
+                        steps += 1;
+                        questions += 1;
+                        let asked_right = q.contains("Do you mean") && {
+                            // The robot asks about its current candidate: check it by index.
+                            d.clone().reply("yes") == Turn::Resolved(tv)
+                        };
+                        let answer = if asked_right {
+                            "yes".to_owned()
+                        } else if rng.random_bool(0.3) {
+                            format!("no, {}", referring_expression(&scene, t, false, &mut rng).0)
+                        } else {
+                            "no".to_owned()
+                        };
+                        turn = d.reply(&answer);
+                    }
+                }
+            };
+            if chosen == Some(tv) {
+                resolved_right += 1;
+            } else if verbose {
+                println!(
+                    "  seed {seed}: `{text}` -> {chosen:?}, truth {tv}; questions {:?} answers {:?}",
+                    d.questions, d.answers
+                );
+            }
+            if let Some((_, r)) = place
+                && let Some(rv) = truth(&scene, &views, r)
+                && let Some((_, rexpr)) = &step.place
+            {
+                refs += 1;
+                if ground(&views, rexpr, Some(tv), &opts).is_ok_and(|g| g.best == rv) {
+                    refs_right += 1;
+                }
+            }
+        }
+    }
+    println!(
+        "{total} instructions over {n} scenes: target selection {:.1}% with dialogue ({:.1}% top-1 without), {:.2} questions per instruction; not segmented {unseg}, not parsed {parse_fail}; placing-base grounding {:.1}% of {refs}",
+        100.0 * resolved_right as f64 / total as f64,
+        100.0 * top1 as f64 / total as f64,
+        questions as f64 / total as f64,
+        100.0 * refs_right as f64 / refs.max(1) as f64
+    );
+}

@@ -1,0 +1,135 @@
+//! The clarifying dialogue: "Do you mean ...?" until the target is settled. Any front end
+//! (a terminal, a test script, speech) drives it with the operator's replies.
+
+use super::features::SegmentView;
+use super::ground::{GroundError, GroundOptions, ground, question};
+use super::parse::{Expr, Reply, parse_reply};
+
+/// What the robot says or decides next.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Turn {
+    /// The target: an index into the views.
+    Resolved(usize),
+    /// A question for the operator.
+    Ask(String),
+    /// No target: why, in a sentence.
+    Failed(String),
+}
+
+/// A dialogue about one referring expression.
+#[derive(Debug, Clone)]
+pub struct Dialogue<'a> {
+    views: &'a [SegmentView],
+    referent: Option<usize>,
+    opts: GroundOptions,
+    /// Candidates still to ask about, best first.
+    queue: Vec<usize>,
+    asked: Option<usize>,
+    rejected: Vec<usize>,
+    /// Questions asked so far.
+    pub questions: Vec<String>,
+    /// Replies received so far.
+    pub answers: Vec<String>,
+}
+
+impl<'a> Dialogue<'a> {
+    /// Grounds `expr`; resolves at once when it is unambiguous, else asks about the best
+    /// candidate.
+    pub fn start(
+        views: &'a [SegmentView],
+        expr: &Expr,
+        referent: Option<usize>,
+        opts: GroundOptions,
+    ) -> (Dialogue<'a>, Turn) {
+        let mut d = Dialogue {
+            views,
+            referent,
+            opts,
+            queue: Vec::new(),
+            asked: None,
+            rejected: Vec::new(),
+            questions: Vec::new(),
+            answers: Vec::new(),
+        };
+        let t = d.regrounded(expr);
+        (d, t)
+    }
+
+    fn regrounded(&mut self, expr: &Expr) -> Turn {
+        match ground(self.views, expr, self.referent, &self.opts) {
+            Err(GroundError::NotFound { expr, .. }) => {
+                Turn::Failed(format!("I cannot see {expr}."))
+            }
+            Err(e) => Turn::Failed(e.to_string()),
+            Ok(g) => {
+                let mut c: Vec<usize> = g
+                    .candidates
+                    .into_iter()
+                    .filter(|k| !self.rejected.contains(k))
+                    .collect();
+                if c.is_empty() {
+                    // Everything that matched was turned down: the rest, best first.
+                    let mut rest: Vec<usize> = (0..self.views.len())
+                        .filter(|k| {
+                            !self.rejected.contains(k) && g.scores[*k] >= self.opts.min_score
+                        })
+                        .collect();
+                    rest.sort_by(|&a, &b| g.scores[b].total_cmp(&g.scores[a]));
+                    c = rest;
+                }
+                match c.len() {
+                    0 => Turn::Failed(
+                        "I have no other candidate; please describe it differently.".into(),
+                    ),
+                    1 if g.scores[c[0]] >= self.opts.confident => Turn::Resolved(c[0]),
+                    _ => {
+                        self.queue = c;
+                        self.ask_next()
+                    }
+                }
+            }
+        }
+    }
+
+    fn ask_next(&mut self) -> Turn {
+        if self.queue.is_empty() {
+            return Turn::Failed(
+                "I have no other candidate; please describe it differently.".into(),
+            );
+        }
+        let k = self.queue.remove(0);
+        self.asked = Some(k);
+        let q = question(self.views, k);
+        self.questions.push(q.clone());
+        Turn::Ask(q)
+    }
+
+    /// Feeds the operator's reply to the last question.
+    pub fn reply(&mut self, text: &str) -> Turn {
+        self.answers.push(text.to_owned());
+        match parse_reply(text) {
+            Ok(Reply::Yes) => match self.asked {
+                Some(k) => Turn::Resolved(k),
+                None => Turn::Failed("nothing was asked".into()),
+            },
+            Ok(Reply::No) => {
+                if let Some(k) = self.asked.take() {
+                    self.rejected.push(k);
+                }
+                self.queue.retain(|k| !self.rejected.contains(k));
+                self.ask_next()
+            }
+            Ok(Reply::Correction(e)) => {
+                if let Some(k) = self.asked.take() {
+                    self.rejected.push(k);
+                }
+                self.regrounded(&e)
+            }
+            Err(e) => {
+                let q = format!("Sorry, I did not understand ({e}). Please answer yes or no.");
+                self.questions.push(q.clone());
+                Turn::Ask(q)
+            }
+        }
+    }
+}

@@ -1,0 +1,402 @@
+//! Comprehension and generation of referring expressions over segment views, in the
+//! modular manner of MAttNet (Yu et al. 2018): a subject module (colour and category), a
+//! location module (the location words, relative to the other candidates) and a
+//! relationship module (relations to nearby objects), their scores multiplied. Candidates
+//! within `margin` (the seed's m1 = 0.1) of the best are possible targets; the question
+//! asked about one of them uses the generated expression that the comprehension scores as
+//! the least ambiguous (generation re-ranked by comprehension).
+
+use thiserror::Error;
+
+use super::features::SegmentView;
+use super::parse::{Expr, Location};
+use crate::place::Relation;
+use crate::world::{Category, Color};
+
+/// Errors of [`ground`].
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum GroundError {
+    /// The scene has no segments.
+    #[error("no objects were found on the table")]
+    NoObjects,
+    /// "it" or "that" with nothing held or mentioned before.
+    #[error("`it` refers to nothing: no object was picked or named before")]
+    NoReferent,
+    /// Nothing matches the expression.
+    #[error("nothing here matches `{expr}` (best score {best:.2})")]
+    NotFound {
+        /// The expression.
+        expr: String,
+        /// The best score.
+        best: f64,
+    },
+}
+
+/// Options. Defaults in brackets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundOptions {
+    /// Candidates within this of the best score are possible targets [0.1].
+    pub margin: f64,
+    /// Below this best score nothing matches [0.02].
+    pub min_score: f64,
+    /// Below this best score the match is confirmed with a question [0.5].
+    pub confident: f64,
+}
+
+impl Default for GroundOptions {
+    fn default() -> Self {
+        GroundOptions {
+            margin: 0.1,
+            min_score: 0.02,
+            confident: 0.5,
+        }
+    }
+}
+
+/// The outcome of [`ground`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grounding {
+    /// Index (into the views) of the best candidate.
+    pub best: usize,
+    /// Score of every view.
+    pub scores: Vec<f64>,
+    /// Possible targets (within the margin of the best), best first.
+    pub candidates: Vec<usize>,
+    /// More than one possible target.
+    pub ambiguous: bool,
+}
+
+/// How acceptable the word for category `said` is for an object of category `is`: people
+/// call mugs cups and cubes boxes now and then.
+fn word_fit(said: Category, is: Category) -> f64 {
+    use Category::*;
+    if said == is {
+        return 1.0;
+    }
+    match (said, is) {
+        (Cup, Mug) | (Mug, Cup) => 0.35,
+        (Can, Cup) | (Cup, Can) | (Can, Bottle) | (Bottle, Can) => 0.15,
+        (Box, Block) | (Block, Box) | (Bowl, Plate) | (Plate, Bowl) | (Bowl, Cup) => 0.15,
+        _ => 0.02,
+    }
+}
+
+fn subject(v: &SegmentView, e: &Expr) -> f64 {
+    let mut s = 1.0;
+    if let Some(c) = e.color {
+        s *= v.color[c as usize];
+    }
+    if !e.categories.is_empty() {
+        let fit: f64 = Category::ALL
+            .iter()
+            .enumerate()
+            .map(|(k, is)| {
+                v.category[k]
+                    * e.categories
+                        .iter()
+                        .map(|said| word_fit(*said, *is))
+                        .fold(0.0, f64::max)
+            })
+            .sum();
+        s *= fit.min(1.0);
+    }
+    s
+}
+
+fn location(views: &[SegmentView], subj: &[f64], i: usize, l: Location) -> f64 {
+    let top = subj.iter().copied().fold(0.0, f64::max);
+    let set: Vec<usize> = (0..views.len()).filter(|&k| subj[k] >= 0.5 * top).collect();
+    if set.len() <= 1 && l != Location::Middle {
+        // A location word with one candidate only says where it is on the table.
+        let c = views[i].centre;
+        return match l {
+            Location::Left => sigmoid(c.y / 0.1),
+            Location::Right => sigmoid(-c.y / 0.1),
+            Location::Front | Location::Back | Location::Middle => 1.0,
+        };
+    }
+    let y = |k: usize| views[k].centre.y;
+    let x = |k: usize| views[k].centre.x;
+    let tau = 0.04;
+    match l {
+        Location::Left => {
+            let m = set.iter().map(|&k| y(k)).fold(f64::NEG_INFINITY, f64::max);
+            (-(m - y(i)).max(0.0) / tau).exp()
+        }
+        Location::Right => {
+            let m = set.iter().map(|&k| y(k)).fold(f64::INFINITY, f64::min);
+            (-(y(i) - m).max(0.0) / tau).exp()
+        }
+        Location::Back => {
+            let m = set.iter().map(|&k| x(k)).fold(f64::NEG_INFINITY, f64::max);
+            (-(m - x(i)).max(0.0) / tau).exp()
+        }
+        Location::Front => {
+            let m = set.iter().map(|&k| x(k)).fold(f64::INFINITY, f64::min);
+            (-(x(i) - m).max(0.0) / tau).exp()
+        }
+        Location::Middle => {
+            let mut ys: Vec<f64> = set.iter().map(|&k| y(k)).collect();
+            ys.sort_by(f64::total_cmp);
+            if ys.len() < 3 {
+                // "middle" of two or one: whichever is nearer the table's centre line.
+                return (-(y(i).abs()) / 0.15).exp();
+            }
+            let med = ys[ys.len() / 2];
+            (-(y(i) - med).abs() / tau).exp()
+        }
+    }
+}
+
+fn sigmoid(x: f64) -> f64 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+/// How well view `a` stands in `rel` to view `b` (soft, as people use the words).
+fn relation_score(a: &SegmentView, b: &SegmentView, rel: Relation) -> f64 {
+    let d = a.centre - b.centre;
+    let ra = 0.5 * a.extent.x;
+    let rb = 0.5 * b.extent.x;
+    let side = |along: f64, across: f64| {
+        let gap = along - 0.5 * (ra + rb);
+        sigmoid(gap / 0.015) * (-(across / (ra + rb + 0.05)).powi(2)).exp()
+    };
+    match rel {
+        Relation::Left => side(d.y, d.x),
+        Relation::Right => side(-d.y, d.x),
+        Relation::Behind => side(d.x, d.y),
+        Relation::InFront => side(-d.x, d.y),
+        Relation::OnTop => {
+            let over = (-(d.norm() / (rb + 0.01)).powi(2)).exp();
+            let above = sigmoid(((a.centroid.z - b.centroid.z) - 0.02) / 0.01);
+            over * above
+        }
+        Relation::Inside => {
+            let within = (-(d.norm() / (0.7 * rb + 0.01)).powi(2)).exp();
+            let smaller = sigmoid((b.extent.x - a.extent.x) / 0.02);
+            within * smaller
+        }
+    }
+}
+
+/// The comprehension score of every view for `e`. `referent` is what "it" means.
+pub fn scores(views: &[SegmentView], e: &Expr, referent: Option<usize>) -> Vec<f64> {
+    let n = views.len();
+    let mut s: Vec<f64> = if e.pronoun {
+        (0..n)
+            .map(|k| if Some(k) == referent { 1.0 } else { 0.0 })
+            .collect()
+    } else {
+        views.iter().map(|v| subject(v, e)).collect()
+    };
+    if !e.locations.is_empty() {
+        let subj = s.clone();
+        for i in 0..n {
+            for &l in &e.locations {
+                s[i] *= location(views, &subj, i, l);
+            }
+        }
+    }
+    if let Some((rel, sub)) = &e.related {
+        let o = scores(views, sub, referent);
+        for i in 0..n {
+            let best = (0..n)
+                .filter(|&k| k != i)
+                .map(|k| o[k] * relation_score(&views[i], &views[k], *rel))
+                .fold(0.0, f64::max);
+            s[i] *= best;
+        }
+    }
+    s
+}
+
+/// Grounds `e` among `views`.
+///
+/// # Examples
+/// See the crate's language tests; grounding needs segment views from a frame.
+pub fn ground(
+    views: &[SegmentView],
+    e: &Expr,
+    referent: Option<usize>,
+    opts: &GroundOptions,
+) -> Result<Grounding, GroundError> {
+    if views.is_empty() {
+        return Err(GroundError::NoObjects);
+    }
+    if e.pronoun && referent.is_none() {
+        return Err(GroundError::NoReferent);
+    }
+    let s = scores(views, e, referent);
+    let best = (0..s.len())
+        .max_by(|&a, &b| s[a].total_cmp(&s[b]))
+        .expect("non-empty");
+    if s[best] < opts.min_score {
+        return Err(GroundError::NotFound {
+            expr: e.text.clone(),
+            best: s[best],
+        });
+    }
+    let mut candidates: Vec<usize> = (0..s.len())
+        .filter(|&k| s[k] >= s[best] - opts.margin)
+        .collect();
+    candidates.sort_by(|&a, &b| s[b].total_cmp(&s[a]));
+    Ok(Grounding {
+        best,
+        // A weak match is a guess: it is confirmed before it is acted on.
+        ambiguous: candidates.len() > 1 || s[best] < opts.confident,
+        candidates,
+        scores: s,
+    })
+}
+
+fn argmax(p: &[f64; 10]) -> usize {
+    (0..10).max_by(|&a, &b| p[a].total_cmp(&p[b])).expect("ten")
+}
+
+/// A generated expression for view `i`: candidate phrases (colour and category; with a
+/// location word; with a relation to a neighbour) scored by comprehension, the one that
+/// singles `i` out by the widest margin chosen (shorter ones preferred on ties).
+///
+/// Returns the phrase (without "the") and its margin over the next best view.
+pub fn describe(views: &[SegmentView], i: usize) -> (String, Expr, f64) {
+    let v = &views[i];
+    let color = Color::ALL[argmax(&v.color)];
+    let cat = Category::ALL[argmax(&v.category)];
+    let base = Expr {
+        color: Some(color),
+        categories: vec![cat],
+        text: format!("{} {}", color.name(), cat.name()),
+        ..Expr::default()
+    };
+    let mut options: Vec<Expr> = vec![
+        base.clone(),
+        Expr {
+            color: None,
+            text: cat.name().to_owned(),
+            ..base.clone()
+        },
+    ];
+    for l in [
+        Location::Left,
+        Location::Right,
+        Location::Middle,
+        Location::Front,
+        Location::Back,
+    ] {
+        options.push(Expr {
+            locations: vec![l],
+            text: format!("{} {} {}", l.word(), color.name(), cat.name()),
+            ..base.clone()
+        });
+    }
+    for (k, o) in views.iter().enumerate() {
+        if k == i {
+            continue;
+        }
+        let oc = Color::ALL[argmax(&o.color)];
+        let ok = Category::ALL[argmax(&o.category)];
+        for rel in [
+            Relation::Left,
+            Relation::Right,
+            Relation::Behind,
+            Relation::InFront,
+        ] {
+            if relation_score(v, o, rel) < 0.5 {
+                continue;
+            }
+            let words = match rel {
+                Relation::Left => "left of",
+                Relation::Right => "right of",
+                Relation::Behind => "behind",
+                _ => "in front of",
+            };
+            options.push(Expr {
+                related: Some((
+                    rel,
+                    Box::new(Expr {
+                        color: Some(oc),
+                        categories: vec![ok],
+                        text: format!("{} {}", oc.name(), ok.name()),
+                        ..Expr::default()
+                    }),
+                )),
+                text: format!(
+                    "{} {} {words} the {} {}",
+                    color.name(),
+                    cat.name(),
+                    oc.name(),
+                    ok.name()
+                ),
+                ..base.clone()
+            });
+        }
+    }
+    let mut best: Option<(f64, Expr)> = None;
+    for e in options {
+        let s = scores(views, &e, None);
+        let other = (0..s.len())
+            .filter(|&k| k != i)
+            .map(|k| s[k])
+            .fold(0.0, f64::max);
+        let margin = s[i] - other - 0.002 * e.text.len() as f64;
+        if best.as_ref().is_none_or(|(m, _)| margin > *m) {
+            best = Some((margin, e));
+        }
+    }
+    let (m, e) = best.expect("at least one option");
+    (e.text.clone(), e, m)
+}
+
+/// The question asked about candidate `i`.
+pub fn question(views: &[SegmentView], i: usize) -> String {
+    format!("Do you mean the {}?", describe(views, i).0)
+}
+
+/// The reading of a step that fits the scene best: the product of the best target score and
+/// the best reference score (a reference that must be a container scores as one).
+pub fn best_reading(
+    views: &[SegmentView],
+    step: &super::parse::Step,
+    referent: Option<usize>,
+) -> (Expr, Option<(Relation, Expr)>) {
+    let fit = |target: &Expr, place: &Option<(Relation, Expr)>| -> f64 {
+        let best = |e: &Expr, r: Option<usize>| {
+            if e.pronoun && r.is_none() {
+                return 0.0;
+            }
+            scores(views, e, r).into_iter().fold(0.0, f64::max)
+        };
+        let ts = scores(views, target, referent);
+        let t = (0..ts.len()).max_by(|&a, &b| ts[a].total_cmp(&ts[b]));
+        let mut s = t.map(|k| ts[k]).unwrap_or(0.0);
+        if let Some((rel, r)) = place {
+            let rs = scores(views, r, t.or(referent));
+            let container = |k: usize| {
+                views[k].category[Category::Bowl as usize]
+                    + views[k].category[Category::Box as usize]
+            };
+            let rb = (0..rs.len())
+                .map(|k| {
+                    if *rel == Relation::Inside {
+                        rs[k] * container(k)
+                    } else {
+                        rs[k]
+                    }
+                })
+                .fold(0.0, f64::max);
+            s *= rb.max(best(r, referent) * 1e-3);
+        }
+        s
+    };
+    let mut best = (step.target.clone(), step.place.clone());
+    let mut top = fit(&best.0, &best.1);
+    for (t, p) in &step.alternatives {
+        let f = fit(t, p);
+        if f > top + 1e-9 {
+            top = f;
+            best = (t.clone(), p.clone());
+        }
+    }
+    best
+}

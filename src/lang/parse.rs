@@ -1,0 +1,678 @@
+//! Instruction understanding by keyword spotting over synonyms, as the seed paper did:
+//! sequences of steps, each a pick clause (the target's description) and an optional place
+//! clause (relation and reference), pronouns for the held or last object, and the
+//! operator's replies (yes, no, corrections).
+
+use thiserror::Error;
+
+use crate::place::Relation;
+use crate::world::{Category, Color};
+
+/// Errors of [`parse_instruction`] and [`parse_expression`].
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ParseError {
+    /// Nothing to parse.
+    #[error("the instruction is empty")]
+    Empty,
+    /// Words the parser does not know (it never guesses past them).
+    #[error("unknown word{} {}: try colours (red, blue ...), objects (mug, bowl ...), places (left, behind, in ...)", if .0.len() > 1 { "s" } else { "" }, .0.iter().map(|w| format!("`{w}`")).collect::<Vec<_>>().join(", "))]
+    UnknownWords(Vec<String>),
+    /// A step names no object to pick.
+    #[error("no object to pick in `{0}`")]
+    NoTarget(String),
+    /// A place clause names a relation but no reference object.
+    #[error("`{0}` says where but not relative to what")]
+    NoReference(String),
+}
+
+/// A location word, relative to the other candidates (MAttNet's location module).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Location {
+    /// Largest y.
+    Left,
+    /// Smallest y.
+    Right,
+    /// The middle one in y.
+    Middle,
+    /// Smallest x (closest to the robot).
+    Front,
+    /// Largest x.
+    Back,
+}
+
+impl Location {
+    /// The word used in generated expressions.
+    pub fn word(self) -> &'static str {
+        match self {
+            Location::Left => "left",
+            Location::Right => "right",
+            Location::Middle => "middle",
+            Location::Front => "front",
+            Location::Back => "back",
+        }
+    }
+}
+
+/// A referring expression.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Expr {
+    /// "it", "that": the held or last object.
+    pub pronoun: bool,
+    /// Colour named.
+    pub color: Option<Color>,
+    /// Categories the noun allows (one, or several for words like "container").
+    pub categories: Vec<Category>,
+    /// Location words.
+    pub locations: Vec<Location>,
+    /// A relation to another object ("the cup left of the bowl").
+    pub related: Option<(Relation, Box<Expr>)>,
+    /// The words it came from.
+    pub text: String,
+}
+
+impl Expr {
+    /// Whether it says anything about an object.
+    pub fn is_empty(&self) -> bool {
+        !self.pronoun
+            && self.color.is_none()
+            && self.categories.is_empty()
+            && self.locations.is_empty()
+            && self.related.is_none()
+    }
+}
+
+/// One pick-and-place step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// What to pick.
+    pub target: Expr,
+    /// Where to put it, if said.
+    pub place: Option<(Relation, Expr)>,
+    /// The words of the step.
+    pub text: String,
+    /// Other readings of the same words ("put the cup left of the bowl in the box" splits
+    /// at either relation), for the grounding to choose among by how well they fit the scene.
+    pub alternatives: Vec<(Expr, Option<(Relation, Expr)>)>,
+}
+
+/// A parsed instruction: steps in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Instruction {
+    /// The steps.
+    pub steps: Vec<Step>,
+}
+
+/// An operator's reply to "Do you mean ...?".
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reply {
+    /// Yes.
+    Yes,
+    /// No.
+    No,
+    /// No, and a new description ("no, the banana on the right").
+    Correction(Expr),
+}
+
+fn color_word(w: &str) -> Option<Color> {
+    Some(match w {
+        "red" | "crimson" | "scarlet" => Color::Red,
+        "green" | "lime" => Color::Green,
+        "blue" | "navy" => Color::Blue,
+        "yellow" | "golden" => Color::Yellow,
+        "orange" => Color::Orange,
+        "purple" | "violet" | "lilac" => Color::Purple,
+        "white" => Color::White,
+        "black" => Color::Black,
+        "pink" | "rose" => Color::Pink,
+        "brown" => Color::Brown,
+        _ => return None,
+    })
+}
+
+fn category_word(w: &str) -> Option<Vec<Category>> {
+    use Category::*;
+    Some(match w {
+        "mug" | "mugs" | "coffeemug" => vec![Mug],
+        "cup" | "cups" | "glass" | "tumbler" | "beaker" => vec![Cup],
+        "bowl" | "bowls" => vec![Bowl],
+        "box" | "boxes" | "crate" | "bin" | "tray" | "basket" => vec![Box],
+        "ball" | "balls" | "sphere" | "orb" => vec![Ball],
+        "banana" | "bananas" => vec![Banana],
+        "bottle" | "bottles" | "flask" => vec![Bottle],
+        "can" | "cans" | "tin" | "soda" => vec![Can],
+        "plate" | "plates" | "dish" | "saucer" => vec![Plate],
+        "block" | "blocks" | "cube" | "cubes" | "brick" => vec![Block],
+        "container" | "containers" => vec![Bowl, Box],
+        "fruit" => vec![Banana],
+        // Generic nouns: any category.
+        "thing" | "things" | "object" | "objects" | "one" | "item" | "items" | "toy" => vec![],
+        _ => return None,
+    })
+}
+
+fn location_word(w: &str) -> Option<Location> {
+    Some(match w {
+        "left" | "leftmost" => Location::Left,
+        "right" | "rightmost" => Location::Right,
+        "middle" | "center" | "centre" | "central" => Location::Middle,
+        "front" | "closest" | "nearest" | "near" | "frontmost" => Location::Front,
+        "back" | "far" | "farthest" | "furthest" | "rear" | "backmost" | "behind" => Location::Back,
+        _ => return None,
+    })
+}
+
+/// Words that carry no meaning for grounding.
+fn filler(w: &str) -> bool {
+    matches!(
+        w,
+        "the"
+            | "a"
+            | "an"
+            | "please"
+            | "pls"
+            | "could"
+            | "can"
+            | "would"
+            | "will"
+            | "you"
+            | "kindly"
+            | "robot"
+            | "hey"
+            | "now"
+            | "for"
+            | "me"
+            | "thanks"
+            | "thank"
+            | "i"
+            | "want"
+            | "to"
+            | "like"
+            | "need"
+            | "up"
+            | "pick"
+            | "grab"
+            | "take"
+            | "lift"
+            | "get"
+            | "fetch"
+            | "grasp"
+            | "hold"
+            | "and"
+            | "it's"
+            | "of"
+            | "is"
+            | "that's"
+            | "which"
+            | "colored"
+            | "coloured"
+            | "little"
+            | "small"
+            | "big"
+            | "large"
+            | "one's"
+            | "side"
+            | "hand"
+            | "place"
+            | "put"
+            | "set"
+            | "drop"
+            | "move"
+            | "leave"
+            | "lay"
+            | "position"
+            | "bring"
+            | "carry"
+            | "there"
+            | "over"
+            | "just"
+            | "go"
+            | "ahead"
+            | "let's"
+            | "let"
+            | "us"
+            | "yours"
+            | "your"
+            | "on"
+            | "table"
+            | "standing"
+            | "lying"
+            | "sitting"
+            | "located"
+            | "at"
+            | "from"
+            | "with"
+            | "by"
+            | "here"
+            | "okay"
+            | "ok"
+            | "so"
+            | "then"
+            | "also"
+            | "most"
+            | "very"
+            | "much"
+            | "really"
+            | "some"
+            | "down"
+            | "coffee"
+            | "carefully"
+            | "gently"
+            | "quickly"
+            | "again"
+    )
+}
+
+fn tokenize(s: &str) -> Vec<String> {
+    s.to_lowercase()
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '\'' {
+                c
+            } else {
+                ' '
+            }
+        })
+        .collect::<String>()
+        .split_whitespace()
+        .map(|w| w.trim_matches('\'').to_owned())
+        .filter(|w| !w.is_empty())
+        .collect()
+}
+
+/// Relation phrases at token position `i`: the relation and the number of tokens used.
+fn relation_at(t: &[String], i: usize) -> Option<(Relation, usize)> {
+    let w = |k: usize| t.get(i + k).map(String::as_str).unwrap_or("");
+    // Longest phrases first.
+    let phrases: [(&[&str], Relation); 20] = [
+        (&["to", "the", "left", "of"], Relation::Left),
+        (&["to", "the", "right", "of"], Relation::Right),
+        (&["on", "the", "left", "of"], Relation::Left),
+        (&["on", "the", "right", "of"], Relation::Right),
+        (&["in", "front", "of"], Relation::InFront),
+        (&["on", "top", "of"], Relation::OnTop),
+        (&["left", "of"], Relation::Left),
+        (&["right", "of"], Relation::Right),
+        (&["in", "the"], Relation::Inside),
+        (&["on", "the"], Relation::OnTop),
+        (&["inside", "of"], Relation::Inside),
+        (&["behind"], Relation::Behind),
+        (&["inside"], Relation::Inside),
+        (&["into"], Relation::Inside),
+        (&["onto"], Relation::OnTop),
+        (&["before"], Relation::InFront),
+        (&["atop"], Relation::OnTop),
+        (&["within"], Relation::Inside),
+        (&["in"], Relation::Inside),
+        (&["on"], Relation::OnTop),
+    ];
+    // "on the left", "in the middle", "in the front": locations, not relations.
+    if matches!(w(0), "on" | "in" | "at")
+        && w(1) == "the"
+        && (location_word(w(2)).is_some() || w(2) == "top" || w(2) == "front")
+        && !matches!(w(3), "of")
+    {
+        return None;
+    }
+    for (p, r) in phrases {
+        if p.iter().enumerate().all(|(k, x)| w(k) == *x) {
+            // "in the" only when an object follows (not "in the middle", "on the left").
+            if p.len() == 2 && p[1] == "the" {
+                if location_word(w(2)).is_some() || w(2) == "top" || w(2) == "front" {
+                    continue;
+                }
+                return Some((r, 1));
+            }
+            // "behind" at the end of a phrase is a location ("the cup behind").
+            if p == ["behind"] && i + 1 == t.len() {
+                continue;
+            }
+            return Some((r, p.len()));
+        }
+    }
+    None
+}
+
+fn is_pronoun(w: &str) -> bool {
+    matches!(w, "it" | "that" | "this" | "them" | "its")
+}
+
+/// Parses a noun phrase's tokens into an expression.
+fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
+    let mut e = Expr {
+        text: t.join(" "),
+        ..Expr::default()
+    };
+    let mut i = 0;
+    while i < t.len() {
+        // A relation to another object: the rest is its expression.
+        if let Some((rel, used)) = relation_at(t, i)
+            && (e.color.is_some() || !e.categories.is_empty() || e.pronoun)
+        {
+            let rest = &t[i + used..];
+            let sub = expr_of(rest, unknown);
+            if !sub.is_empty() {
+                e.related = Some((rel, Box::new(sub)));
+                break;
+            }
+        }
+        // "next to", "near", "beside": a relation without a side; keep it as a location-free
+        // reference through `Behind`-less proximity is not a contract relation, so parse the
+        // object and ignore the side.
+        let w = t[i].as_str();
+        // "can you ...", "could you ...": the verb, not the object.
+        if w == "can" && t.get(i + 1).map(String::as_str) == Some("you") {
+            i += 2;
+            continue;
+        }
+        if let Some(c) = color_word(w) {
+            e.color = Some(c);
+        } else if let Some(c) = category_word(w) {
+            if !c.is_empty() {
+                e.categories = c;
+            }
+        } else if let Some(l) = location_word(w) {
+            e.locations.push(l);
+        } else if is_pronoun(w) {
+            e.pronoun = true;
+        } else if w == "top" || w == "bottom" {
+            // "on the top" of something, or "top" as in "the top one": ignore.
+        } else if !filler(w)
+            && !matches!(
+                w,
+                "next" | "beside" | "besides" | "in" | "inside" | "into" | "onto"
+            )
+        {
+            unknown.push(w.to_owned());
+        }
+        i += 1;
+    }
+    e
+}
+
+/// Parses a referring expression ("the left red bowl").
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::parse::{parse_expression, Location};
+/// use pickplace::world::{Category, Color};
+/// let e = parse_expression("the middle red bowl").unwrap();
+/// assert_eq!((e.color, e.categories.clone(), e.locations.clone()), (Some(Color::Red), vec![Category::Bowl], vec![Location::Middle]));
+/// assert!(parse_expression("the glorp").is_err());
+/// ```
+pub fn parse_expression(s: &str) -> Result<Expr, ParseError> {
+    let t = tokenize(s);
+    if t.is_empty() {
+        return Err(ParseError::Empty);
+    }
+    let mut unknown = Vec::new();
+    let e = expr_of(&t, &mut unknown);
+    if !unknown.is_empty() {
+        return Err(ParseError::UnknownWords(unknown));
+    }
+    Ok(e)
+}
+
+const PLACE_VERBS: [&str; 10] = [
+    "place", "put", "set", "drop", "move", "leave", "lay", "position", "bring", "carry",
+];
+
+/// Splits a sentence into steps at "then", "after that", "next" and sentence ends.
+fn split_steps(s: &str) -> Vec<Vec<String>> {
+    let mut steps: Vec<Vec<String>> = Vec::new();
+    for sentence in s.split(['.', ';', '!', '?', '\n']) {
+        let t = tokenize(sentence);
+        let mut cur: Vec<String> = Vec::new();
+        let mut i = 0;
+        while i < t.len() {
+            let w = t[i].as_str();
+            let next = t.get(i + 1).map(String::as_str);
+            let boundary = w == "then"
+                || (w == "after" && next == Some("that"))
+                || (w == "afterwards")
+                || (w == "next" && next != Some("to"))
+                || (w == "finally");
+            if boundary {
+                while cur.last().map(String::as_str) == Some("and") {
+                    cur.pop();
+                }
+                if !cur.is_empty() {
+                    steps.push(std::mem::take(&mut cur));
+                }
+                i += if w == "after" { 2 } else { 1 };
+                continue;
+            }
+            cur.push(t[i].clone());
+            i += 1;
+        }
+        if !cur.is_empty() {
+            steps.push(cur);
+        }
+    }
+    steps
+}
+
+/// Relation phrases in `t` after the first object word: (position, tokens used).
+fn relation_positions(t: &[String]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut seen_object = false;
+    let mut i = 0;
+    while i < t.len() {
+        if category_word(&t[i]).is_some() || color_word(&t[i]).is_some() || is_pronoun(&t[i]) {
+            seen_object = true;
+        }
+        if seen_object
+            && i > 0
+            && let Some((_, used)) = relation_at(t, i)
+        {
+            out.push((i, used));
+            i += used;
+            continue;
+        }
+        i += 1;
+    }
+    out
+}
+
+/// Parses a place clause (after the place verb): optional pronoun, relation, reference.
+fn place_clause(
+    p: &[String],
+    unknown: &mut Vec<String>,
+) -> Result<Option<(Relation, Expr)>, ParseError> {
+    let mut i = 0;
+    while i < p.len() && (is_pronoun(&p[i]) || filler(&p[i]) && relation_at(p, i).is_none()) {
+        i += 1;
+    }
+    match relation_at(p, i) {
+        Some((rel, used)) => {
+            let reference = expr_of(&p[i + used..], unknown);
+            if reference.is_empty() {
+                return Err(ParseError::NoReference(p.join(" ")));
+            }
+            Ok(Some((rel, reference)))
+        }
+        None => {
+            let _ = expr_of(&p[i..], unknown);
+            if unknown.is_empty() {
+                return Err(ParseError::NoReference(p.join(" ")));
+            }
+            Ok(None)
+        }
+    }
+}
+
+/// Parses one step's tokens.
+fn step_of(t: &[String]) -> Result<Step, ParseError> {
+    let text = t.join(" ");
+    let mut unknown = Vec::new();
+    // The place clause starts at a place verb that follows the pick clause ("... and put it
+    // behind ..."), or, with a single leading place verb, at a relation phrase: every such
+    // split is a reading, the last one first.
+    let verb_at = t
+        .iter()
+        .enumerate()
+        .skip(1)
+        .find(|(_, w)| PLACE_VERBS.contains(&w.as_str()))
+        .map(|(i, _)| i);
+    let leading_place_verb = t.first().is_some_and(|w| PLACE_VERBS.contains(&w.as_str()));
+    let mut readings: Vec<(Expr, Option<(Relation, Expr)>)> = Vec::new();
+    match verb_at {
+        Some(i) => {
+            let target = expr_of(&t[..i], &mut unknown);
+            let place = place_clause(&t[i + 1..], &mut unknown)?;
+            readings.push((target, place));
+        }
+        None if leading_place_verb => {
+            let splits = relation_positions(t);
+            if splits.is_empty() {
+                readings.push((expr_of(t, &mut unknown), None));
+            }
+            for &(i, _) in splits.iter().rev() {
+                let mut u = Vec::new();
+                let target = expr_of(&t[..i], &mut u);
+                let place = place_clause(&t[i..], &mut u);
+                match place {
+                    Ok(Some(p)) if u.is_empty() && !target.is_empty() => {
+                        readings.push((target, Some(p)))
+                    }
+                    Ok(_) | Err(_) if readings.is_empty() && i == splits[splits.len() - 1].0 => {
+                        // Keep the diagnosis of the main reading.
+                        unknown.extend(u);
+                        place?;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        None => readings.push((expr_of(t, &mut unknown), None)),
+    }
+    if !unknown.is_empty() {
+        return Err(ParseError::UnknownWords(unknown));
+    }
+    if readings.is_empty() {
+        return Err(ParseError::NoTarget(text));
+    }
+    let (target, place) = readings.remove(0);
+    if target.is_empty() {
+        return Err(ParseError::NoTarget(text));
+    }
+    Ok(Step {
+        target,
+        place,
+        text,
+        alternatives: readings,
+    })
+}
+
+/// Parses an instruction into steps.
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::parse::parse_instruction;
+/// use pickplace::place::Relation;
+/// let i = parse_instruction("pick up the yellow thing and place it behind the middle red bowl").unwrap();
+/// assert_eq!(i.steps.len(), 1);
+/// assert_eq!(i.steps[0].place.as_ref().unwrap().0, Relation::Behind);
+/// let two = parse_instruction("put the can in the box, then put the ball left of it").unwrap();
+/// assert_eq!(two.steps.len(), 2);
+/// assert!(two.steps[1].place.as_ref().unwrap().1.pronoun);
+/// ```
+pub fn parse_instruction(s: &str) -> Result<Instruction, ParseError> {
+    let parts = split_steps(&s.replace(',', " , "));
+    let mut steps = Vec::new();
+    for p in parts {
+        let p: Vec<String> = p.into_iter().filter(|w| w != ",").collect();
+        if p.is_empty() {
+            continue;
+        }
+        steps.push(step_of(&p)?);
+    }
+    if steps.is_empty() {
+        return Err(ParseError::Empty);
+    }
+    Ok(Instruction { steps })
+}
+
+/// Parses an operator's reply.
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::parse::{parse_reply, Reply};
+/// assert_eq!(parse_reply("yes please").unwrap(), Reply::Yes);
+/// assert_eq!(parse_reply("nope").unwrap(), Reply::No);
+/// assert!(matches!(parse_reply("no, the banana on the right").unwrap(), Reply::Correction(_)));
+/// ```
+pub fn parse_reply(s: &str) -> Result<Reply, ParseError> {
+    let t = tokenize(s);
+    if t.is_empty() {
+        return Err(ParseError::Empty);
+    }
+    let yes = [
+        "yes",
+        "yeah",
+        "yep",
+        "yup",
+        "correct",
+        "sure",
+        "exactly",
+        "affirmative",
+        "indeed",
+        "right",
+    ];
+    let no = ["no", "nope", "nah", "wrong", "incorrect", "not", "negative"];
+    let first = t[0].as_str();
+    if yes.contains(&first)
+        && t.len() <= 3
+        && !t
+            .iter()
+            .skip(1)
+            .any(|w| category_word(w).is_some() || color_word(w).is_some())
+    {
+        return Ok(Reply::Yes);
+    }
+    if t.iter().all(|w| {
+        yes.contains(&w.as_str())
+            || filler(w)
+            || w == "it"
+            || w == "is"
+            || w == "one"
+            || w == "that"
+    }) && t.iter().any(|w| yes.contains(&w.as_str()))
+    {
+        return Ok(Reply::Yes);
+    }
+    let rest: Vec<String> = t
+        .iter()
+        .skip_while(|w| {
+            no.contains(&w.as_str())
+                || matches!(
+                    w.as_str(),
+                    "i" | "mean"
+                        | "meant"
+                        | "it's"
+                        | "that"
+                        | "this"
+                        | "one"
+                        | "is"
+                        | "isn't"
+                        | "but"
+                        | "rather"
+                        | "instead"
+                )
+        })
+        .cloned()
+        .collect();
+    let said_no = no.contains(&first) || t.iter().any(|w| no.contains(&w.as_str()));
+    let mut unknown = Vec::new();
+    let e = expr_of(&rest, &mut unknown);
+    if !e.is_empty() && unknown.is_empty() && !e.pronoun {
+        return Ok(Reply::Correction(e));
+    }
+    if said_no {
+        return Ok(Reply::No);
+    }
+    if !unknown.is_empty() {
+        return Err(ParseError::UnknownWords(unknown));
+    }
+    Err(ParseError::NoTarget(s.to_owned()))
+}
