@@ -9,4 +9,5 @@ pub mod lang;
 pub mod place;
 pub mod plan;
 pub mod robots;
+pub mod task;
 pub mod world;

@@ -30,7 +30,7 @@ use thiserror::Error;
 
 pub use check::{ShapeCheck, check_on_shape};
 pub use gripper::{GripperModel, HandBox};
-pub use reach::{Reachability, ReachabilityOptions};
+pub use reach::{Reachability, ReachabilityOptions, finger_angle};
 pub use sample::sample_grasps;
 
 /// Errors: the input cannot be grasped from at all.
@@ -71,7 +71,7 @@ pub enum GraspError {
 /// Options of [`sample_grasps`]. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraspOptions {
-    /// Points sampled on the target [40].
+    /// Points sampled on the target [24].
     pub samples: usize,
     /// Hand rotations about the curvature axis per sample [7].
     pub rotations: usize,
@@ -99,7 +99,7 @@ pub struct GraspOptions {
 impl Default for GraspOptions {
     fn default() -> Self {
         GraspOptions {
-            samples: 40,
+            samples: 24,
             rotations: 7,
             friction_deg: 20.0,
             max_grasps: 20,

@@ -109,10 +109,7 @@ impl Reachability {
         // The fitted boxes of the proximal finger links cover the finger meshes generously
         // and touch the forearm's boxes at full wrist flex, where the meshes never meet (the
         // reference PR2 SRDF disables these pairs as Never): grasps from above need that flex.
-        let mut allowed_self = Vec::new();
-        for f in ["r_gripper_l_finger_link", "r_gripper_r_finger_link"] {
-            allowed_self.push(("r_forearm_link".to_owned(), f.to_owned()));
-        }
+        let allowed_self = Self::allowed_self();
         let copts = CheckerOptions {
             allowed_self,
             ..CheckerOptions::default()
@@ -157,6 +154,19 @@ impl Reachability {
     /// The checker against the scene without the target.
     pub fn checker(&self) -> &GroupChecker {
         &self.free
+    }
+
+    /// The checker against the whole scene, target included.
+    pub fn full_checker(&self) -> &GroupChecker {
+        &self.full
+    }
+
+    /// The allowed-collision edits the checkers use (forearm against the proximal fingers).
+    pub fn allowed_self() -> Vec<(String, String)> {
+        ["r_gripper_l_finger_link", "r_gripper_r_finger_link"]
+            .iter()
+            .map(|f| ("r_forearm_link".to_owned(), (*f).to_owned()))
+            .collect()
     }
 
     /// Joint values at the grasp and at the pre-grasp when `x_world_tool` is reachable

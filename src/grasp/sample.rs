@@ -24,7 +24,7 @@ const GY: f64 = 0.13;
 /// Width added to the measured one for silhouette points the camera missed (m).
 const SILHOUETTE: f64 = 0.004;
 /// Least room between a finger and the object when the hand arrives (m).
-const MIN_CLEARANCE: f64 = 0.008;
+const MIN_CLEARANCE: f64 = 0.006;
 /// Approach depths searched past the sampled surface point (m).
 const MAX_DEPTH: f64 = 0.08;
 
@@ -268,82 +268,107 @@ impl Scene<'_> {
         }
     }
 
-    /// Worst envelope angle of the two contact surfaces (rad) and the points between the
-    /// pads: the extreme y of the (visible or inferred) object points in rows along x and
-    /// slices along z, with a line fit near the contact on each side.
+    /// Worst contact angle of the two sides (rad) and the points between the pads.
+    ///
+    /// A finger first meets the object where the object reaches farthest towards it inside
+    /// the pad region. Where that extreme is a smooth maximum, the surface normal there is
+    /// the closing axis itself; where it sits at the pad's edge or on a corner, it is tilted
+    /// by the slope of the surface. So on each side the extreme's envelope (the object's
+    /// reach towards the finger, in 4 mm bins along the approach and across the pad height,
+    /// in a region a little larger than the pad) must be flat across the extreme, to within
+    /// the friction cone's slope, in both directions.
     fn antipodal(&self, pl: &Placement) -> (f64, usize) {
         let g = self.gripper;
         let inv = pl.pose.inverse();
-        const NR: usize = 10;
-        const NZ: usize = 3;
-        let (x0, x1) = (g.pad_x[0], g.pad_x[1]);
-        let mut hi = [[f64::NEG_INFINITY; NZ]; NR];
-        let mut lo = [[f64::INFINITY; NZ]; NR];
+        const BIN: f64 = 0.004;
+        const EXT: f64 = 0.012;
+        let (x0, x1) = (g.pad_x[0] - EXT, g.pad_x[1] + EXT);
+        let (z0, z1) = (-g.pad_half_z - EXT, g.pad_half_z + EXT);
+        let nr = ((x1 - x0) / BIN).ceil() as usize;
+        let nz = ((z1 - z0) / BIN).ceil() as usize;
+        let mut hi = vec![f64::NEG_INFINITY; nr * nz];
+        let mut lo = vec![f64::INFINITY; nr * nz];
         let mut n = 0;
         for q in &self.solid {
             let h = inv * q;
-            if h.x < x0 || h.x > x1 || h.z.abs() > g.pad_half_z || h.y.abs() > pl.opening / 2.0 {
+            if h.x < x0 || h.x >= x1 || h.z < z0 || h.z >= z1 || h.y.abs() > pl.opening / 2.0 {
                 continue;
             }
-            n += 1;
-            let r = (((h.x - x0) / (x1 - x0)) * NR as f64)
-                .floor()
-                .clamp(0.0, NR as f64 - 1.0) as usize;
-            let z = (((h.z + g.pad_half_z) / (2.0 * g.pad_half_z)) * NZ as f64)
-                .floor()
-                .clamp(0.0, NZ as f64 - 1.0) as usize;
-            hi[r][z] = hi[r][z].max(h.y);
-            lo[r][z] = lo[r][z].min(h.y);
+            if h.x >= g.pad_x[0] && h.x <= g.pad_x[1] && h.z.abs() <= g.pad_half_z {
+                n += 1;
+            }
+            let r = ((h.x - x0) / BIN) as usize;
+            let z = ((h.z - z0) / BIN) as usize;
+            let k = r.min(nr - 1) * nz + z.min(nz - 1);
+            hi[k] = hi[k].max(h.y);
+            lo[k] = lo[k].min(h.y);
         }
         if n == 0 {
             return (std::f64::consts::FRAC_PI_2, 0);
         }
-        let dx = (x1 - x0) / NR as f64;
-        let dz = 2.0 * g.pad_half_z / NZ as f64;
-        let fit = |samples: &[(f64, f64)]| -> f64 {
-            if samples.len() < 2 {
-                return 0.0;
-            }
-            let m = samples.len() as f64;
-            let mx = samples.iter().map(|s| s.0).sum::<f64>() / m;
-            let my = samples.iter().map(|s| s.1).sum::<f64>() / m;
-            let sxx: f64 = samples.iter().map(|s| (s.0 - mx).powi(2)).sum();
-            let sxy: f64 = samples.iter().map(|s| (s.0 - mx) * (s.1 - my)).sum();
-            if sxx < 1e-12 { 0.0 } else { sxy / sxx }
+        // Pad bins: those whose centres lie inside the pad region.
+        let in_pad = |r: usize, z: usize| {
+            let x = x0 + (r as f64 + 0.5) * BIN;
+            let zz = z0 + (z as f64 + 0.5) * BIN;
+            x >= g.pad_x[0] && x <= g.pad_x[1] && zz.abs() <= g.pad_half_z
         };
-        let side_angle = |vals: &[[f64; NZ]; NR], sign: f64| -> f64 {
-            // Values as distance towards the finger on this side.
-            let v = |r: usize, z: usize| sign * vals[r][z];
-            let best = (0..NR)
-                .flat_map(|r| (0..NZ).map(move |z| (r, z)))
-                .map(|(r, z)| v(r, z))
-                .filter(|x| x.is_finite())
-                .fold(f64::NEG_INFINITY, f64::max);
-            let near = 0.008;
-            // Along x, the rows near the contact; across the pad's height every slice
-            // counts (a surface falling away to one side is not a face).
-            let along_x: Vec<(f64, f64)> = (0..NR)
-                .filter_map(|r| {
-                    let m = (0..NZ).map(|z| v(r, z)).fold(f64::NEG_INFINITY, f64::max);
-                    (m.is_finite() && m >= best - near).then_some((r as f64 * dx, m))
-                })
-                .collect();
-            let along_z: Vec<(f64, f64)> = (0..NZ)
-                .filter_map(|z| {
-                    let m = (0..NR).map(|r| v(r, z)).fold(f64::NEG_INFINITY, f64::max);
-                    m.is_finite().then_some((z as f64 * dz, m))
-                })
-                .collect();
-            let (bx, bz) = (fit(&along_x), fit(&along_z));
-            let mut a = (bx * bx + bz * bz).sqrt().atan();
-            // A contact seen in one row or slice only cannot show a face.
-            if along_x.len() < 2 || along_z.len() < 2 {
-                a = a.max(0.5 * std::f64::consts::FRAC_PI_4);
+        let tan_f = self.opts.friction_deg.to_radians().tan();
+        let noise = 0.003;
+        let side = |vals: &[f64], sign: f64| -> f64 {
+            let v = |r: usize, z: usize| sign * vals[r * nz + z];
+            let mut best = (f64::NEG_INFINITY, 0usize, 0usize);
+            for r in 0..nr {
+                for z in 0..nz {
+                    if in_pad(r, z) && v(r, z).is_finite() && v(r, z) > best.0 {
+                        best = (v(r, z), r, z);
+                    }
+                }
             }
-            a
+            let (m, r0, z0b) = best;
+            if !m.is_finite() {
+                return std::f64::consts::FRAC_PI_2;
+            }
+            // The reach of the neighbourhood 2 to 3 bins away, in each direction.
+            let reach = |dr: i64, dz: i64| -> Option<(f64, f64)> {
+                for k in [2i64, 3, 1] {
+                    let (r, z) = (r0 as i64 + dr * k, z0b as i64 + dz * k);
+                    if r < 0 || z < 0 || r >= nr as i64 || z >= nz as i64 {
+                        continue;
+                    }
+                    let x = v(r as usize, z as usize);
+                    if x.is_finite() {
+                        return Some((x, k as f64 * BIN));
+                    }
+                }
+                None
+            };
+            let mut worst: f64 = 0.0;
+            for (dr, dz) in [(1i64, 0i64), (0, 1)] {
+                let (a, b) = (reach(dr, dz), reach(-dr, dz.wrapping_neg()));
+                if a.is_none() && b.is_none() {
+                    // Nothing either way along this axis: a lone point, no face to push on.
+                    worst = worst.max(std::f64::consts::FRAC_PI_4);
+                    continue;
+                }
+                // Tilt: the envelope's gradient across the extreme.
+                let grad = match (a, b) {
+                    (Some((va, da)), Some((vb, db))) => (va - vb) / (da + db),
+                    (Some((va, da)), None) => (va - m) / da,
+                    (None, Some((vb, db))) => (m - vb) / db,
+                    (None, None) => 0.0,
+                };
+                worst = worst.max(grad.abs().atan());
+                // Corner: the surface falls away on both sides faster than the cone allows.
+                for (x, d) in [a, b].into_iter().flatten() {
+                    let drop = m - x;
+                    if drop > tan_f * d + noise {
+                        worst = worst.max(((drop - noise) / d).atan());
+                    }
+                }
+            }
+            worst
         };
-        let a = side_angle(&hi, 1.0).max(side_angle(&lo, -1.0));
-        (a, n)
+        (side(&hi, 1.0).max(side(&lo, -1.0)), n)
     }
 }
 
@@ -351,14 +376,18 @@ impl Scene<'_> {
 /// have ("mind the gap" completion, Bohg et al. 2011): a surface of revolution about a
 /// fitted vertical axis when the footprint is round, otherwise the point reflection
 /// through the centre of the footprint's principal-axes rectangle.
-fn complete_by_symmetry(vis: &[Point3<f64>], table_z: f64) -> Vec<Point3<f64>> {
+fn complete_by_symmetry(
+    vis: &[Point3<f64>],
+    sides: &[Point3<f64>],
+    table_z: f64,
+) -> Vec<Point3<f64>> {
     if vis.len() < 10 {
         return Vec::new();
     }
-    // Algebraic circle fit (Kasa) to the footprint.
+    // Algebraic circle fit (Kasa) to the side surfaces' footprint.
     let mut a = nalgebra::Matrix3::zeros();
     let mut b = Vector3::zeros();
-    for p in vis {
+    for p in sides {
         let r = Vector3::new(p.x, p.y, 1.0);
         a += r * r.transpose();
         b += r * -(p.x * p.x + p.y * p.y);
@@ -370,16 +399,19 @@ fn complete_by_symmetry(vis: &[Point3<f64>], table_z: f64) -> Vec<Point3<f64>> {
             return None;
         }
         let r = r2.sqrt();
-        // Round when the points hug the circle from the inside (walls, tops and all).
+        // Round when the side points lie on the circle and nothing sticks out far.
+        let rms = (sides
+            .iter()
+            .map(|p| (((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt() - r).powi(2))
+            .sum::<f64>()
+            / sides.len().max(1) as f64)
+            .sqrt();
         let outside = vis
             .iter()
-            .filter(|p| ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt() > r * 1.12)
+            .filter(|p| ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt() > r * 1.15 + 0.004)
             .count();
-        let near_rim = vis
-            .iter()
-            .filter(|p| ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt() > r * 0.8)
-            .count();
-        (r < 0.15 && outside * 20 < vis.len() && near_rim * 3 > vis.len()).then_some((cx, cy))
+        (sides.len() >= 10 && r < 0.15 && rms < 0.12 * r + 0.002 && outside * 10 < vis.len())
+            .then_some((cx, cy))
     });
     let mut out = Vec::with_capacity(vis.len() * 3);
     if let Some((cx, cy)) = round {
@@ -608,6 +640,31 @@ pub fn sample_grasps(
     } else {
         min_z
     };
+    let frames = local_frames(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre);
+    // The visible footprint's principal-axes rectangle, shrunk by 3 mm.
+    let rect = {
+        let mut c = nalgebra::Matrix2::zeros();
+        for p in &vis {
+            let d = p.xy() - centre.xy();
+            c += d * d.transpose();
+        }
+        let e = nalgebra::SymmetricEigen::new(c);
+        let u: nalgebra::Vector2<f64> = e.eigenvectors.column(0).into();
+        let w = nalgebra::Vector2::new(-u.y, u.x);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in &vis {
+            let d = p.xy() - centre.xy();
+            lo = [lo[0].min(d.dot(&u)), lo[1].min(d.dot(&w))];
+            hi = [hi[0].max(d.dot(&u)), hi[1].max(d.dot(&w))];
+        }
+        (u, w, lo, hi)
+    };
+    let in_rect = |q: &Point3<f64>| {
+        let (u, w, lo, hi) = &rect;
+        let d = q.xy() - centre.xy();
+        let (a, b) = (d.dot(u), d.dot(w));
+        a > lo[0] + 0.003 && a < hi[0] - 0.003 && b > lo[1] + 0.003 && b < hi[1] - 0.003
+    };
     // Solid: the visible surface and the unseen volume under it, down to the table, and
     // (when the viewpoint is known) the volume it hides from the camera, within the
     // segment's footprint: a hidden inner wall may be anywhere in that shadow.
@@ -621,13 +678,19 @@ pub fn sample_grasps(
         if let Some(v) = opts.viewpoint {
             let d = (p - v).normalize();
             let mut q = p + d * 0.008;
-            while q.z > table_z + 0.004 && (q.xy() - centre.xy()).norm() <= radius_xy {
+            while q.z > table_z + 0.004 && (q.xy() - centre.xy()).norm() <= radius_xy && in_rect(&q)
+            {
                 solid.push(q);
                 q += d * 0.008;
             }
         }
     }
-    solid.extend(complete_by_symmetry(&vis, table_z));
+    // The side surfaces (normals near horizontal) carry the outline for the completion.
+    let sides: Vec<Point3<f64>> = (0..vis.len())
+        .filter(|&i| frames[i].0.z.abs() < 0.5)
+        .map(|i| vis[i])
+        .collect();
+    solid.extend(complete_by_symmetry(&vis, &sides, table_z));
     let reach = radius_xy + 0.3;
     let others: Vec<Point3<f64>> = cloud
         .points
@@ -641,7 +704,6 @@ pub fn sample_grasps(
         .map(|(p, _)| *p)
         .collect();
     let (obstacles, _) = voxelize(&others, None, opts.voxel);
-    let frames = local_frames(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre);
     // Principal axes of the segment's footprint.
     let mut cxy = nalgebra::Matrix2::zeros();
     for p in &vis {
@@ -660,6 +722,16 @@ pub fn sample_grasps(
         obstacles,
         table_z,
         centre,
+    };
+    let vis_grid = PointGrid::new(&vis, 0.03);
+    let local_centre = |i: usize| -> Point3<f64> {
+        let (mut sum, mut n) = (Vector3::zeros(), 0usize);
+        vis_grid.any_within_where(&vis[i].coords, 0.03, |q| {
+            sum += q;
+            n += 1;
+            false
+        });
+        Point3::from(sum / n.max(1) as f64)
     };
     let mut order: Vec<usize> = (0..vis.len()).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
@@ -708,41 +780,57 @@ pub fn sample_grasps(
             if x.z > 0.35 || x.x < -0.25 {
                 continue;
             }
-            stats.orientations += 1;
-            match scene.search(&p, &r) {
-                Outcome::TooWide => stats.too_wide += 1,
-                Outcome::Collides => stats.collisions += 1,
-                Outcome::TooFew => stats.too_few_points += 1,
-                Outcome::Found(pls) => {
-                    for pl in pls {
-                        candidates += 1;
-                        let (angle, npts) = scene.antipodal(&pl);
-                        if angle > friction || npts < opts.min_points {
-                            stats.not_antipodal += 1;
-                            continue;
+            // The hand slides along its height axis (z) so that the pads straddle the
+            // object's widest chord: through the segment's centre, or the local one.
+            let z = r * Vector3::z();
+            let mut origins = vec![p];
+            for c in [centre, local_centre(i)] {
+                let q = p + z * z.dot(&(c - p));
+                if (q - p).norm() > 0.003 && origins.iter().all(|o| (o - q).norm() > 0.003) {
+                    origins.push(q);
+                }
+            }
+            for p in origins {
+                stats.orientations += 1;
+                match scene.search(&p, &r) {
+                    Outcome::TooWide => stats.too_wide += 1,
+                    Outcome::Collides => stats.collisions += 1,
+                    Outcome::TooFew => stats.too_few_points += 1,
+                    Outcome::Found(pls) => {
+                        for pl in pls {
+                            candidates += 1;
+                            let (angle, npts) = scene.antipodal(&pl);
+                            if angle > friction || npts < opts.min_points {
+                                stats.not_antipodal += 1;
+                                continue;
+                            }
+                            stats.passed += 1;
+                            let x = pl.pose.rotation * Vector3::x();
+                            let centre_pt = pl.pose
+                                * Point3::new(
+                                    (gripper.pad_x[0] + gripper.pad_x[1]) / 2.0,
+                                    0.0,
+                                    0.0,
+                                );
+                            let features = GraspFeatures {
+                                antipodal_angle: angle,
+                                points: npts,
+                                centring: (centre_pt.xy() - scene.centre.xy()).norm(),
+                                clearance: (pl.opening - pl.width) / 2.0,
+                                approach_down: -x.z,
+                                approach_forward: x.x,
+                                height: centre_pt.z - table_z,
+                            };
+                            out.push(Grasp {
+                                pose: pl.pose,
+                                width: pl.width,
+                                opening: pl.opening,
+                                score: scorer.score(&features, friction),
+                                features,
+                                reachable: false,
+                                q: None,
+                            });
                         }
-                        stats.passed += 1;
-                        let x = pl.pose.rotation * Vector3::x();
-                        let centre_pt = pl.pose
-                            * Point3::new((gripper.pad_x[0] + gripper.pad_x[1]) / 2.0, 0.0, 0.0);
-                        let features = GraspFeatures {
-                            antipodal_angle: angle,
-                            points: npts,
-                            centring: (centre_pt.xy() - scene.centre.xy()).norm(),
-                            clearance: (pl.opening - pl.width) / 2.0,
-                            approach_down: -x.z,
-                            approach_forward: x.x,
-                            height: centre_pt.z - table_z,
-                        };
-                        out.push(Grasp {
-                            pose: pl.pose,
-                            width: pl.width,
-                            opening: pl.opening,
-                            score: scorer.score(&features, friction),
-                            features,
-                            reachable: false,
-                            q: None,
-                        });
                     }
                 }
             }

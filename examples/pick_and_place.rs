@@ -1,0 +1,177 @@
+//! The main job, the `pick_and_place` contract binary (see `../shared/CONTRACTS.md`):
+//! `cargo run --release --example pick_and_place -- [--scene SCENE.json] [--instruction "..."] [--answers "no;yes"] [--out DIR]`
+//!
+//! With no arguments: the built-in scene (three red bowls, a banana, a cup, a box) and a
+//! dialogue on the terminal; press Enter at the first prompt for the paper's example
+//! instruction. Several instructions may be given in sequence (one per prompt, or joined
+//! with "then"). `--noise` adds Kinect-like depth noise; `--seed N` seeds everything.
+//! `--rgb RGB.png --depth DEPTH.png --camera CAMERA.json` give the first look from a real
+//! frame (the world to act in is still the scene).
+//! DIR (default `pick_and_place_out`) gets `report.json` and PNG pictures per step: the
+//! camera view with the chosen segment and grasp, the placement heat map, and top views.
+
+use std::io::{BufRead, IsTerminal, Write};
+use std::path::PathBuf;
+
+use pickplace::task::{Operator, Scripted, StepReport, Task, TaskOptions, draw_top_view};
+use pickplace::world::Scene;
+use pickplace::world::image_io::load_frame;
+use serde_json::json;
+
+const DEMO: &str = include_str!("data/demo_scene.json");
+const DEMO_INSTRUCTION: &str = "pick up the yellow thing and place it behind the middle red bowl";
+
+fn fail(msg: &str) -> ! {
+    eprintln!("pick_and_place: {msg}");
+    std::process::exit(2)
+}
+
+/// Questions on the terminal.
+struct Terminal;
+
+impl Operator for Terminal {
+    fn answer(&mut self, question: &str) -> Option<String> {
+        print!("robot: {question}\nyou> ");
+        std::io::stdout().flush().ok()?;
+        let mut line = String::new();
+        std::io::stdin().lock().read_line(&mut line).ok()?;
+        let a = line.trim().to_owned();
+        (!a.is_empty()).then_some(a)
+    }
+}
+
+fn summary(r: &StepReport) -> String {
+    let mut s = format!(
+        "  `{}`: target {}, grasped {}, placed {}, relation holds {} ({:.0} ms computing, {:.0} ms planning)",
+        r.instruction,
+        r.target_id.as_deref().unwrap_or("-"),
+        r.grasped,
+        r.placed,
+        r.relation_holds,
+        r.total_us / 1e3,
+        r.plan_us / 1e3
+    );
+    if let Some(f) = &r.failure {
+        s.push_str(&format!("\n    stopped at {f}"));
+    }
+    s
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let flag = |n: &str| {
+        args.iter()
+            .position(|a| a == n)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
+    let out = PathBuf::from(flag("--out").unwrap_or_else(|| "pick_and_place_out".into()));
+    let scene_text = match flag("--scene") {
+        Some(p) => {
+            std::fs::read_to_string(&p).unwrap_or_else(|e| fail(&format!("cannot read {p}: {e}")))
+        }
+        None => DEMO.to_owned(),
+    };
+    let scene = Scene::from_json(&scene_text).unwrap_or_else(|e| fail(&e.to_string()));
+    let opts = TaskOptions {
+        noise: args.iter().any(|a| a == "--noise"),
+        seed: flag("--seed")
+            .map(|s| {
+                s.parse()
+                    .unwrap_or_else(|_| fail("--seed must be an integer"))
+            })
+            .unwrap_or(0),
+        ..TaskOptions::default()
+    };
+    let mut task = Task::new(scene, opts).unwrap_or_else(|e| fail(&e.to_string()));
+    if let (Some(r), Some(d), Some(c)) = (flag("--rgb"), flag("--depth"), flag("--camera")) {
+        let read =
+            |p: &str| std::fs::read(p).unwrap_or_else(|e| fail(&format!("cannot read {p}: {e}")));
+        let cam = String::from_utf8_lossy(&read(&c)).into_owned();
+        task.first_frame =
+            Some(load_frame(&read(&r), &read(&d), &cam).unwrap_or_else(|e| fail(&e.to_string())));
+    }
+    std::fs::create_dir_all(&out)
+        .unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", out.display())));
+    let write = |name: &str, bytes: &[u8]| {
+        std::fs::write(out.join(name), bytes)
+            .unwrap_or_else(|e| fail(&format!("cannot write {name}: {e}")))
+    };
+    write(
+        "top_before.png",
+        &draw_top_view(&task.scene, None).unwrap_or_else(|e| fail(&e.to_string())),
+    );
+    let mut steps: Vec<StepReport> = Vec::new();
+    let interactive = flag("--instruction").is_none() && std::io::stdin().is_terminal();
+    let mut scripted = Scripted::from_list(&flag("--answers").unwrap_or_default());
+    let mut instructions: Vec<String> = flag("--instruction").into_iter().collect();
+    if instructions.is_empty() && !interactive {
+        instructions.push(DEMO_INSTRUCTION.to_owned());
+    }
+    let mut k = 0;
+    loop {
+        let instruction = if interactive {
+            print!(
+                "instruction{}> ",
+                if k == 0 {
+                    format!(" (Enter for \"{DEMO_INSTRUCTION}\")")
+                } else {
+                    " (Enter to finish)".into()
+                }
+            );
+            std::io::stdout().flush().ok();
+            let mut line = String::new();
+            if std::io::stdin().lock().read_line(&mut line).unwrap_or(0) == 0 {
+                break;
+            }
+            let l = line.trim().to_owned();
+            if l.is_empty() {
+                if k == 0 {
+                    DEMO_INSTRUCTION.to_owned()
+                } else {
+                    break;
+                }
+            } else if l == "quit" || l == "exit" {
+                break;
+            } else {
+                l
+            }
+        } else {
+            match instructions.get(k) {
+                Some(i) => i.clone(),
+                None => break,
+            }
+        };
+        eprintln!("[{}] {instruction}", k + 1);
+        let reports = if interactive {
+            task.run(&instruction, &mut Terminal)
+        } else {
+            task.run(&instruction, &mut scripted)
+        };
+        for r in reports {
+            println!("{}", summary(&r));
+            let n = steps.len() + 1;
+            for (name, png) in task.pictures.drain(..) {
+                write(&format!("step{n}_{name}.png"), &png);
+            }
+            steps.push(r);
+        }
+        k += 1;
+    }
+    write(
+        "top_after.png",
+        &draw_top_view(&task.scene, None).unwrap_or_else(|e| fail(&e.to_string())),
+    );
+    let final_objects: Vec<_> = task
+        .final_objects()
+        .into_iter()
+        .map(|(id, xyz, q)| json!({"id": id, "xyz": xyz, "quat_xyzw": q}))
+        .collect();
+    let report = json!({"steps": steps, "final_objects": final_objects});
+    write(
+        "report.json",
+        serde_json::to_string_pretty(&report)
+            .expect("serialises")
+            .as_bytes(),
+    );
+    println!("wrote {}", out.display());
+}

@@ -1,0 +1,554 @@
+//! Executing one pick-and-place in the simulated world: grasp selection and retries,
+//! planned motions (pre-grasp, approach, lift, carry with the object attached, descend,
+//! retreat), the grasp judged on the object's true shape, release and settling.
+
+use std::time::{Duration, Instant};
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
+
+use super::{Perception, StepReport, Task};
+use crate::collision::{AttachedObject, CheckerOptions, GroupChecker, ObstacleShape};
+use crate::grasp::{
+    GraspOptions, HeuristicScorer, Reachability, ReachabilityOptions, check_on_shape, sample_grasps,
+};
+use crate::kinematics::{IkMode, IkOptions, IkSolver, Seed};
+use crate::place::{
+    Body, GeometricPrior, PlaceObject, PlaceOptions, PlaceScene, Relation, place, relation_holds,
+};
+use crate::plan::{Goal, MotionValidator, PlanOptions, PlanStatus, plan};
+use crate::world::models::object_mesh;
+use crate::world::{Category, Scene, SceneObject, Support};
+
+/// What execution did, for pictures and reports.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Execution {
+    /// The grasp executed (tool pose), if any.
+    pub grasp: Option<Isometry3<f64>>,
+    /// The placement distribution's map and the chosen placement.
+    pub map: Option<crate::place::PlacementMap>,
+}
+
+/// Drops object `i` of `scene` straight down onto what is under it (a container's floor
+/// when it fits inside, else the highest top under its footprint, else the table) and
+/// reports whether it then rests stably: its centre over its support.
+pub fn settle(scene: &mut Scene, i: usize) -> bool {
+    let o = scene.objects[i].clone();
+    let fp = o.footprint();
+    let mut bottom = scene.table.top();
+    let mut stable = true;
+    let mut inside = false;
+    for (k, c) in scene.objects.iter().enumerate() {
+        if k == i || !c.category.is_container() {
+            continue;
+        }
+        if fp
+            .iter()
+            .all(|p| c.footprint_contains(p.x, p.y, c.wall() - 0.003))
+            && o.bottom() > c.bottom()
+        {
+            bottom = c.bottom() + c.wall().min(0.01);
+            inside = true;
+        }
+    }
+    if !inside {
+        for (k, c) in scene.objects.iter().enumerate() {
+            if k == i || c.top() > o.bottom() + 0.02 {
+                continue;
+            }
+            let a = Body {
+                centre: Vector3::from(o.xyz),
+                size: Vector3::from(o.size),
+                yaw: o.yaw,
+            };
+            let b = Body {
+                centre: Vector3::new(c.xyz[0], c.xyz[1], c.xyz[2]),
+                size: Vector3::new(c.size[0], c.size[1], 10.0),
+                yaw: c.yaw,
+            };
+            // Footprints overlap: it rests on that top.
+            let flat = |x: &Body| Body {
+                centre: Vector3::new(x.centre.x, x.centre.y, 0.0),
+                size: Vector3::new(x.size.x, x.size.y, 1.0),
+                yaw: x.yaw,
+            };
+            if flat(&a).overlaps(&flat(&b), 0.0) && c.top() > bottom {
+                bottom = c.top();
+                stable =
+                    c.footprint_contains(o.xyz[0], o.xyz[1], 0.0) && !c.category.is_container();
+            }
+        }
+    }
+    scene.objects[i].xyz[2] = bottom + o.size[2] / 2.0;
+    stable
+}
+
+fn arm_q(task: &Task, chain: &crate::kinematics::Chain) -> Vec<f64> {
+    chain.variables().iter().map(|&v| task.state[v]).collect()
+}
+
+fn set_arm_q(task: &mut Task, chain: &crate::kinematics::Chain, q: &[f64]) {
+    for (k, &v) in chain.variables().iter().enumerate() {
+        task.state[v] = q[k];
+    }
+}
+
+fn set_fingers(task: &mut Task, opening: f64) {
+    for j in [
+        "r_gripper_l_finger_joint",
+        "r_gripper_r_finger_joint",
+        "r_gripper_l_finger_tip_joint",
+        "r_gripper_r_finger_tip_joint",
+    ] {
+        if let Some(id) = task.robot.joint_id(j)
+            && let Some(k) = task.robot.variable_index(id)
+        {
+            task.state[k] = crate::grasp::finger_angle(opening);
+        }
+    }
+}
+
+fn voxel(points: &[Point3<f64>], v: f64) -> Vec<Point3<f64>> {
+    let mut seen = std::collections::BTreeSet::new();
+    points
+        .iter()
+        .filter(|p| {
+            seen.insert((
+                (p.x / v).floor() as i64,
+                (p.y / v).floor() as i64,
+                (p.z / v).floor() as i64,
+            ))
+        })
+        .copied()
+        .collect()
+}
+
+fn gripper_links() -> Vec<String> {
+    [
+        "r_gripper_palm_link",
+        "r_gripper_l_finger_link",
+        "r_gripper_r_finger_link",
+        "r_gripper_l_finger_tip_link",
+        "r_gripper_r_finger_tip_link",
+    ]
+    .iter()
+    .map(|s| (*s).to_owned())
+    .collect()
+}
+
+fn up(x: &Isometry3<f64>, dz: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::from(x.translation.vector + Vector3::new(0.0, 0.0, dz)),
+        x.rotation,
+    )
+}
+
+impl Task {
+    /// Solves IK near `seed` and checks the configuration.
+    fn ik_free(
+        &self,
+        ik: &IkSolver,
+        checker: &GroupChecker,
+        pose: &Isometry3<f64>,
+        seed: &[f64],
+    ) -> Option<Vec<f64>> {
+        for s in 0..6 {
+            let o = IkOptions {
+                mode: IkMode::Pose,
+                seed: if s == 0 {
+                    Seed::Given(seed.to_vec())
+                } else {
+                    Seed::Random
+                },
+                rng_seed: self.opts.seed.wrapping_add(s),
+                ..IkOptions::default()
+            };
+            if let Ok(sol) = ik.solve(pose, &o)
+                && checker.is_free(&sol.q)
+            {
+                return Some(sol.q);
+            }
+        }
+        None
+    }
+
+    /// A planned motion from `start` to `goal` (joint space), or why not.
+    fn motion(
+        &self,
+        checker: &GroupChecker,
+        start: &[f64],
+        goal: &[f64],
+        report: &mut StepReport,
+    ) -> Result<Vec<Vec<f64>>, String> {
+        let t = Instant::now();
+        let mut opts = PlanOptions::default();
+        opts.rrt.seed = self.opts.seed;
+        opts.rrt.timeout = Duration::from_millis(500);
+        let r = plan(checker, start, &Goal::Joints(goal.to_vec()), &opts);
+        report.plan_us += t.elapsed().as_secs_f64() * 1e6;
+        if r.status == PlanStatus::Solved {
+            report.waypoints += r.path.len();
+            Ok(r.path)
+        } else {
+            Err(format!("{} ({})", r.status.as_str(), r.detail))
+        }
+    }
+
+    /// Executes one pick (and place, when `place` is given) of view `target`.
+    pub(crate) fn execute(
+        &mut self,
+        p: &Perception,
+        target: usize,
+        place_req: Option<(Relation, usize)>,
+        report: &mut StepReport,
+    ) -> Execution {
+        let mut exec = Execution::default();
+        let view = &p.views[target];
+        let label = view.label;
+        let Some(obj_id) = self.object_of(view) else {
+            report.failure = Some("world: the chosen segment is no object".into());
+            return exec;
+        };
+        let oi = self
+            .scene
+            .object_index(&obj_id)
+            .expect("object_of returns scene ids");
+        // Grasps.
+        let gopts = GraspOptions {
+            seed: self.opts.seed,
+            ..GraspOptions::default()
+        };
+        let grasps = match sample_grasps(&p.cloud, label, &self.gripper, &gopts, &HeuristicScorer) {
+            Ok(r) if !r.grasps.is_empty() => r.grasps,
+            Ok(r) => {
+                report.failure = Some(format!(
+                    "grasp: {}",
+                    r.reason.map(|x| x.explain()).unwrap_or("no grasp")
+                ));
+                return exec;
+            }
+            Err(e) => {
+                report.failure = Some(format!("grasp: {e}"));
+                return exec;
+            }
+        };
+        let reach = match Reachability::new(
+            &self.robot,
+            &self.spheres,
+            &self.state,
+            &p.cloud,
+            label,
+            &ReachabilityOptions::default(),
+        ) {
+            Ok(r) => r,
+            Err(e) => {
+                report.failure = Some(format!("grasp: {e}"));
+                return exec;
+            }
+        };
+        let chain = reach.ik().chain().clone();
+        let friction = gopts.friction_deg.to_radians();
+        let mut held: Option<(Isometry3<f64>, Vec<f64>, Isometry3<f64>, f64)> = None; // (tool pose, q, x_tool_obj_true, opening)
+        let mut reachable_any = false;
+        for g in &grasps {
+            if report.grasp_attempts >= self.opts.grasp_attempts {
+                break;
+            }
+            let Some((pose, qg, qp)) = reach.solve(&g.pose) else {
+                continue;
+            };
+            reachable_any = true;
+            let start = arm_q(self, &chain);
+            let Ok(_path) = self.motion(reach.full_checker(), &start, &qp, report) else {
+                continue;
+            };
+            // At the pre-grasp; approach (checked by `solve`) and close.
+            report.grasp_attempts += 1;
+            report.actions += 1;
+            set_arm_q(self, &chain, &qp);
+            let o = &self.scene.objects[oi];
+            let mesh = object_mesh(o.category, o.size);
+            let x_obj = o.pose();
+            let verdict = check_on_shape(&self.gripper, &pose, g.opening, &mesh, &x_obj, friction);
+            if verdict.ok {
+                exec.grasp = Some(pose);
+                set_arm_q(self, &chain, &qg);
+                held = Some((pose, qg, pose.inverse() * x_obj, verdict.width));
+                break;
+            }
+            // Missed: the fingers close on nothing firm; back to the pre-grasp.
+        }
+        let Some((x_grasp, qg, x_tool_obj, width)) = held else {
+            report.failure = Some(if reachable_any {
+                "grasp: the grasps tried did not hold".into()
+            } else {
+                "grasp: no grasp is reachable without collision".into()
+            });
+            return exec;
+        };
+        report.grasped = true;
+        set_fingers(self, width);
+        // The object as perceived, in the hand.
+        let table_z = p
+            .plane
+            .map(|pl| pl.d / pl.normal.z)
+            .unwrap_or(self.scene.table.top());
+        let est = Body {
+            centre: Vector3::new(view.centre.x, view.centre.y, table_z + view.height / 2.0),
+            size: Vector3::new(view.extent.x, view.extent.y, view.height),
+            yaw: view.yaw,
+        };
+        let x_world_est = Isometry3::from_parts(
+            Translation3::from(est.centre),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
+        );
+        let x_tool_est = x_grasp.inverse() * x_world_est;
+        // Motions with the object attached: against the cloud without the object.
+        let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
+        let others: Vec<Point3<f64>> = p
+            .cloud
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| labels.get(*i) != Some(&label))
+            .map(|(_, q)| *q)
+            .collect();
+        let others = voxel(&others, 0.01);
+        // The attached box, its bottom raised 1.5 cm so that lifting off and setting down
+        // do not count the support as a collision.
+        let lift_bottom = 0.015;
+        let shape = ObstacleShape::Box {
+            size: Vector3::new(est.size.x, est.size.y, (est.size.z - lift_bottom).max(0.01)),
+        };
+        let attached = AttachedObject {
+            id: obj_id.clone(),
+            link: "r_gripper_tool_frame".into(),
+            shape,
+            pose: x_tool_est * Isometry3::translation(0.0, 0.0, lift_bottom / 2.0),
+            touch_links: gripper_links(),
+            allowed_obstacles: vec![],
+        };
+        let g = self
+            .robot
+            .group("right_arm_and_torso")
+            .expect("PR2 group")
+            .joints
+            .clone();
+        let base = self.robot.link_id("base_footprint").expect("link");
+        let tip = self.robot.link_id("r_gripper_tool_frame").expect("link");
+        let copts = CheckerOptions {
+            allowed_self: Reachability::allowed_self(),
+            ..CheckerOptions::default()
+        };
+        let carrying = match GroupChecker::new(
+            &self.robot,
+            &self.spheres,
+            &g,
+            base,
+            tip,
+            &self.state,
+            &[],
+            Some(&others),
+            &[attached],
+            &copts,
+        ) {
+            Ok(c) => c,
+            Err(e) => {
+                report.failure = Some(format!("plan: {e}"));
+                return exec;
+            }
+        };
+        let ik = IkSolver::from_chain(carrying.chain().clone());
+        let validator = MotionValidator::new(&carrying, 0.01);
+        // Lift.
+        let mut q_lift = None;
+        for dz in [0.12, 0.08, 0.05] {
+            if let Some(q) = self.ik_free(&ik, &carrying, &up(&x_grasp, dz), &qg)
+                && validator.edge_valid(&qg, &q)
+            {
+                q_lift = Some(q);
+                break;
+            }
+        }
+        let Some(q_lift) = q_lift else {
+            report.failure = Some("plan: cannot lift the object without collision".into());
+            return exec;
+        };
+        set_arm_q(self, &chain, &q_lift);
+        let o_now = &mut self.scene.objects[oi];
+        let lifted = x_grasp * x_tool_obj;
+        o_now.xyz = [
+            lifted.translation.x,
+            lifted.translation.y,
+            lifted.translation.z + 0.12,
+        ];
+        let Some((rel, ref_view)) = place_req else {
+            // A pick without a place: put it back where it was.
+            report.failure =
+                Some("place: no placement was asked for; the object was put back".into());
+            self.put_down(oi, &x_grasp, &x_tool_obj);
+            return exec;
+        };
+        // The placement problem as perceived.
+        let mut objs: Vec<PlaceObject> = Vec::new();
+        let argmax = |v: &[f64; 10]| (0..10).max_by(|&a, &b| v[a].total_cmp(&v[b])).expect("ten");
+        for (k, v) in p.views.iter().enumerate() {
+            let cat = Category::ALL[argmax(&v.category)];
+            let size = if k == target {
+                est.size
+            } else {
+                // A little larger than seen: the far side is hidden and depth is noisy.
+                Vector3::new(v.extent.x + 0.01, v.extent.y + 0.01, v.height)
+            };
+            let wall = match cat {
+                Category::Box => 0.006,
+                Category::Bowl => 0.006 + 0.15 * v.extent.x.min(v.extent.y),
+                _ => 0.0,
+            };
+            objs.push(PlaceObject {
+                id: format!("segment{}", v.label),
+                body: Body {
+                    centre: Vector3::new(v.centre.x, v.centre.y, table_z + v.height / 2.0),
+                    size,
+                    yaw: v.yaw,
+                },
+                category: Some(cat),
+                wall,
+            });
+        }
+        let (tmin, tmax) = table_extent(p, table_z);
+        let ps = PlaceScene {
+            table_min: tmin,
+            table_max: tmax,
+            table_top: table_z,
+            objects: objs,
+        };
+        let result = match place(
+            &ps,
+            target,
+            rel,
+            ref_view,
+            &GeometricPrior::default(),
+            &PlaceOptions::default(),
+        ) {
+            Ok(r) => r,
+            Err(e) => {
+                report.failure = Some(format!("place: {e}"));
+                self.put_down(oi, &x_grasp, &x_tool_obj);
+                return exec;
+            }
+        };
+        exec.map = Some(result.map.clone());
+        if result.placements.is_empty() {
+            report.failure = Some(format!("place: {}", result.status.as_str()));
+            self.put_down(oi, &x_grasp, &x_tool_obj);
+            return exec;
+        }
+        let mut done = false;
+        for pl in result.placements.iter().take(self.opts.place_attempts) {
+            // Tool pose that puts the perceived object's centre at the placement, 1 cm up.
+            let x_world_obj = Isometry3::from_parts(
+                Translation3::from(pl.body.centre + Vector3::new(0.0, 0.0, 0.01)),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
+            );
+            let x_place = x_world_obj * x_tool_est.inverse();
+            let Some(q_place) = self.ik_free(&ik, &carrying, &x_place, &q_lift) else {
+                continue;
+            };
+            let Some(q_pre) = self.ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place) else {
+                continue;
+            };
+            if !validator.edge_valid(&q_pre, &q_place) {
+                continue;
+            }
+            let start = arm_q(self, &chain);
+            if self.motion(&carrying, &start, &q_pre, report).is_err() {
+                continue;
+            }
+            // Descend, release, let it settle.
+            report.actions += 1;
+            set_arm_q(self, &chain, &q_place);
+            let x_obj_true = x_place * x_tool_obj;
+            let o = &mut self.scene.objects[oi];
+            o.xyz = [
+                x_obj_true.translation.x,
+                x_obj_true.translation.y,
+                x_obj_true.translation.z,
+            ];
+            let (roll, pitch, yaw) = x_obj_true.rotation.euler_angles();
+            o.yaw = yaw;
+            let upright = roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
+            let stable = settle(&mut self.scene, oi);
+            report.placement = Some([pl.body.centre.x, pl.body.centre.y, pl.body.centre.z]);
+            let valid = self.scene.validate().is_ok();
+            report.placed = valid && stable && upright;
+            // The relation on the true geometry.
+            let rid = report.reference_id.clone().unwrap_or_default();
+            if let Some(ri) = self.scene.object_index(&rid) {
+                let b = |o: &SceneObject| Body {
+                    centre: Vector3::from(o.xyz),
+                    size: Vector3::from(o.size),
+                    yaw: o.yaw,
+                };
+                let (r, pobj) = (&self.scene.objects[ri], &self.scene.objects[oi]);
+                let support_ok = match (rel, self.scene.support(oi)) {
+                    (Relation::Inside, Ok(Support::Inside(k))) => k == ri,
+                    (Relation::OnTop, Ok(Support::OnTop(k))) => k == ri,
+                    (Relation::Inside | Relation::OnTop, _) => false,
+                    _ => true,
+                };
+                report.relation_holds =
+                    report.placed && support_ok && relation_holds(rel, &b(r), &b(pobj), r.wall());
+            }
+            if !report.placed {
+                report.failure =
+                    Some("place: the object did not come to rest clear and upright".into());
+            }
+            // Retreat.
+            set_fingers(self, 0.088);
+            let q_up = self
+                .ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place)
+                .unwrap_or(q_pre);
+            set_arm_q(self, &chain, &q_up);
+            done = true;
+            break;
+        }
+        if !done {
+            report.failure =
+                Some("place: no placement could be reached with the object in hand".into());
+            self.put_down(oi, &x_grasp, &x_tool_obj);
+        }
+        exec
+    }
+
+    /// Puts the held object back where it was grasped.
+    fn put_down(&mut self, oi: usize, x_grasp: &Isometry3<f64>, x_tool_obj: &Isometry3<f64>) {
+        let x = x_grasp * x_tool_obj;
+        let o = &mut self.scene.objects[oi];
+        o.xyz = [x.translation.x, x.translation.y, x.translation.z + 0.005];
+        settle(&mut self.scene, oi);
+        set_fingers(self, 0.088);
+    }
+}
+
+/// The table's extent as seen: the table-plane points' 1st to 99th percentiles.
+fn table_extent(p: &Perception, table_z: f64) -> (Vector2<f64>, Vector2<f64>) {
+    let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    for (i, q) in p.cloud.points.iter().enumerate() {
+        if labels.get(i) == Some(&0) && (q.z - table_z).abs() < 0.01 {
+            xs.push(q.x);
+            ys.push(q.y);
+        }
+    }
+    if xs.len() < 100 {
+        return (Vector2::new(0.5, -0.7), Vector2::new(1.4, 0.7));
+    }
+    xs.sort_by(f64::total_cmp);
+    ys.sort_by(f64::total_cmp);
+    let q = |v: &[f64], f: f64| v[((v.len() - 1) as f64 * f) as usize];
+    (
+        Vector2::new(q(&xs, 0.01), q(&ys, 0.01)),
+        Vector2::new(q(&xs, 0.99), q(&ys, 0.99)),
+    )
+}

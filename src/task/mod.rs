@@ -1,0 +1,499 @@
+//! The main job: language-driven pick-and-place in the simulated world, step by step.
+//!
+//! A [`Task`] holds the world (the scene's true objects, which only the simulator reads) and
+//! the robot's state. [`Task::run`] parses an instruction into steps; each step perceives
+//! (renders the head camera and segments: from here on only pixels and depth are used),
+//! grounds the target (asking the [`Operator`] when unsure), samples and checks grasps,
+//! plans to the pre-grasp, approaches, executes the grasp in the world, lifts with the object
+//! attached, grounds the placement, optimises the placement pose, plans to it with the object
+//! attached, lowers, releases, lets the object settle and verifies the relation. Each stage
+//! has typed failures; grasps and placements are retried as a person would retry them.
+//!
+//! [`tidy_up`] decomposes a tidy-up request into such steps.
+//!
+//! Entry points: [`Task`], [`Operator`], [`Scripted`], [`StepReport`], [`tidy_up`].
+
+mod execute;
+mod report;
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use nalgebra::{Point3, Vector3};
+use serde::Serialize;
+
+use crate::collision::{PointCloud, RobotSpheres};
+use crate::grasp::GripperModel;
+use crate::kinematics::Robot;
+use crate::lang::dialogue::{Dialogue, Turn};
+use crate::lang::features::{CategoryModel, SegmentView, view_segments};
+use crate::lang::ground::{GroundOptions, best_reading};
+use crate::lang::parse::{Expr, parse_instruction};
+use crate::world::camera::{Frame, Intrinsics, render};
+use crate::world::segment::{Plane, SegmentOptions, labelled_cloud, segment};
+use crate::world::{Scene, SceneError};
+
+pub use execute::{Execution, settle};
+pub use report::{draw_camera_view, draw_top_view};
+
+/// Answers the robot's questions.
+pub trait Operator {
+    /// The answer to `question`, or `None` when no answer comes.
+    fn answer(&mut self, question: &str) -> Option<String>;
+}
+
+/// Replies given in advance (the `--answers` of the main job), in order.
+#[derive(Debug, Clone, Default)]
+pub struct Scripted {
+    answers: VecDeque<String>,
+}
+
+impl Scripted {
+    /// From `"no;yes"`-style text.
+    pub fn from_list(s: &str) -> Scripted {
+        Scripted {
+            answers: s
+                .split(';')
+                .map(|a| a.trim().to_owned())
+                .filter(|a| !a.is_empty())
+                .collect(),
+        }
+    }
+}
+
+impl Operator for Scripted {
+    fn answer(&mut self, _question: &str) -> Option<String> {
+        self.answers.pop_front()
+    }
+}
+
+/// Options. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskOptions {
+    /// Kinect-like depth noise on the camera [false].
+    pub noise: bool,
+    /// Seed of everything random (noise, sampling, planning) [0].
+    pub seed: u64,
+    /// Grasps tried before giving up [3].
+    pub grasp_attempts: usize,
+    /// Placements tried before giving up [4].
+    pub place_attempts: usize,
+    /// Questions asked at most per expression [4].
+    pub max_questions: usize,
+}
+
+impl Default for TaskOptions {
+    fn default() -> Self {
+        TaskOptions {
+            noise: false,
+            seed: 0,
+            grasp_attempts: 3,
+            place_attempts: 4,
+            max_questions: 4,
+        }
+    }
+}
+
+/// Errors that stop a task before any step.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum TaskError {
+    /// The scene is invalid or names joints the robot lacks.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+}
+
+/// What one step did (the contract's `report.json` step, plus diagnostics).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct StepReport {
+    /// The step's words.
+    pub instruction: String,
+    /// Questions the robot asked.
+    pub questions: Vec<String>,
+    /// The operator's replies.
+    pub answers: Vec<String>,
+    /// The scene id of the object picked (the simulator's reading of the chosen segment).
+    pub target_id: Option<String>,
+    /// The scene id of the placement reference.
+    pub reference_id: Option<String>,
+    /// The relation.
+    pub relation: Option<String>,
+    /// Whether the object was lifted and held.
+    pub grasped: bool,
+    /// Whether the object was released where it stands, supported, clear of others.
+    pub placed: bool,
+    /// Whether the relation holds after settling (true geometry).
+    pub relation_holds: bool,
+    /// Planning time (us).
+    pub plan_us: f64,
+    /// Computation time of the step, instruction to last trajectory, rendering excluded (us).
+    pub total_us: f64,
+    /// Rendering the simulated camera (us), not part of `total_us`.
+    pub render_us: f64,
+    /// Grasp attempts executed.
+    pub grasp_attempts: usize,
+    /// Actions executed (grasp attempts and placements).
+    pub actions: usize,
+    /// Where and why it stopped, when it did not finish ("stage: reason").
+    pub failure: Option<String>,
+    /// The held object's centre at the chosen placement.
+    pub placement: Option<[f64; 3]>,
+    /// Trajectory waypoints executed (all motions).
+    pub waypoints: usize,
+}
+
+/// What was seen in one look.
+#[derive(Debug, Clone)]
+pub struct Perception {
+    /// The frame.
+    pub frame: Frame,
+    /// The table plane.
+    pub plane: Option<Plane>,
+    /// Segment views.
+    pub views: Vec<SegmentView>,
+    /// The labelled cloud.
+    pub cloud: PointCloud,
+    /// The segments' pixel masks (per view).
+    pub masks: Vec<Vec<usize>>,
+}
+
+/// Perceives a frame: segments, views, cloud.
+pub fn perceive_frame(frame: Frame, model: &CategoryModel) -> Perception {
+    let (plane, segs) = segment(
+        &frame.depth,
+        &frame.rgb,
+        &frame.intrinsics,
+        &frame.pose,
+        &SegmentOptions::default(),
+    );
+    let views = view_segments(&frame, plane.as_ref(), &segs, model);
+    let cloud = labelled_cloud(&frame, &segs);
+    Perception {
+        masks: segs.iter().map(|s| s.pixels.clone()).collect(),
+        frame,
+        plane,
+        views,
+        cloud,
+    }
+}
+
+/// A pick-and-place session in the simulated world.
+pub struct Task {
+    pub(crate) robot: Robot,
+    pub(crate) spheres: RobotSpheres,
+    pub(crate) model: CategoryModel,
+    pub(crate) gripper: GripperModel,
+    /// The world's true objects (moved by execution).
+    pub scene: Scene,
+    /// The robot's full joint state.
+    pub state: Vec<f64>,
+    /// The object acted on last (what "it" means next).
+    pub last: Option<String>,
+    /// Options.
+    pub opts: TaskOptions,
+    /// The first look's frame when it came from a real camera.
+    pub first_frame: Option<Frame>,
+    /// Pictures of the last step: (name, PNG bytes).
+    pub pictures: Vec<(String, Vec<u8>)>,
+    looks: u64,
+}
+
+impl Task {
+    /// A session on `scene` with the robot at the scene's state.
+    pub fn new(scene: Scene, opts: TaskOptions) -> Result<Task, TaskError> {
+        scene.validate()?;
+        let robot = Robot::pr2();
+        let state = scene.check_state(&robot)?;
+        let spheres = RobotSpheres::pr2(&robot).expect("the PR2 sphere model loads");
+        Ok(Task {
+            robot,
+            spheres,
+            model: CategoryModel::pr2(),
+            gripper: GripperModel::pr2(),
+            scene,
+            state,
+            last: None,
+            opts,
+            first_frame: None,
+            pictures: Vec::new(),
+            looks: 0,
+        })
+    }
+
+    /// Looks at the table: the real first frame if one was given, else a rendering of the
+    /// world. Returns the perception and the rendering time (us).
+    pub fn look(&mut self) -> (Perception, f64) {
+        let t = Instant::now();
+        let frame = match self.first_frame.take() {
+            Some(f) => f,
+            None => {
+                let mut s = self.scene.clone();
+                s.state = self
+                    .robot
+                    .variables()
+                    .iter()
+                    .map(|&j| {
+                        (
+                            self.robot.joint(j).name.clone(),
+                            self.robot.joint_value(&self.state, j),
+                        )
+                    })
+                    .collect();
+                let mut f = render(&s, &self.robot, Intrinsics::default())
+                    .expect("the PR2 has a head camera");
+                if self.opts.noise {
+                    f.add_kinect_noise(self.opts.seed.wrapping_add(self.looks));
+                }
+                f
+            }
+        };
+        self.looks += 1;
+        let render_us = t.elapsed().as_secs_f64() * 1e6;
+        (perceive_frame(frame, &self.model), render_us)
+    }
+
+    /// The scene object a segment view shows (the simulator's reading, for reports).
+    pub fn object_of(&self, v: &SegmentView) -> Option<String> {
+        let inside: Vec<&crate::world::SceneObject> = self
+            .scene
+            .objects
+            .iter()
+            .filter(|o| o.footprint_contains(v.centroid.x, v.centroid.y, -0.01))
+            .collect();
+        match inside.as_slice() {
+            [o] => Some(o.id.clone()),
+            _ => self
+                .scene
+                .objects
+                .iter()
+                .map(|o| {
+                    (
+                        o,
+                        (Vector3::from(o.xyz).xy() - v.centroid.coords.xy()).norm(),
+                    )
+                })
+                .filter(|(_, d)| *d < 0.1)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(o, _)| o.id.clone()),
+        }
+    }
+
+    /// The view of the object acted on last, by position.
+    fn last_view(&self, p: &Perception) -> Option<usize> {
+        let id = self.last.as_ref()?;
+        let o = self.scene.objects.iter().find(|o| &o.id == id)?;
+        (0..p.views.len())
+            .find(|&k| o.footprint_contains(p.views[k].centroid.x, p.views[k].centroid.y, -0.01))
+    }
+
+    fn resolve(
+        &self,
+        p: &Perception,
+        e: &Expr,
+        referent: Option<usize>,
+        op: &mut dyn Operator,
+        report: &mut StepReport,
+    ) -> Result<usize, String> {
+        let opts = GroundOptions::default();
+        let (mut d, mut turn) = Dialogue::start(&p.views, e, referent, opts);
+        let mut asked = 0;
+        let out = loop {
+            match turn {
+                Turn::Resolved(k) => break Ok(k),
+                Turn::Failed(why) => break Err(why),
+                Turn::Ask(q) => {
+                    if asked >= self.opts.max_questions {
+                        break Err(format!("still unsure after {asked} questions"));
+                    }
+                    asked += 1;
+                    match op.answer(&q) {
+                        Some(a) => turn = d.reply(&a),
+                        None => {
+                            // No answer: keep the question on record and stop.
+                            report.questions.extend(d.questions.clone());
+                            report.answers.extend(d.answers.clone());
+                            return Err(format!("no answer to `{q}`"));
+                        }
+                    }
+                }
+            }
+        };
+        report.questions.extend(d.questions);
+        report.answers.extend(d.answers);
+        out
+    }
+
+    /// Runs an instruction: one report per step (a parse failure gives one failed report).
+    pub fn run(&mut self, instruction: &str, op: &mut dyn Operator) -> Vec<StepReport> {
+        let t0 = Instant::now();
+        let parsed = match parse_instruction(instruction) {
+            Ok(p) => p,
+            Err(e) => {
+                return vec![StepReport {
+                    instruction: instruction.to_owned(),
+                    failure: Some(format!("language: {e}")),
+                    total_us: t0.elapsed().as_secs_f64() * 1e6,
+                    ..StepReport::default()
+                }];
+            }
+        };
+        let mut out = Vec::new();
+        for step in &parsed.steps {
+            let t = Instant::now();
+            let mut report = StepReport {
+                instruction: step.text.clone(),
+                ..StepReport::default()
+            };
+            let (p, render_us) = self.look();
+            report.render_us = render_us;
+            let t_compute = Instant::now();
+            let referent = self.last_view(&p);
+            let (target_e, place) = best_reading(&p.views, step, referent);
+            let target = match self.resolve(&p, &target_e, referent, op, &mut report) {
+                Ok(k) => k,
+                Err(why) => {
+                    report.failure = Some(format!("grounding: {why}"));
+                    report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
+                    out.push(report);
+                    continue;
+                }
+            };
+            report.target_id = self.object_of(&p.views[target]);
+            let place = match place {
+                None => None,
+                Some((rel, rexpr)) => {
+                    report.relation = Some(rel.name().to_owned());
+                    match self.resolve(&p, &rexpr, Some(target), op, &mut report) {
+                        Ok(r) if r == target => {
+                            report.failure =
+                                Some("grounding: the reference is the object to move".into());
+                            None
+                        }
+                        Ok(r) => {
+                            report.reference_id = self.object_of(&p.views[r]);
+                            Some((rel, r))
+                        }
+                        Err(why) => {
+                            report.failure = Some(format!("grounding the placement: {why}"));
+                            None
+                        }
+                    }
+                }
+            };
+            if report.failure.is_none() {
+                self.execute(&p, target, place, &mut report);
+            }
+            report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
+            let _ = t;
+            if report.grasped {
+                self.last = report.target_id.clone();
+            }
+            out.push(report);
+        }
+        out
+    }
+
+    /// Final poses of the objects: (id, centre, quaternion xyzw).
+    pub fn final_objects(&self) -> Vec<(String, [f64; 3], [f64; 4])> {
+        self.scene
+            .objects
+            .iter()
+            .map(|o| {
+                let q = o.pose().rotation;
+                (o.id.clone(), o.xyz, [q.i, q.j, q.k, q.w])
+            })
+            .collect()
+    }
+}
+
+/// A tidy-up request decomposed into moves (where the object is, where its container is),
+/// from one look. `coloured` objects are those whose colour is not white, black or brown.
+///
+/// Understands "put the coloured objects in the left container and the rest in the right
+/// one" and "put the {colour | category} objects in the ... and the rest in the ...".
+pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point3<f64>)>, String> {
+    let words: Vec<String> = request
+        .to_lowercase()
+        .split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(str::to_owned)
+        .collect();
+    let (p, _) = task.look();
+    let views = &p.views;
+    // The two containers: "left" and "right" (or the first two containers named).
+    let containers: Vec<usize> = (0..views.len())
+        .filter(|&k| {
+            let c = views[k].category;
+            c[crate::world::Category::Bowl as usize] + c[crate::world::Category::Box as usize] > 0.5
+        })
+        .collect();
+    if containers.len() < 2 {
+        return Err(format!(
+            "tidy-up needs two containers; I see {}",
+            containers.len()
+        ));
+    }
+    let by_y = |a: &usize, b: &usize| views[*b].centre.y.total_cmp(&views[*a].centre.y);
+    let mut cs = containers.clone();
+    cs.sort_by(by_y);
+    let (left, right) = (cs[0], cs[cs.len() - 1]);
+    let first_is_left = {
+        let l = words.iter().position(|w| w == "left");
+        let r = words.iter().position(|w| w == "right");
+        match (l, r) {
+            (Some(l), Some(r)) => l < r,
+            (None, Some(_)) => false,
+            _ => true,
+        }
+    };
+    let (first, second) = if first_is_left {
+        (left, right)
+    } else {
+        (right, left)
+    };
+    let colour = words.iter().find_map(|w| crate::world::Color::from_name(w));
+    let category = words
+        .iter()
+        .find_map(|w| crate::world::Category::from_name(w.trim_end_matches('s')));
+    let coloured = words
+        .iter()
+        .any(|w| w == "coloured" || w == "colored" || w == "colourful" || w == "colorful");
+    let argmax = |p: &[f64; 10]| (0..10).max_by(|&a, &b| p[a].total_cmp(&p[b])).expect("ten");
+    let selected = |k: usize| -> bool {
+        let c = crate::world::Color::ALL[argmax(&views[k].color)];
+        if coloured {
+            !matches!(
+                c,
+                crate::world::Color::White
+                    | crate::world::Color::Black
+                    | crate::world::Color::Brown
+            )
+        } else if let Some(col) = colour {
+            c == col
+        } else if let Some(cat) = category {
+            crate::world::Category::ALL[argmax(&views[k].category)] == cat
+        } else {
+            true
+        }
+    };
+    let rest = words
+        .iter()
+        .any(|w| w == "rest" || w == "others" || w == "other");
+    let mut moves = Vec::new();
+    let mut items: Vec<usize> = (0..views.len())
+        .filter(|k| !containers.contains(k))
+        .collect();
+    // Nearest first: the arm clears the front before reaching past it.
+    items.sort_by(|&a, &b| views[a].centre.x.total_cmp(&views[b].centre.x));
+    for k in items {
+        if selected(k) {
+            moves.push((k, first));
+        } else if rest {
+            moves.push((k, second));
+        }
+    }
+    Ok(moves
+        .into_iter()
+        .map(|(k, c)| (views[k].centroid, views[c].centroid))
+        .collect())
+}
