@@ -216,7 +216,7 @@ impl Reachability {
                         .zip(&qp.q)
                         .map(|(a, b)| (a - b).abs())
                         .fold(0.0, f64::max);
-                if far > 1.0 || !validator.edge_valid(&qp.q, &qg.q) {
+                if far > 1.5 || !validator.edge_valid(&qp.q, &qg.q) {
                     continue;
                 }
                 return Some((pose, qg.q, qp.q));

@@ -170,7 +170,17 @@ impl Scene<'_> {
         let max_w = g.max_opening - 2.0 * MIN_CLEARANCE;
         let (mut any_fit, mut any_points) = (false, false);
         let steps = (MAX_DEPTH / CELL).round() as i64;
+        // GPD pushes the hand as deep as it goes; a rim is held best higher up, so two
+        // shallower depths (1.5 and 3 cm up) are kept too.
+        let mut all: Vec<Placement> = Vec::new();
+        let mut deepest: Option<i64> = None;
         for k in (0..=steps).rev() {
+            if let Some(d) = deepest
+                && k != d - 3
+                && k != d - 6
+            {
+                continue;
+            }
             let s = k as f64 * CELL;
             let (pr0, pr1) = (row_of(s + g.pad_x[0]), row_of(s + g.pad_x[1]) + 1);
             // Runs of occupied columns in the pad rows.
@@ -256,8 +266,12 @@ impl Scene<'_> {
                 });
             }
             if !found.is_empty() {
-                return Outcome::Found(found);
+                deepest.get_or_insert(k);
+                all.extend(found);
             }
+        }
+        if !all.is_empty() {
+            return Outcome::Found(all);
         }
         if !any_points {
             Outcome::TooFew
@@ -380,37 +394,57 @@ fn complete_by_symmetry(
     vis: &[Point3<f64>],
     sides: &[Point3<f64>],
     table_z: f64,
-) -> Vec<Point3<f64>> {
+) -> (Vec<Point3<f64>>, Option<nalgebra::Vector2<f64>>) {
     if vis.len() < 10 {
-        return Vec::new();
+        return (Vec::new(), None);
     }
-    // Algebraic circle fit (Kasa) to the side surfaces' footprint.
-    let mut a = nalgebra::Matrix3::zeros();
-    let mut b = Vector3::zeros();
-    for p in sides {
-        let r = Vector3::new(p.x, p.y, 1.0);
-        a += r * r.transpose();
-        b += r * -(p.x * p.x + p.y * p.y);
-    }
-    let round = a.lu().solve(&b).and_then(|sol| {
+    // Algebraic circle fit (Kasa) to the side surfaces' footprint, refitted twice to the
+    // points near the circle (a bottle's neck or a mug's handle are not its body).
+    let fit = |pts: &[&Point3<f64>]| -> Option<(f64, f64, f64)> {
+        let mut a = nalgebra::Matrix3::zeros();
+        let mut b = Vector3::zeros();
+        for p in pts {
+            let r = Vector3::new(p.x, p.y, 1.0);
+            a += r * r.transpose();
+            b += r * -(p.x * p.x + p.y * p.y);
+        }
+        let sol = a.lu().solve(&b)?;
         let (cx, cy) = (-sol.x / 2.0, -sol.y / 2.0);
         let r2 = cx * cx + cy * cy - sol.z;
-        if r2 <= 0.0 {
-            return None;
-        }
-        let r = r2.sqrt();
-        // Round when the side points lie on the circle and nothing sticks out far.
-        let rms = (sides
+        (r2 > 0.0).then(|| (cx, cy, r2.sqrt()))
+    };
+    let dist = |p: &Point3<f64>, cx: f64, cy: f64| ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt();
+    let mut inliers: Vec<&Point3<f64>> = sides.iter().collect();
+    let mut circle = fit(&inliers);
+    for _ in 0..2 {
+        let Some((cx, cy, r)) = circle else { break };
+        let rms = (inliers
             .iter()
-            .map(|p| (((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt() - r).powi(2))
+            .map(|p| (dist(p, cx, cy) - r).powi(2))
             .sum::<f64>()
-            / sides.len().max(1) as f64)
+            / inliers.len().max(1) as f64)
             .sqrt();
+        let keep: Vec<&Point3<f64>> = sides
+            .iter()
+            .filter(|p| (dist(p, cx, cy) - r).abs() < (2.0 * rms).max(0.004))
+            .collect();
+        if keep.len() < 10 {
+            break;
+        }
+        inliers = keep;
+        circle = fit(&inliers);
+    }
+    let round = circle.and_then(|(cx, cy, r)| {
+        // Round when most side points lie on the circle and nothing sticks out far.
+        let on = sides
+            .iter()
+            .filter(|p| (dist(p, cx, cy) - r).abs() < 0.12 * r + 0.002)
+            .count();
         let outside = vis
             .iter()
-            .filter(|p| ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt() > r * 1.15 + 0.004)
+            .filter(|p| dist(p, cx, cy) > r * 1.15 + 0.004)
             .count();
-        (sides.len() >= 10 && r < 0.15 && rms < 0.12 * r + 0.002 && outside * 10 < vis.len())
+        (sides.len() >= 10 && r < 0.15 && on * 10 >= sides.len() * 6 && outside * 10 < vis.len())
             .then_some((cx, cy))
     });
     let mut out = Vec::with_capacity(vis.len() * 3);
@@ -452,7 +486,7 @@ fn complete_by_symmetry(
         }
     }
     out.retain(|p| p.z > table_z);
-    out
+    (out, round.map(|(x, y)| nalgebra::Vector2::new(x, y)))
 }
 
 /// The PCA normal and curvature axis at each point: normal = least-variance direction of
@@ -690,7 +724,14 @@ pub fn sample_grasps(
         .filter(|&i| frames[i].0.z.abs() < 0.5)
         .map(|i| vis[i])
         .collect();
-    solid.extend(complete_by_symmetry(&vis, &sides, table_z));
+    let (completion, axis) = complete_by_symmetry(&vis, &sides, table_z);
+    solid.extend(completion);
+    // The object's centre: the fitted axis of a round object (the visible points' centroid
+    // leans towards the camera), else the centroid.
+    let centre = match axis {
+        Some(a) => Point3::new(a.x, a.y, centre.z),
+        None => centre,
+    };
     let reach = radius_xy + 0.3;
     let others: Vec<Point3<f64>> = cloud
         .points
@@ -800,11 +841,18 @@ pub fn sample_grasps(
                         for pl in pls {
                             candidates += 1;
                             let (angle, npts) = scene.antipodal(&pl);
-                            if angle > friction || npts < opts.min_points {
+                            if npts < opts.min_points || angle > 1.75 * friction {
                                 stats.not_antipodal += 1;
                                 continue;
                             }
-                            stats.passed += 1;
+                            // Outside the cone as estimated from one view, but not far:
+                            // kept as a fallback, ranked after every grasp inside it.
+                            let fallback = angle > friction;
+                            if fallback {
+                                stats.not_antipodal += 1;
+                            } else {
+                                stats.passed += 1;
+                            }
                             let x = pl.pose.rotation * Vector3::x();
                             let centre_pt = pl.pose
                                 * Point3::new(
@@ -825,7 +873,8 @@ pub fn sample_grasps(
                                 pose: pl.pose,
                                 width: pl.width,
                                 opening: pl.opening,
-                                score: scorer.score(&features, friction),
+                                score: scorer.score(&features, friction)
+                                    - if fallback { 10.0 } else { 0.0 },
                                 features,
                                 reachable: false,
                                 q: None,

@@ -311,6 +311,8 @@ fn relation_at(t: &[String], i: usize) -> Option<(Relation, usize)> {
         && w(1) == "the"
         && (location_word(w(2)).is_some() || w(2) == "top" || w(2) == "front")
         && !matches!(w(3), "of")
+        && color_word(w(3)).is_none()
+        && category_word(w(3)).is_none_or(|c| c.is_empty())
     {
         return None;
     }
@@ -590,7 +592,24 @@ pub fn parse_instruction(s: &str) -> Result<Instruction, ParseError> {
     if steps.is_empty() {
         return Err(ParseError::Empty);
     }
-    Ok(Instruction { steps })
+    // "pick up the cup, then put it in the box": one step whose place clause came after
+    // "then".
+    let mut merged: Vec<Step> = Vec::new();
+    for s in steps {
+        if let Some(prev) = merged.last_mut()
+            && prev.place.is_none()
+            && s.target.pronoun
+            && s.target.color.is_none()
+            && s.target.categories.is_empty()
+            && s.place.is_some()
+        {
+            prev.place = s.place;
+            prev.text = format!("{} then {}", prev.text, s.text);
+            continue;
+        }
+        merged.push(s);
+    }
+    Ok(Instruction { steps: merged })
 }
 
 /// Parses an operator's reply.

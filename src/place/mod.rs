@@ -19,7 +19,7 @@ mod relation;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 use thiserror::Error;
 
-pub use prior::{GeometricPrior, PlacementMap, PlacementSource};
+pub use prior::{GeometricPrior, Masked, PlacementMap, PlacementSource};
 pub use relation::{Body, Relation, relation_holds};
 
 use crate::world::{Category, Scene};
@@ -387,6 +387,11 @@ pub fn place(
                 ..held_body
             };
             if !placement_valid(scene, held, rel, reference, &body) {
+                continue;
+            }
+            // Outside the distribution's support (where a mask, say the arm's reach, rules
+            // it out) is no answer.
+            if top > 0.0 && map.at(&s.xy) <= 1e-9 * top {
                 continue;
             }
             placements.push(Placement {

@@ -70,46 +70,26 @@ impl PlacementMap {
         }
     }
 
-    /// Local maxima (8-neighbourhood) above `floor` times the maximum, best first, at
-    /// least `spacing` metres apart.
+    /// Seeds for the optimiser: the map's cells above `floor` times the maximum, best
+    /// first, greedily kept at least `spacing` metres apart (so local maxima first, then
+    /// the rest of the mass spread out).
     pub fn modes(&self, floor: f64, spacing: f64, max: usize) -> Vec<Vector2<f64>> {
         let top = self.max();
         if top <= 0.0 {
             return Vec::new();
         }
-        let mut peaks: Vec<(f64, Vector2<f64>)> = Vec::new();
+        let mut cells: Vec<(f64, Vector2<f64>)> = Vec::new();
         for iy in 0..self.ny {
             for ix in 0..self.nx {
                 let v = self.values[iy * self.nx + ix];
-                if v < floor * top {
-                    continue;
-                }
-                let mut is_peak = true;
-                'n: for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let (x, y) = (ix as i64 + dx, iy as i64 + dy);
-                        if (dx, dy) == (0, 0)
-                            || x < 0
-                            || y < 0
-                            || x >= self.nx as i64
-                            || y >= self.ny as i64
-                        {
-                            continue;
-                        }
-                        if self.values[y as usize * self.nx + x as usize] > v {
-                            is_peak = false;
-                            break 'n;
-                        }
-                    }
-                }
-                if is_peak {
-                    peaks.push((v, self.centre(ix, iy)));
+                if v >= floor * top && v > 0.0 {
+                    cells.push((v, self.centre(ix, iy)));
                 }
             }
         }
-        peaks.sort_by(|a, b| b.0.total_cmp(&a.0));
+        cells.sort_by(|a, b| b.0.total_cmp(&a.0));
         let mut out: Vec<Vector2<f64>> = Vec::new();
-        for (_, p) in peaks {
+        for (_, p) in cells {
             if out.iter().all(|q| (q - p).norm() >= spacing) {
                 out.push(p);
                 if out.len() >= max {
@@ -202,6 +182,42 @@ impl PlacementSource for GeometricPrior {
                         m.values[iy * m.nx + ix] = (-0.5 * d.norm_squared()).exp();
                     }
                 }
+            }
+        }
+        m.normalize();
+        m
+    }
+}
+
+/// Another source's map multiplied by a mask (for instance where the arm can reach),
+/// bilinearly sampled from a coarser grid.
+#[derive(Debug, Clone)]
+pub struct Masked<'a> {
+    /// The distribution.
+    pub inner: &'a dyn PlacementSource,
+    /// Values in [0, 1] over the table.
+    pub mask: PlacementMap,
+}
+
+impl std::fmt::Debug for dyn PlacementSource + '_ {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PlacementSource")
+    }
+}
+
+impl PlacementSource for Masked<'_> {
+    fn map(
+        &self,
+        scene: &PlaceScene,
+        held: &Body,
+        rel: Relation,
+        reference: usize,
+    ) -> PlacementMap {
+        let mut m = self.inner.map(scene, held, rel, reference);
+        for iy in 0..m.ny {
+            for ix in 0..m.nx {
+                let c = m.centre(ix, iy);
+                m.values[iy * m.nx + ix] *= self.mask.at(&c);
             }
         }
         m.normalize();

@@ -348,7 +348,7 @@ impl Task {
             &self.state,
             &[],
             Some(&others),
-            &[attached],
+            std::slice::from_ref(&attached),
             &copts,
         ) {
             Ok(c) => c,
@@ -422,14 +422,42 @@ impl Task {
             table_top: table_z,
             objects: objs,
         };
-        let result = match place(
-            &ps,
-            target,
-            rel,
-            ref_view,
-            &GeometricPrior::default(),
-            &PlaceOptions::default(),
-        ) {
+        let popts = PlaceOptions {
+            modes: 10,
+            ..PlaceOptions::default()
+        };
+        // Where the arm can put the object down (IK on a 3 cm grid with the object as held
+        // now, at its placement height), as a mask on the distribution.
+        let mut mask = crate::place::PlacementMap::over_table(&ps, 0.03);
+        let z_place = match rel {
+            Relation::OnTop => ps.objects[ref_view].body.top() + est.size.z / 2.0,
+            Relation::Inside => ps.objects[ref_view].body.bottom() + 0.01 + est.size.z / 2.0,
+            _ => table_z + est.size.z / 2.0,
+        };
+        for iy in 0..mask.ny {
+            for ix in 0..mask.nx {
+                let c = mask.centre(ix, iy);
+                let x_world_obj = Isometry3::from_parts(
+                    Translation3::new(c.x, c.y, z_place + 0.01),
+                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
+                );
+                let o = IkOptions {
+                    seed: Seed::Given(q_lift.clone()),
+                    max_attempts: 1,
+                    timeout: Duration::from_micros(300),
+                    ..IkOptions::default()
+                };
+                if ik.solve(&(x_world_obj * x_tool_est.inverse()), &o).is_ok() {
+                    mask.values[iy * mask.nx + ix] = 1.0;
+                }
+            }
+        }
+        let prior = GeometricPrior::default();
+        let source = crate::place::Masked {
+            inner: &prior,
+            mask,
+        };
+        let result = match place(&ps, target, rel, ref_view, &source, &popts) {
             Ok(r) => r,
             Err(e) => {
                 report.failure = Some(format!("place: {e}"));
@@ -443,25 +471,84 @@ impl Task {
             self.put_down(oi, &x_grasp, &x_tool_obj);
             return exec;
         }
+        // The right arm reaches best near its shoulder: try placements in the order of
+        // their rank less a penalty for reaching far (IK decides in the end).
+        let shoulder = Vector2::new(-0.05, -0.19);
+        let mut order: Vec<&crate::place::Placement> = result.placements.iter().collect();
+        let key = |pl: &crate::place::Placement| {
+            let d = (pl.body.centre.xy() - shoulder).norm();
+            pl.probability + 0.5 * pl.clearance / 0.03 - 4.0 * (d - 0.6).max(0.0)
+        };
+        order.sort_by(|a, b| key(b).total_cmp(&key(a)));
         let mut done = false;
-        for pl in result.placements.iter().take(self.opts.place_attempts) {
+        let mut why = [0usize; 4];
+        let mut last_plan = String::new();
+        for pl in order.into_iter().take(3 * self.opts.place_attempts) {
             // Tool pose that puts the perceived object's centre at the placement, 1 cm up.
             let x_world_obj = Isometry3::from_parts(
                 Translation3::from(pl.body.centre + Vector3::new(0.0, 0.0, 0.01)),
                 UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
             );
             let x_place = x_world_obj * x_tool_est.inverse();
-            let Some(q_place) = self.ik_free(&ik, &carrying, &x_place, &q_lift) else {
+            // Setting down, the fingers come close to the support under the object: the
+            // support's points under the footprint (3 cm around) do not count there.
+            let bottom = pl.body.bottom();
+            let near_support: Vec<Point3<f64>> = others
+                .iter()
+                .filter(|q| {
+                    let d = q.coords.xy() - pl.body.centre.xy();
+                    let r = 0.5 * pl.body.size.x.hypot(pl.body.size.y) + 0.03;
+                    !(d.norm() < r && q.z < bottom + 0.015)
+                })
+                .copied()
+                .collect();
+            let Ok(placing) = GroupChecker::new(
+                &self.robot,
+                &self.spheres,
+                &g,
+                base,
+                tip,
+                &self.state,
+                &[],
+                Some(&near_support),
+                std::slice::from_ref(&attached),
+                &copts,
+            ) else {
+                continue;
+            };
+            let place_validator = MotionValidator::new(&placing, 0.01);
+            let Some(q_place) = self.ik_free(&ik, &placing, &x_place, &q_lift) else {
+                why[0] += 1;
+                let o = IkOptions {
+                    seed: Seed::Given(q_lift.clone()),
+                    ..IkOptions::default()
+                };
+                if last_plan.is_empty()
+                    && let Ok(sol) = ik.solve(&x_place, &o)
+                {
+                    let c: Vec<String> = placing
+                        .contacts(&sol.q)
+                        .iter()
+                        .map(|c| {
+                            format!("{} with {}", placing.body_name(c.a), placing.body_name(c.b))
+                        })
+                        .collect();
+                    last_plan = format!("first IK solution collides: {}", c.join(", "));
+                }
                 continue;
             };
             let Some(q_pre) = self.ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place) else {
+                why[1] += 1;
                 continue;
             };
-            if !validator.edge_valid(&q_pre, &q_place) {
+            if !place_validator.edge_valid(&q_pre, &q_place) {
+                why[2] += 1;
                 continue;
             }
             let start = arm_q(self, &chain);
-            if self.motion(&carrying, &start, &q_pre, report).is_err() {
+            if let Err(e) = self.motion(&carrying, &start, &q_pre, report) {
+                why[3] += 1;
+                last_plan = e;
                 continue;
             }
             // Descend, release, let it settle.
@@ -513,8 +600,18 @@ impl Task {
             break;
         }
         if !done {
-            report.failure =
-                Some("place: no placement could be reached with the object in hand".into());
+            report.failure = Some(format!(
+                "place: no placement could be reached with the object in hand ({} without collision-free IK, {} without a pre-place, {} with a blocked descent, {} not planned{})",
+                why[0],
+                why[1],
+                why[2],
+                why[3],
+                if last_plan.is_empty() {
+                    String::new()
+                } else {
+                    format!(": {last_plan}")
+                }
+            ));
             self.put_down(oi, &x_grasp, &x_tool_obj);
         }
         exec

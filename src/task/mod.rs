@@ -74,7 +74,7 @@ pub struct TaskOptions {
     pub noise: bool,
     /// Seed of everything random (noise, sampling, planning) [0].
     pub seed: u64,
-    /// Grasps tried before giving up [3].
+    /// Grasps tried before giving up [4].
     pub grasp_attempts: usize,
     /// Placements tried before giving up [4].
     pub place_attempts: usize,
@@ -87,7 +87,7 @@ impl Default for TaskOptions {
         TaskOptions {
             noise: false,
             seed: 0,
-            grasp_attempts: 3,
+            grasp_attempts: 4,
             place_attempts: 4,
             max_questions: 4,
         }

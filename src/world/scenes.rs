@@ -97,3 +97,72 @@ pub fn random_scene(seed: u64, gap: f64) -> Scene {
     }
     scene
 }
+
+/// A scene for the main job's evaluation, like the paper's robot table: 3 to 5 objects
+/// within the right arm's reach (x 0.55 to 0.82 m, y -0.45 to 0.25 m), one or two of them
+/// containers, at least `gap` apart. Plates are left out (a flat disc cannot be grasped by
+/// a parallel gripper from above).
+///
+/// # Examples
+/// ```
+/// let s = pickplace::world::scenes::reachable_scene(3, 0.04);
+/// assert!(s.validate().is_ok() && s.objects.len() >= 3);
+/// ```
+pub fn reachable_scene(seed: u64, gap: f64) -> Scene {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut scene = Scene {
+        table: Table {
+            size: [0.9, 1.4, 0.04],
+            xyz: [0.95, 0.0, 0.70],
+        },
+        objects: vec![],
+        state: typical_state(),
+    };
+    let n = rng.random_range(3..=5);
+    let containers = rng.random_range(1..=2);
+    let mut tries = 0;
+    while scene.objects.len() < n && tries < 2000 {
+        tries += 1;
+        let c = if scene.objects.len() < containers {
+            [Category::Bowl, Category::Box][rng.random_range(0..2)]
+        } else {
+            let pool = [
+                Category::Mug,
+                Category::Cup,
+                Category::Ball,
+                Category::Banana,
+                Category::Bottle,
+                Category::Can,
+                Category::Block,
+            ];
+            pool[rng.random_range(0..pool.len())]
+        };
+        let k = rng.random_range(0.85..1.15);
+        let s = typical_size(c).map(|v| v * k);
+        let o = SceneObject {
+            id: format!("{}{}", c.name(), scene.objects.len() + 1),
+            category: c,
+            color: Color::ALL[rng.random_range(0..Color::ALL.len())],
+            size: s,
+            xyz: [
+                rng.random_range(0.55..0.82),
+                rng.random_range(-0.45..0.25),
+                0.72 + s[2] / 2.0,
+            ],
+            yaw: rng.random_range(-1.5..1.5),
+        };
+        let r = |o: &SceneObject| 0.5 * (o.size[0] * o.size[0] + o.size[1] * o.size[1]).sqrt();
+        let spaced = scene.objects.iter().all(|p| {
+            let d = ((p.xyz[0] - o.xyz[0]).powi(2) + (p.xyz[1] - o.xyz[1]).powi(2)).sqrt();
+            d > r(p) + r(&o) + gap
+        });
+        if spaced {
+            let mut cand = scene.clone();
+            cand.objects.push(o);
+            if cand.validate().is_ok() {
+                scene = cand;
+            }
+        }
+    }
+    scene
+}

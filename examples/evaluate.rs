@@ -1,0 +1,282 @@
+//! The main job's evaluation (the paper's robot-table experiment, in simulation): N seeded
+//! episodes in parallel. Each: a scene within the right arm's reach, an instruction from the
+//! grammar (pick a random object, place it in a random relation to another; a quarter of
+//! the descriptions deliberately ambiguous), a truthful simulated operator who answers the
+//! robot's questions by the scene's truth (and sometimes corrects it), and the whole
+//! pipeline executed. Scenes from seed 3,000,000 on (not used for any tuning or training).
+//!
+//! Reports target selection, grasping, placing-base grounding, placing success, questions
+//! per instruction, overall pick-and-place and computation per action, as a table on
+//! stdout and as `evaluation.md` and `evaluation.json` in `--out DIR` (default `evaluation`).
+//!
+//! `cargo run --release --example evaluate -- [N] [--first SEED] [--noise] [--out DIR]`
+
+use std::collections::BTreeMap;
+
+use nalgebra::{Point3, Vector2};
+use pickplace::lang::features::SegmentView;
+use pickplace::lang::grammar::{instruction, referring_expression};
+use pickplace::lang::ground::{GroundOptions, ground};
+use pickplace::lang::parse::parse_expression;
+use pickplace::place::Relation;
+use pickplace::task::{Operator, Task, TaskOptions};
+use pickplace::world::Scene;
+use pickplace::world::scenes::reachable_scene;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde_json::json;
+
+/// Views of the true objects: what a perfect perception would see.
+fn truth_views(scene: &Scene) -> Vec<SegmentView> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(k, o)| {
+            let mut color = [0.0; 10];
+            color[o.color as usize] = 1.0;
+            let mut category = [0.0; 10];
+            category[o.category as usize] = 1.0;
+            SegmentView {
+                label: k as u32 + 1,
+                centroid: Point3::from(o.xyz),
+                centre: Vector2::new(o.xyz[0], o.xyz[1]),
+                extent: Vector2::new(o.size[0].max(o.size[1]), o.size[0].min(o.size[1])),
+                yaw: o.yaw,
+                height: o.size[2],
+                bbox: [0; 4],
+                albedo: [0.0; 3],
+                color,
+                shape: [0.0; 9],
+                category,
+            }
+        })
+        .collect()
+}
+
+/// Answers as a person who knows which object is meant.
+struct Truthful {
+    scene: Scene,
+    target: usize,
+    rng: ChaCha8Rng,
+}
+
+impl Operator for Truthful {
+    fn answer(&mut self, question: &str) -> Option<String> {
+        let desc = question
+            .trim_start_matches("Do you mean ")
+            .trim_end_matches('?')
+            .to_owned();
+        let Ok(e) = parse_expression(&desc) else {
+            return Some("no".into());
+        };
+        let views = truth_views(&self.scene);
+        let yes = ground(&views, &e, None, &GroundOptions::default())
+            .is_ok_and(|g| g.best == self.target);
+        Some(if yes {
+            "yes".into()
+        } else if self.rng.random_bool(0.3) {
+            format!(
+                "no, {}",
+                referring_expression(&self.scene, self.target, false, &mut self.rng).0
+            )
+        } else {
+            "no".into()
+        })
+    }
+}
+
+#[derive(Default, Clone)]
+struct Tally {
+    episodes: usize,
+    target_ok: usize,
+    grasped: usize,
+    reference_ok: usize,
+    placed_ok: usize,
+    overall: usize,
+    questions: usize,
+    total_us: f64,
+    actions: usize,
+    failures: BTreeMap<String, usize>,
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let flag = |n: &str| {
+        args.iter()
+            .position(|a| a == n)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
+    let n: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(40);
+    let first: u64 = flag("--first")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3_000_000);
+    let noise = args.iter().any(|a| a == "--noise");
+    let out = std::path::PathBuf::from(flag("--out").unwrap_or_else(|| "evaluation".into()));
+    let tallies: Vec<Tally> = (0..n)
+        .into_par_iter()
+        .map(|k| {
+            let seed = first + k;
+            let scene = reachable_scene(seed, 0.04);
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let m = scene.objects.len();
+            let t = rng.random_range(0..m);
+            let others: Vec<usize> = (0..m).filter(|&i| i != t).collect();
+            let r = others[rng.random_range(0..others.len())];
+            let rels: &[Relation] = if scene.objects[r].category.is_container() {
+                &[
+                    Relation::Inside,
+                    Relation::Inside,
+                    Relation::Left,
+                    Relation::Right,
+                    Relation::InFront,
+                    Relation::Behind,
+                ]
+            } else {
+                &Relation::ALL[..4]
+            };
+            // Relations whose region lies within the arm's reach, as an experimenter would
+            // ask on the real robot.
+            let reachable = |rel: Relation| {
+                let o = &scene.objects[r];
+                let h = &scene.objects[t];
+                let d = 0.5 * (o.size[0].max(o.size[1]) + h.size[0].max(h.size[1])) + 0.04;
+                let (x, y) = match rel {
+                    Relation::Left => (o.xyz[0], o.xyz[1] + d),
+                    Relation::Right => (o.xyz[0], o.xyz[1] - d),
+                    Relation::Behind => (o.xyz[0] + d, o.xyz[1]),
+                    Relation::InFront => (o.xyz[0] - d, o.xyz[1]),
+                    _ => (o.xyz[0], o.xyz[1]),
+                };
+                (0.52..0.82).contains(&x) && (-0.5..0.3).contains(&y)
+            };
+            let ok: Vec<Relation> = rels.iter().copied().filter(|&r| reachable(r)).collect();
+            let rel = if ok.is_empty() {
+                Relation::InFront
+            } else {
+                ok[rng.random_range(0..ok.len())]
+            };
+            let (text, _) = instruction(&scene, t, Some((rel, r)), rng.random_bool(0.25), &mut rng);
+            let mut task = Task::new(
+                scene.clone(),
+                TaskOptions {
+                    noise,
+                    seed,
+                    ..TaskOptions::default()
+                },
+            )
+            .expect("valid scene");
+            let mut op = Truthful {
+                scene: scene.clone(),
+                target: t,
+                rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed),
+            };
+            let reports = task.run(&text, &mut op);
+            let mut tally = Tally {
+                episodes: 1,
+                ..Tally::default()
+            };
+            if let Some(rep) = reports.first() {
+                let tid = &scene.objects[t].id;
+                let rid = &scene.objects[r].id;
+                let target_ok = rep.target_id.as_ref() == Some(tid);
+                let reference_ok = rep.reference_id.as_ref() == Some(rid);
+                tally.target_ok += target_ok as usize;
+                tally.grasped += (target_ok && rep.grasped) as usize;
+                tally.reference_ok += reference_ok as usize;
+                tally.placed_ok += (rep.grasped && rep.relation_holds) as usize;
+                tally.overall +=
+                    (target_ok && reference_ok && rep.grasped && rep.relation_holds) as usize;
+                tally.questions += rep.questions.len();
+                tally.total_us += rep.total_us;
+                tally.actions += rep.actions.max(1);
+                if let Some(f) = &rep.failure {
+                    let stage = f.split(':').next().unwrap_or("").to_owned();
+                    *tally.failures.entry(stage).or_default() += 1;
+                    if args_verbose() {
+                        eprintln!("seed {seed}: `{text}`: {f}");
+                    }
+                }
+            }
+            tally
+        })
+        .collect();
+    let mut s = Tally::default();
+    for t in &tallies {
+        s.episodes += t.episodes;
+        s.target_ok += t.target_ok;
+        s.grasped += t.grasped;
+        s.reference_ok += t.reference_ok;
+        s.placed_ok += t.placed_ok;
+        s.overall += t.overall;
+        s.questions += t.questions;
+        s.total_us += t.total_us;
+        s.actions += t.actions;
+        for (k, v) in &t.failures {
+            *s.failures.entry(k.clone()).or_default() += v;
+        }
+    }
+    let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
+    let rows = [
+        (
+            "Target object selection",
+            pct(s.target_ok, s.episodes),
+            78.3,
+        ),
+        (
+            "Target grasping (of correct targets)",
+            pct(s.grasped, s.target_ok),
+            74.4,
+        ),
+        (
+            "Placing-base grounding",
+            pct(s.reference_ok, s.episodes),
+            85.7,
+        ),
+        (
+            "Placing success (of grasped)",
+            pct(s.placed_ok, s.grasped.max(1)),
+            83.3,
+        ),
+        ("Overall pick-and-place", pct(s.overall, s.episodes), 63.0),
+    ];
+    let mut md = format!(
+        "# Evaluation: {} episodes from seed {first}{}\n\n| Measure | pickplace | paper (real PR2) |\n|---|---|---|\n",
+        s.episodes,
+        if noise { ", Kinect-like noise" } else { "" }
+    );
+    for (name, v, paper) in rows {
+        md.push_str(&format!("| {name} | {v:.1}% | {paper:.1}% |\n"));
+    }
+    md.push_str(&format!(
+        "| Questions per instruction | {:.2} | |\n| Computation per instruction (ms, rendering excluded) | {:.0} | ~20000 |\n\nFailures by stage: {:?}\n\nReproduce: `cargo run --release --example evaluate -- {n} --first {first}{}`\n",
+        s.questions as f64 / s.episodes as f64,
+        s.total_us / 1e3 / s.episodes as f64,
+        s.failures,
+        if noise { " --noise" } else { "" }
+    ));
+    println!("{md}");
+    std::fs::create_dir_all(&out).expect("create the output folder");
+    std::fs::write(out.join("evaluation.md"), &md).expect("write evaluation.md");
+    let j = json!({
+        "episodes": s.episodes, "first_seed": first, "noise": noise,
+        "target_selection": pct(s.target_ok, s.episodes) / 100.0,
+        "grasping": pct(s.grasped, s.target_ok) / 100.0,
+        "placing_base_grounding": pct(s.reference_ok, s.episodes) / 100.0,
+        "placing_success": pct(s.placed_ok, s.grasped.max(1)) / 100.0,
+        "overall": pct(s.overall, s.episodes) / 100.0,
+        "questions_per_instruction": s.questions as f64 / s.episodes as f64,
+        "computation_ms_per_instruction": s.total_us / 1e3 / s.episodes as f64,
+        "failures": s.failures,
+    });
+    std::fs::write(
+        out.join("evaluation.json"),
+        serde_json::to_string_pretty(&j).expect("serialises"),
+    )
+    .expect("write evaluation.json");
+}
+
+fn args_verbose() -> bool {
+    std::env::args().any(|a| a == "-v")
+}
