@@ -205,3 +205,242 @@ fn camera_pose_json() -> Value {
     let r = x.rotation.coords;
     serde_json::json!({"xyz": [t.x, t.y, t.z], "quat_xyzw": [r.x, r.y, r.z, r.w]})
 }
+
+fn perceived_cloud(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pickplace_contract_{name}"));
+    let o = Command::new(example("perceive"))
+        .args([
+            "--scene",
+            &data("scene.json"),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    dir.join("cloud.ply")
+}
+
+#[test]
+fn grasp_binary_follows_the_contract() {
+    let cloud = perceived_cloud("grasp");
+    // The mug (label 3 in this scene's left-to-right order) is within the right arm's reach.
+    let v = run(
+        "grasp",
+        &[
+            "--cloud",
+            cloud.to_str().unwrap(),
+            "--target",
+            "3",
+            "--reachable",
+        ],
+    );
+    let grasps = v["grasps"].as_array().unwrap();
+    assert!(!grasps.is_empty(), "{v}");
+    assert!(v["candidates"].as_u64().unwrap() >= grasps.len() as u64);
+    assert!(v["grasp_us"].as_f64().unwrap() > 0.0);
+    let scores: Vec<f64> = grasps
+        .iter()
+        .map(|g| g["score"].as_f64().unwrap())
+        .collect();
+    let reach: Vec<bool> = grasps
+        .iter()
+        .map(|g| g["reachable"].as_bool().unwrap())
+        .collect();
+    assert!(reach[0], "a reachable grasp comes first: {v}");
+    for w in reach.windows(2) {
+        assert!(w[0] || !w[1], "reachable grasps first");
+    }
+    for (g, s) in grasps.iter().zip(&scores) {
+        assert_eq!(g["pose"]["xyz"].as_array().unwrap().len(), 3);
+        let q = g["pose"]["quat_xyzw"].as_array().unwrap();
+        let n: f64 = q.iter().map(|x| x.as_f64().unwrap().powi(2)).sum();
+        assert!((n - 1.0).abs() < 1e-9);
+        let w = g["width"].as_f64().unwrap();
+        assert!(w > 0.0 && w <= 0.088, "width {w}");
+        assert!(s.is_finite());
+        if g["reachable"] == true {
+            assert_eq!(g["q"].as_array().unwrap().len(), 8, "right_arm_and_torso");
+        } else {
+            assert!(g["q"].is_null());
+        }
+    }
+    // Bad input: an unknown label answers with no grasps and a reason.
+    let v = run(
+        "grasp",
+        &["--cloud", cloud.to_str().unwrap(), "--target", "42"],
+    );
+    assert!(v["grasps"].as_array().unwrap().is_empty());
+    assert!(v["reason"].as_str().unwrap().contains("42"), "{v}");
+}
+
+#[test]
+fn place_binary_follows_the_contract() {
+    for rel in ["left", "right", "behind", "in front", "on top", "inside"] {
+        let v = run(
+            "place",
+            &[
+                "--scene",
+                &data("scene.json"),
+                "--held",
+                "can",
+                "--relation",
+                rel,
+                "--reference",
+                "bowl",
+            ],
+        );
+        assert_eq!(v["ok"], true, "{rel}: {v}");
+        assert_eq!(v["status"], "solved");
+        assert_eq!(v["relation_holds"], true);
+        assert_eq!(v["pose"]["xyz"].as_array().unwrap().len(), 3);
+        assert_eq!(v["pose"]["quat_xyzw"].as_array().unwrap().len(), 4);
+        let p = v["probability"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&p) && p > 0.0);
+        assert!(v["solver"]["status"].as_str().unwrap().contains("Solved"));
+        assert!(v["solver"]["iterations"].as_u64().unwrap() > 0);
+        assert!(v["place_us"].as_f64().unwrap() > 0.0);
+    }
+    // Inside something that is not a container: refused with the reason.
+    let v = run(
+        "place",
+        &[
+            "--scene",
+            &data("scene.json"),
+            "--held",
+            "can",
+            "--relation",
+            "inside",
+            "--reference",
+            "mug",
+        ],
+    );
+    assert_eq!(v["ok"], false);
+    assert_eq!(v["status"], "not_a_container");
+    let v = run(
+        "place",
+        &[
+            "--scene",
+            &data("scene.json"),
+            "--held",
+            "can",
+            "--relation",
+            "under",
+            "--reference",
+            "mug",
+        ],
+    );
+    assert_eq!(v["ok"], false);
+    assert_eq!(v["status"], "unknown_relation");
+}
+
+#[test]
+fn ground_binary_follows_the_contract() {
+    let v = run(
+        "ground",
+        &["--scene", &data("scene.json"), "--expr", "the yellow mug"],
+    );
+    let xyz: Vec<f64> = v["target"]["xyz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    // The mug stands at (0.7, -0.25).
+    assert!(
+        (xyz[0] - 0.7).abs() < 0.05 && (xyz[1] + 0.25).abs() < 0.05,
+        "{v}"
+    );
+    assert_eq!(v["target"]["bbox"].as_array().unwrap().len(), 4);
+    assert_eq!(v["ambiguous"], false);
+    assert!(v["question"].is_null());
+    assert!(v["score"].as_f64().unwrap() > 0.5);
+    assert!(v["ground_us"].as_f64().unwrap() > 0.0);
+    assert!(!v["candidates"].as_array().unwrap().is_empty());
+    // A whole instruction: relation and reference from its place clause.
+    let v = run(
+        "ground",
+        &[
+            "--scene",
+            &data("scene.json"),
+            "--expr",
+            "pick up the red can and put it inside the blue bowl",
+        ],
+    );
+    assert_eq!(v["relation"], "inside");
+    let r: Vec<f64> = v["reference"]["xyz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        (r[0] - 0.85).abs() < 0.06 && (r[1] - 0.3).abs() < 0.06,
+        "{v}"
+    );
+    // A weak match is confirmed by a question, never presented as certain.
+    let v = run(
+        "ground",
+        &["--scene", &data("scene.json"), "--expr", "the cup"],
+    );
+    assert_eq!(v["ambiguous"], true);
+    assert!(v["question"].as_str().unwrap().starts_with("Do you mean"));
+    // Unknown words: an error, no target.
+    let v = run(
+        "ground",
+        &["--scene", &data("scene.json"), "--expr", "the glorp"],
+    );
+    assert!(v["target"].is_null());
+    assert!(v["error"].as_str().unwrap().contains("glorp"));
+}
+
+#[test]
+fn pick_and_place_binary_writes_the_report() {
+    let dir = std::env::temp_dir().join("pickplace_contract_pnp");
+    let o = Command::new(example("pick_and_place"))
+        .args([
+            "--instruction",
+            "pick up the cup and put it in front of the left bowl",
+            "--answers",
+            "yes",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value =
+        serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+    let steps = v["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 1);
+    let s = &steps[0];
+    for k in [
+        "instruction",
+        "questions",
+        "answers",
+        "target_id",
+        "reference_id",
+        "relation",
+        "grasped",
+        "placed",
+        "relation_holds",
+        "plan_us",
+        "total_us",
+    ] {
+        assert!(s.get(k).is_some(), "step lacks `{k}`: {s}");
+    }
+    assert_eq!(s["target_id"], "cup");
+    assert_eq!(s["reference_id"], "bowl_left");
+    assert_eq!(s["relation"], "in front");
+    assert_eq!(s["grasped"], true, "{s}");
+    assert_eq!(s["placed"], true, "{s}");
+    assert_eq!(s["relation_holds"], true, "{s}");
+    let objs = v["final_objects"].as_array().unwrap();
+    assert_eq!(objs.len(), 6);
+    let cup = objs.iter().find(|o| o["id"] == "cup").unwrap();
+    let x = cup["xyz"][0].as_f64().unwrap();
+    assert!(x < 0.74 - 0.075, "in front of the left bowl: {cup}");
+    for f in ["top_before.png", "top_after.png", "step1_camera.png"] {
+        assert!(dir.join(f).exists(), "{f} written");
+    }
+}

@@ -906,8 +906,15 @@ pub fn sample_grasps(
             }
         }
     }
+    // The footprint's narrowest extent: wider than the opening explains everything.
+    let narrowest = {
+        let (_, _, lo, hi) = &rect;
+        (hi[0] - lo[0]).min(hi[1] - lo[1])
+    };
     let reason = if kept.is_empty() {
-        Some(if stats.not_antipodal > 0 {
+        Some(if narrowest > gripper.max_opening - 2.0 * MIN_CLEARANCE {
+            NoGraspReason::TooWide
+        } else if stats.not_antipodal > 0 {
             NoGraspReason::NotAntipodal
         } else if stats.collisions > 0 {
             NoGraspReason::Collisions

@@ -554,6 +554,10 @@ fn step_of(t: &[String]) -> Result<Step, ParseError> {
     if readings.is_empty() {
         return Err(ParseError::NoTarget(text));
     }
+    // "put the cup" says where not.
+    if leading_place_verb && readings.iter().all(|r| r.1.is_none()) {
+        return Err(ParseError::NoReference(text));
+    }
     let (target, place) = readings.remove(0);
     if target.is_empty() {
         return Err(ParseError::NoTarget(text));

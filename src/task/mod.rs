@@ -380,8 +380,20 @@ impl Task {
                     }
                 }
             };
-            if report.failure.is_none() {
-                self.execute(&p, target, place, &mut report);
+            let exec = if report.failure.is_none() {
+                self.execute(&p, target, place, &mut report)
+            } else {
+                Execution::default()
+            };
+            if let Ok(png) =
+                draw_camera_view(&p.frame, &p.masks, Some(target), exec.grasp.as_ref(), 0.088)
+            {
+                self.pictures.push(("camera".into(), png));
+            }
+            if let Some(m) = &exec.map
+                && let Ok(png) = draw_top_view(&self.scene, Some(m))
+            {
+                self.pictures.push(("heatmap".into(), png));
             }
             report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
             let _ = t;

@@ -1,0 +1,221 @@
+//! Grasping: candidates judged on the objects' true shapes, typed failures, determinism,
+//! and the true-shape judge itself.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use pickplace::collision::PointCloud;
+use pickplace::grasp::{
+    GraspError, GraspOptions, GripperModel, HeuristicScorer, NoGraspReason, check_on_shape,
+    sample_grasps,
+};
+use pickplace::kinematics::Robot;
+use pickplace::world::camera::{Intrinsics, render};
+use pickplace::world::models::object_mesh;
+use pickplace::world::scenes::{typical_size, typical_state};
+use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment};
+use pickplace::world::{Category, Color, Scene, SceneObject, Table};
+
+fn one_object(c: Category, xy: [f64; 2], yaw: f64) -> Scene {
+    let s = typical_size(c);
+    Scene {
+        table: Table {
+            size: [0.9, 1.4, 0.04],
+            xyz: [0.95, 0.0, 0.70],
+        },
+        objects: vec![SceneObject {
+            id: "o".into(),
+            category: c,
+            color: Color::Red,
+            size: s,
+            xyz: [xy[0], xy[1], 0.72 + s[2] / 2.0],
+            yaw,
+        }],
+        state: typical_state(),
+    }
+}
+
+fn seen(scene: &Scene, noise: bool) -> (PointCloud, u32) {
+    let mut f = render(scene, &Robot::pr2(), Intrinsics::default()).unwrap();
+    if noise {
+        f.add_kinect_noise(3);
+    }
+    let (_, segs) = segment(
+        &f.depth,
+        &f.rgb,
+        &f.intrinsics,
+        &f.pose,
+        &SegmentOptions::default(),
+    );
+    assert_eq!(segs.len(), 1);
+    (labelled_cloud(&f, &segs), segs[0].label)
+}
+
+#[test]
+fn grasps_on_cans_cups_and_blocks_hold_on_the_true_shape() {
+    let gripper = GripperModel::pr2();
+    let opts = GraspOptions::default();
+    let friction = opts.friction_deg.to_radians();
+    let mut good = 0;
+    let mut total = 0;
+    for (c, xy, yaw) in [
+        (Category::Can, [0.7, -0.1], 0.0),
+        (Category::Can, [0.75, 0.1], 0.5),
+        (Category::Cup, [0.68, -0.2], 0.0),
+        (Category::Block, [0.72, 0.0], 0.0),
+        (Category::Block, [0.7, -0.15], 0.3),
+    ] {
+        let scene = one_object(c, xy, yaw);
+        let (cloud, label) = seen(&scene, true);
+        let r = sample_grasps(&cloud, label, &gripper, &opts, &HeuristicScorer).unwrap();
+        assert!(!r.grasps.is_empty(), "{c:?}: {:?}", r.reason);
+        let o = &scene.objects[0];
+        let mesh = object_mesh(o.category, o.size);
+        for g in r.grasps.iter().take(3) {
+            assert!(g.width <= gripper.max_opening && g.opening <= gripper.max_opening);
+            total += 1;
+            if check_on_shape(&gripper, &g.pose, g.opening, &mesh, &o.pose(), friction).ok {
+                good += 1;
+            }
+        }
+    }
+    // The top three of five objects: most hold on the true shape.
+    assert!(good * 10 >= total * 7, "{good} of {total} held");
+}
+
+#[test]
+fn same_seed_same_grasps() {
+    let scene = one_object(Category::Can, [0.7, -0.1], 0.0);
+    let (cloud, label) = seen(&scene, true);
+    let g = GripperModel::pr2();
+    let a = sample_grasps(
+        &cloud,
+        label,
+        &g,
+        &GraspOptions::default(),
+        &HeuristicScorer,
+    )
+    .unwrap();
+    let b = sample_grasps(
+        &cloud,
+        label,
+        &g,
+        &GraspOptions::default(),
+        &HeuristicScorer,
+    )
+    .unwrap();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn bad_input_gets_a_typed_error() {
+    let g = GripperModel::pr2();
+    let o = GraspOptions::default();
+    let empty = PointCloud::default();
+    assert_eq!(
+        sample_grasps(&empty, 1, &g, &o, &HeuristicScorer),
+        Err(GraspError::EmptyCloud)
+    );
+    let unlabelled = PointCloud {
+        points: vec![Point3::new(0.7, 0.0, 0.75)],
+        ..PointCloud::default()
+    };
+    assert_eq!(
+        sample_grasps(&unlabelled, 1, &g, &o, &HeuristicScorer),
+        Err(GraspError::NoLabels)
+    );
+    let scene = one_object(Category::Can, [0.7, -0.1], 0.0);
+    let (cloud, _) = seen(&scene, false);
+    match sample_grasps(&cloud, 7, &g, &o, &HeuristicScorer) {
+        Err(GraspError::UnknownTarget { label: 7, present }) => assert_eq!(present, vec![1]),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(
+        sample_grasps(&cloud, 0, &g, &o, &HeuristicScorer),
+        Err(GraspError::BackgroundTarget)
+    );
+    let mut nan = cloud.clone();
+    nan.points[5].x = f64::NAN;
+    assert_eq!(
+        sample_grasps(&nan, 1, &g, &o, &HeuristicScorer),
+        Err(GraspError::NonFinite(5))
+    );
+    // No normals: they are estimated.
+    let mut bare = cloud.clone();
+    bare.normals = None;
+    assert!(
+        !sample_grasps(&bare, 1, &g, &o, &HeuristicScorer)
+            .unwrap()
+            .grasps
+            .is_empty()
+    );
+}
+
+#[test]
+fn an_object_wider_than_the_gripper_gets_no_grasp_and_a_reason() {
+    // A solid 20 cm box: no opening fits it anywhere.
+    let mut points = Vec::new();
+    let mut labels = Vec::new();
+    for i in 0..90 {
+        for j in 0..140 {
+            points.push(Point3::new(
+                0.5 + i as f64 * 0.01,
+                -0.7 + j as f64 * 0.01,
+                0.72,
+            ));
+            labels.push(0);
+        }
+    }
+    for i in 0..=40 {
+        for j in 0..=40 {
+            for k in 0..=20 {
+                if i % 40 == 0 || j % 40 == 0 || k == 20 {
+                    points.push(Point3::new(
+                        0.6 + i as f64 * 0.005,
+                        -0.1 + j as f64 * 0.005,
+                        0.72 + k as f64 * 0.005,
+                    ));
+                    labels.push(1);
+                }
+            }
+        }
+    }
+    let cloud = PointCloud {
+        points,
+        normals: None,
+        colors: None,
+        labels: Some(labels),
+    };
+    let r = sample_grasps(
+        &cloud,
+        1,
+        &GripperModel::pr2(),
+        &GraspOptions::default(),
+        &HeuristicScorer,
+    )
+    .unwrap();
+    assert!(r.grasps.is_empty());
+    assert_eq!(r.reason, Some(NoGraspReason::TooWide), "{:?}", r.stats);
+    assert!(r.reason.unwrap().explain().contains("wider"));
+}
+
+#[test]
+fn the_true_shape_judge_tells_good_from_bad_grasps() {
+    let g = GripperModel::pr2();
+    let mesh = object_mesh(Category::Block, [0.06, 0.06, 0.06]);
+    let x_obj = Isometry3::translation(0.7, 0.0, 0.75);
+    let down = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2);
+    // Top-down, fingers across two faces, pads at mid height.
+    let good = Isometry3::from_parts(Translation3::new(0.7, 0.0, 0.745), down);
+    let v = check_on_shape(&g, &good, 0.08, &mesh, &x_obj, 20f64.to_radians());
+    assert!(v.ok, "{v:?}");
+    assert!((v.width - 0.06).abs() < 0.003);
+    // Turned 45 degrees about the vertical: the fingers meet edges, not faces.
+    let turned = Isometry3::from_parts(
+        Translation3::new(0.7, 0.0, 0.745),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_4) * down,
+    );
+    let v = check_on_shape(&g, &turned, 0.088, &mesh, &x_obj, 20f64.to_radians());
+    assert!(!v.ok && v.angle > 20f64.to_radians(), "{v:?}");
+    // Too narrow: the fingers cut into the block.
+    let v = check_on_shape(&g, &good, 0.04, &mesh, &x_obj, 20f64.to_radians());
+    assert!(v.collides && !v.ok);
+}

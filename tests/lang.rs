@@ -1,0 +1,247 @@
+//! Language: parsing, grounding on rendered frames, the dialogue, and the grammar's
+//! expressions grounded back to their objects.
+
+use nalgebra::{Point3, Vector2};
+use pickplace::kinematics::Robot;
+use pickplace::lang::dialogue::{Dialogue, Turn};
+use pickplace::lang::features::{CategoryModel, SegmentView, view_segments};
+use pickplace::lang::grammar::referring_expression;
+use pickplace::lang::ground::{GroundError, GroundOptions, best_reading, ground};
+use pickplace::lang::parse::{
+    Location, ParseError, Reply, parse_expression, parse_instruction, parse_reply,
+};
+use pickplace::place::Relation;
+use pickplace::world::camera::{Intrinsics, render};
+use pickplace::world::scenes::random_scene;
+use pickplace::world::segment::{SegmentOptions, segment};
+use pickplace::world::{Category, Color, Scene};
+use rand::SeedableRng;
+
+fn demo() -> Scene {
+    Scene::from_json(include_str!("../examples/data/demo_scene.json")).unwrap()
+}
+
+fn views_of(scene: &Scene) -> Vec<SegmentView> {
+    let f = render(scene, &Robot::pr2(), Intrinsics::default()).unwrap();
+    let (plane, segs) = segment(
+        &f.depth,
+        &f.rgb,
+        &f.intrinsics,
+        &f.pose,
+        &SegmentOptions::default(),
+    );
+    view_segments(&f, plane.as_ref(), &segs, &CategoryModel::pr2())
+}
+
+fn object_at(scene: &Scene, v: &SegmentView) -> String {
+    scene
+        .objects
+        .iter()
+        .find(|o| o.footprint_contains(v.centroid.x, v.centroid.y, -0.01))
+        .map(|o| o.id.clone())
+        .unwrap_or_default()
+}
+
+#[test]
+fn instructions_parse_into_steps() {
+    let i = parse_instruction("Pick up the yellow thing and place it behind the middle red bowl.")
+        .unwrap();
+    assert_eq!(i.steps.len(), 1);
+    let s = &i.steps[0];
+    assert_eq!(s.target.color, Some(Color::Yellow));
+    assert!(s.target.categories.is_empty());
+    let (rel, r) = s.place.as_ref().unwrap();
+    assert_eq!(*rel, Relation::Behind);
+    assert_eq!(
+        (r.color, r.categories.clone(), r.locations.clone()),
+        (
+            Some(Color::Red),
+            vec![Category::Bowl],
+            vec![Location::Middle]
+        )
+    );
+    let i =
+        parse_instruction("could you grab the cube on the left, then put it into the blue crate")
+            .unwrap();
+    assert_eq!(
+        i.steps.len(),
+        1,
+        "a place clause after `then` belongs to the pick"
+    );
+    assert_eq!(i.steps[0].target.categories, vec![Category::Block]);
+    assert_eq!(i.steps[0].target.locations, vec![Location::Left]);
+    assert_eq!(i.steps[0].place.as_ref().unwrap().0, Relation::Inside);
+    let i =
+        parse_instruction("put the can in the box and after that put the ball on top of the plate")
+            .unwrap();
+    assert_eq!(i.steps.len(), 2);
+    assert_eq!(i.steps[1].place.as_ref().unwrap().0, Relation::OnTop);
+    // Every relation phrase.
+    for (text, rel) in [
+        ("put the can to the left of the mug", Relation::Left),
+        ("put the can right of the mug", Relation::Right),
+        ("put the can in front of the mug", Relation::InFront),
+        ("put the can behind the mug", Relation::Behind),
+        ("put the can onto the plate", Relation::OnTop),
+        ("put the can inside the bowl", Relation::Inside),
+    ] {
+        assert_eq!(
+            parse_instruction(text).unwrap().steps[0]
+                .place
+                .as_ref()
+                .unwrap()
+                .0,
+            rel,
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn unknown_and_empty_input_is_an_error_never_a_guess() {
+    assert_eq!(parse_instruction("   "), Err(ParseError::Empty));
+    match parse_instruction("pick up the flurble") {
+        Err(ParseError::UnknownWords(w)) => assert_eq!(w, vec!["flurble".to_owned()]),
+        other => panic!("{other:?}"),
+    }
+    assert!(parse_instruction("put the can behind").is_err());
+    assert!(matches!(parse_expression("the"), Ok(e) if e.is_empty()));
+}
+
+#[test]
+fn replies_parse() {
+    assert_eq!(parse_reply("Yes.").unwrap(), Reply::Yes);
+    assert_eq!(parse_reply("yeah that one").unwrap(), Reply::Yes);
+    assert_eq!(parse_reply("no").unwrap(), Reply::No);
+    match parse_reply("no, the banana on the right").unwrap() {
+        Reply::Correction(e) => {
+            assert_eq!(e.categories, vec![Category::Banana]);
+            assert_eq!(e.locations, vec![Location::Right]);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn grounding_finds_the_paper_example_and_asks_when_ambiguous() {
+    let scene = demo();
+    let views = views_of(&scene);
+    let opts = GroundOptions::default();
+    let e = parse_expression("the middle red bowl").unwrap();
+    let g = ground(&views, &e, None, &opts).unwrap();
+    assert!(!g.ambiguous);
+    assert_eq!(object_at(&scene, &views[g.best]), "bowl_middle");
+    let g = ground(
+        &views,
+        &parse_expression("the yellow thing").unwrap(),
+        None,
+        &opts,
+    )
+    .unwrap();
+    assert_eq!(object_at(&scene, &views[g.best]), "banana");
+    // Three red bowls: ambiguous, and the question singles one out.
+    let e = parse_expression("the red bowl").unwrap();
+    let g = ground(&views, &e, None, &opts).unwrap();
+    assert!(g.ambiguous);
+    assert_eq!(g.candidates.len(), 3);
+    let (mut d, turn) = Dialogue::start(&views, &e, None, opts);
+    let Turn::Ask(q) = turn else {
+        panic!("{turn:?}")
+    };
+    assert!(
+        q.starts_with("Do you mean the ") && q.contains("bowl"),
+        "{q}"
+    );
+    // No: the next candidate; then a correction naming one not asked about yet.
+    let t = d.reply("no");
+    let Turn::Ask(q2) = t else { panic!("{t:?}") };
+    let (side, id) = if q.contains("right") || q2.contains("right") {
+        ("left", "bowl_left")
+    } else {
+        ("right", "bowl_right")
+    };
+    match d.reply(&format!("no, the red bowl on the {side}")) {
+        Turn::Resolved(k) => assert_eq!(object_at(&scene, &views[k]), id),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(d.answers.len(), 2);
+    // Nothing like it on the table.
+    assert!(matches!(
+        ground(
+            &views,
+            &parse_expression("the purple bottle").unwrap(),
+            None,
+            &opts
+        ),
+        Err(GroundError::NotFound { .. })
+    ));
+    // "it" with nothing before.
+    assert_eq!(
+        ground(&views, &parse_expression("it").unwrap(), None, &opts),
+        Err(GroundError::NoReferent)
+    );
+}
+
+#[test]
+fn relations_in_expressions_pick_the_reading_that_fits() {
+    let scene = demo();
+    let views = views_of(&scene);
+    let i = parse_instruction("put the cup behind the box").unwrap();
+    let (t, p) = best_reading(&views, &i.steps[0], None);
+    let g = ground(&views, &t, None, &GroundOptions::default()).unwrap();
+    assert_eq!(object_at(&scene, &views[g.best]), "cup");
+    let (rel, r) = p.unwrap();
+    assert_eq!(rel, Relation::Behind);
+    let g = ground(&views, &r, None, &GroundOptions::default()).unwrap();
+    assert_eq!(object_at(&scene, &views[g.best]), "box");
+}
+
+/// Views of the true objects (perfect perception).
+fn truth_views(scene: &Scene) -> Vec<SegmentView> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(k, o)| {
+            let mut color = [0.0; 10];
+            color[o.color as usize] = 1.0;
+            let mut category = [0.0; 10];
+            category[o.category as usize] = 1.0;
+            SegmentView {
+                label: k as u32 + 1,
+                centroid: Point3::from(o.xyz),
+                centre: Vector2::new(o.xyz[0], o.xyz[1]),
+                extent: Vector2::new(o.size[0].max(o.size[1]), o.size[0].min(o.size[1])),
+                yaw: o.yaw,
+                height: o.size[2],
+                bbox: [0; 4],
+                albedo: [0.0; 3],
+                color,
+                shape: [0.0; 9],
+                category,
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn the_grammar_s_unique_expressions_ground_to_their_objects() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let (mut right, mut total) = (0, 0);
+    for seed in 0..40 {
+        let scene = random_scene(500 + seed, 0.03);
+        let views = truth_views(&scene);
+        for t in 0..scene.objects.len() {
+            let (text, unique) = referring_expression(&scene, t, false, &mut rng);
+            if !unique {
+                continue;
+            }
+            let e = parse_expression(&text).unwrap_or_else(|err| panic!("{text}: {err}"));
+            total += 1;
+            if ground(&views, &e, None, &GroundOptions::default()).is_ok_and(|g| g.best == t) {
+                right += 1;
+            }
+        }
+    }
+    assert!(right * 100 >= total * 97, "{right} of {total}");
+}
