@@ -2,8 +2,8 @@
 //! `cargo run --release --example pick_and_place -- [--scene SCENE.json] [--instruction "..."] [--answers "no;yes"] [--out DIR]`
 //!
 //! With no arguments: the built-in scene (three red bowls, a banana, a cup, a box) and a
-//! dialogue on the terminal; press Enter at the first prompt for the paper's example
-//! instruction. Several instructions may be given in sequence (one per prompt, or joined
+//! dialogue on the terminal; press Enter at the first prompt for the demo
+//! instruction (the green cup in front of the left red bowl). Several instructions may be given in sequence (one per prompt, or joined
 //! with "then"). `--noise` adds Kinect-like depth noise; `--seed N` seeds everything.
 //! `--rgb RGB.png --depth DEPTH.png --camera CAMERA.json` give the first look from a real
 //! frame (the world to act in is still the scene).
@@ -19,7 +19,7 @@ use pickplace::world::image_io::load_frame;
 use serde_json::json;
 
 const DEMO: &str = include_str!("data/demo_scene.json");
-const DEMO_INSTRUCTION: &str = "pick up the yellow thing and place it behind the middle red bowl";
+const DEMO_INSTRUCTION: &str = "pick up the green cup and put it in front of the left red bowl";
 
 fn fail(msg: &str) -> ! {
     eprintln!("pick_and_place: {msg}");
