@@ -146,8 +146,15 @@ fn main() {
                 && let Some((_, rexpr)) = &step.place
             {
                 refs += 1;
-                if ground(&views, rexpr, Some(tv), &opts).is_ok_and(|g| g.best == rv) {
+                let got = ground(&views, rexpr, Some(tv), &opts);
+                if got.as_ref().is_ok_and(|g| g.best == rv) {
                     refs_right += 1;
+                } else if verbose {
+                    println!(
+                        "  seed {seed}: reference of `{text}` ({}): got {:?}, truth {rv}",
+                        rexpr.text,
+                        got.map(|g| (g.best, g.scores))
+                    );
                 }
             }
         }

@@ -55,6 +55,29 @@ impl<'a> Dialogue<'a> {
         (d, t)
     }
 
+    /// As [`Dialogue::start`], never choosing the views in `exclude` (the object in hand,
+    /// when grounding where to put it).
+    pub fn start_excluding(
+        views: &'a [SegmentView],
+        expr: &Expr,
+        referent: Option<usize>,
+        opts: GroundOptions,
+        exclude: &[usize],
+    ) -> (Dialogue<'a>, Turn) {
+        let mut d = Dialogue {
+            views,
+            referent,
+            opts,
+            queue: Vec::new(),
+            asked: None,
+            rejected: exclude.to_vec(),
+            questions: Vec::new(),
+            answers: Vec::new(),
+        };
+        let t = d.regrounded(expr);
+        (d, t)
+    }
+
     fn regrounded(&mut self, expr: &Expr) -> Turn {
         match ground(self.views, expr, self.referent, &self.opts) {
             Err(GroundError::NotFound { expr, .. }) => {

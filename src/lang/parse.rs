@@ -599,17 +599,21 @@ pub fn parse_instruction(s: &str) -> Result<Instruction, ParseError> {
     // "pick up the cup, then put it in the box": one step whose place clause came after
     // "then".
     let mut merged: Vec<Step> = Vec::new();
+    let bare =
+        |e: &Expr| e.pronoun && e.color.is_none() && e.categories.is_empty() && e.related.is_none();
     for s in steps {
         if let Some(prev) = merged.last_mut()
             && prev.place.is_none()
-            && s.target.pronoun
-            && s.target.color.is_none()
-            && s.target.categories.is_empty()
-            && s.place.is_some()
         {
-            prev.place = s.place;
-            prev.text = format!("{} then {}", prev.text, s.text);
-            continue;
+            // The reading of the later step whose object is just "it".
+            let reading = std::iter::once((s.target.clone(), s.place.clone()))
+                .chain(s.alternatives.iter().cloned())
+                .find(|(t, p)| bare(t) && p.is_some());
+            if let Some((_, place)) = reading {
+                prev.place = place;
+                prev.text = format!("{} then {}", prev.text, s.text);
+                continue;
+            }
         }
         merged.push(s);
     }

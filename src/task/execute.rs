@@ -394,10 +394,10 @@ impl Task {
         for (k, v) in p.views.iter().enumerate() {
             let cat = Category::ALL[argmax(&v.category)];
             let size = if k == target {
-                est.size
+                est.size + Vector3::new(0.01, 0.01, 0.0)
             } else {
                 // A little larger than seen: the far side is hidden and depth is noisy.
-                Vector3::new(v.extent.x + 0.01, v.extent.y + 0.01, v.height)
+                Vector3::new(v.extent.x + 0.02, v.extent.y + 0.02, v.height)
             };
             let wall = match cat {
                 Category::Box => 0.006,
@@ -431,7 +431,8 @@ impl Task {
         let mut mask = crate::place::PlacementMap::over_table(&ps, 0.03);
         let z_place = match rel {
             Relation::OnTop => ps.objects[ref_view].body.top() + est.size.z / 2.0,
-            Relation::Inside => ps.objects[ref_view].body.bottom() + 0.01 + est.size.z / 2.0,
+            // Into a container: released just above its rim (the fingers stay out of it).
+            Relation::Inside => ps.objects[ref_view].body.top() + 0.01 + est.size.z / 2.0,
             _ => table_z + est.size.z / 2.0,
         };
         for iy in 0..mask.ny {
@@ -486,7 +487,11 @@ impl Task {
         for pl in order.into_iter().take(3 * self.opts.place_attempts) {
             // Tool pose that puts the perceived object's centre at the placement, 1 cm up.
             let x_world_obj = Isometry3::from_parts(
-                Translation3::from(pl.body.centre + Vector3::new(0.0, 0.0, 0.01)),
+                Translation3::from(if rel == Relation::Inside {
+                    Vector3::new(pl.body.centre.x, pl.body.centre.y, z_place + 0.005)
+                } else {
+                    pl.body.centre + Vector3::new(0.0, 0.0, 0.01)
+                }),
                 UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
             );
             let x_place = x_world_obj * x_tool_est.inverse();

@@ -293,9 +293,10 @@ impl Task {
         referent: Option<usize>,
         op: &mut dyn Operator,
         report: &mut StepReport,
+        exclude: &[usize],
     ) -> Result<usize, String> {
         let opts = GroundOptions::default();
-        let (mut d, mut turn) = Dialogue::start(&p.views, e, referent, opts);
+        let (mut d, mut turn) = Dialogue::start_excluding(&p.views, e, referent, opts, exclude);
         let mut asked = 0;
         let out = loop {
             match turn {
@@ -349,7 +350,7 @@ impl Task {
             let t_compute = Instant::now();
             let referent = self.last_view(&p);
             let (target_e, place) = best_reading(&p.views, step, referent);
-            let target = match self.resolve(&p, &target_e, referent, op, &mut report) {
+            let target = match self.resolve(&p, &target_e, referent, op, &mut report, &[]) {
                 Ok(k) => k,
                 Err(why) => {
                     report.failure = Some(format!("grounding: {why}"));
@@ -363,7 +364,7 @@ impl Task {
                 None => None,
                 Some((rel, rexpr)) => {
                     report.relation = Some(rel.name().to_owned());
-                    match self.resolve(&p, &rexpr, Some(target), op, &mut report) {
+                    match self.resolve(&p, &rexpr, Some(target), op, &mut report, &[target]) {
                         Ok(r) if r == target => {
                             report.failure =
                                 Some("grounding: the reference is the object to move".into());
