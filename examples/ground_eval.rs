@@ -12,7 +12,7 @@ use pickplace::kinematics::Robot;
 use pickplace::lang::dialogue::{Dialogue, Turn};
 use pickplace::lang::features::{CategoryModel, SegmentView, view_segments};
 use pickplace::lang::grammar::{instruction, referring_expression};
-use pickplace::lang::ground::{GroundOptions, best_reading, ground};
+use pickplace::lang::ground::{GroundOptions, best_reading, describe, ground};
 use pickplace::lang::parse::parse_instruction;
 use pickplace::place::Relation;
 use pickplace::world::Scene;
@@ -47,6 +47,9 @@ fn main() {
     let (mut total, mut top1, mut resolved_right, mut questions, mut unseg, mut parse_fail) =
         (0, 0, 0, 0, 0, 0);
     let (mut refs, mut refs_right) = (0, 0);
+    let (mut uniq, mut uniq_right, mut amb, mut amb_flagged) = (0, 0, 0, 0);
+    let (mut t_ground, mut n_ground, mut t_views) = (0.0, 0, 0.0);
+    let (mut own, mut own_right) = (0, 0);
     for k in 0..n {
         let seed = first + k;
         let scene = random_scene(seed, 0.03);
@@ -62,7 +65,17 @@ fn main() {
             &f.pose,
             &SegmentOptions::default(),
         );
+        let tv0 = std::time::Instant::now();
         let views = view_segments(&f, plane.as_ref(), &segs, &model);
+        t_views += tv0.elapsed().as_secs_f64();
+        // The listener resolves its own generated expressions.
+        for i in 0..views.len() {
+            let (_, e, _) = describe(&views, i);
+            own += 1;
+            if ground(&views, &e, None, &GroundOptions::default()).is_ok_and(|g| g.best == i) {
+                own_right += 1;
+            }
+        }
         for _ in 0..3 {
             let t = rng.random_range(0..scene.objects.len());
             let Some(tv) = truth(&scene, &views, t) else {
@@ -86,7 +99,7 @@ fn main() {
             } else {
                 None
             };
-            let (text, _) = instruction(&scene, t, place, ambiguous, &mut rng);
+            let (text, unique) = instruction(&scene, t, place, ambiguous, &mut rng);
             total += 1;
             let step = match parse_instruction(&text) {
                 Ok(i) => {
@@ -103,10 +116,30 @@ fn main() {
                 }
             };
             let opts = GroundOptions::default();
-            if let Ok(g) = ground(&views, &step.target, None, &opts)
+            let tg = std::time::Instant::now();
+            let g = ground(&views, &step.target, None, &opts);
+            t_ground += tg.elapsed().as_secs_f64();
+            n_ground += 1;
+            if let Ok(g) = &g
                 && g.best == tv
             {
                 top1 += 1;
+            }
+            if unique {
+                uniq += 1;
+                if g.as_ref().is_ok_and(|g| g.best == tv) {
+                    uniq_right += 1;
+                }
+            } else {
+                // Described so that others fit too: a question is due, unless the truth
+                // happens to single it out after all.
+                let others_fit = instruction_fits_others(&scene, &step.target, t);
+                if others_fit {
+                    amb += 1;
+                    if g.as_ref().is_ok_and(|g| g.ambiguous) {
+                        amb_flagged += 1;
+                    }
+                }
             }
             let (mut d, mut turn) = Dialogue::start(&views, &step.target, None, opts);
             let mut steps = 0;
@@ -160,10 +193,31 @@ fn main() {
         }
     }
     println!(
+        "unique expressions: {:.1}% correct of {uniq}; ambiguous expressions flagged: {:.1}% of {amb}; own generated expressions resolved: {:.1}% of {own}; {:.3} ms per grounding (scoring), {:.2} ms per frame for segment features",
+        100.0 * uniq_right as f64 / uniq.max(1) as f64,
+        100.0 * amb_flagged as f64 / amb.max(1) as f64,
+        100.0 * own_right as f64 / own.max(1) as f64,
+        1e3 * t_ground / n_ground.max(1) as f64,
+        1e3 * t_views / n as f64
+    );
+    println!(
         "{total} instructions over {n} scenes: target selection {:.1}% with dialogue ({:.1}% top-1 without), {:.2} questions per instruction; not segmented {unseg}, not parsed {parse_fail}; placing-base grounding {:.1}% of {refs}",
         100.0 * resolved_right as f64 / total as f64,
         100.0 * top1 as f64 / total as f64,
         questions as f64 / total as f64,
         100.0 * refs_right as f64 / refs.max(1) as f64
     );
+}
+
+/// Whether an expression fits some object besides `t` by the scene's truth (colour and
+/// category only: what makes a description ambiguous).
+fn instruction_fits_others(scene: &Scene, e: &pickplace::lang::parse::Expr, t: usize) -> bool {
+    if !e.locations.is_empty() || e.related.is_some() {
+        return false;
+    }
+    scene.objects.iter().enumerate().any(|(k, o)| {
+        k != t
+            && e.color.is_none_or(|c| c == o.color)
+            && (e.categories.is_empty() || e.categories.contains(&o.category))
+    })
 }

@@ -186,10 +186,14 @@ impl Reachability {
             let pre = pose * Isometry3::translation(-self.opts.pregrasp_distance, 0.0, 0.0);
             for s in 0..self.opts.ik_seeds.max(1) {
                 let seed = if s == 0 { Seed::Midpoint } else { Seed::Random };
+                // The closed form answers in microseconds or not at all: a short budget
+                // keeps unreachable grasps cheap.
                 let o = IkOptions {
                     mode: IkMode::Pose,
                     seed,
                     rng_seed: s as u64,
+                    timeout: std::time::Duration::from_micros(800),
+                    max_attempts: 8,
                     ..IkOptions::default()
                 };
                 let Ok(qg) = self.ik.solve(&pose, &o) else {

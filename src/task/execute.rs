@@ -160,6 +160,8 @@ impl Task {
                     Seed::Random
                 },
                 rng_seed: self.opts.seed.wrapping_add(s),
+                timeout: Duration::from_millis(1),
+                max_attempts: 8,
                 ..IkOptions::default()
             };
             if let Ok(sol) = ik.solve(pose, &o)
