@@ -195,7 +195,7 @@ fn main() {
                     let stage = f.split(':').next().unwrap_or("").to_owned();
                     *tally.failures.entry(stage).or_default() += 1;
                     if args_verbose() {
-                        eprintln!("seed {seed}: `{text}`: {f}");
+                        eprintln!("seed {seed}: [{}] `{text}`: {f}", scene.objects[t].id);
                     }
                 }
             }

@@ -142,7 +142,13 @@ fn main() {
             }
         };
         eprintln!("[{}] {instruction}", k + 1);
-        let reports = if interactive {
+        let tidy = {
+            let l = instruction.to_lowercase();
+            l.contains("tidy") || l.contains("the rest") || l.contains(" all the ")
+        };
+        let reports = if tidy {
+            task.run_tidy_up(&instruction)
+        } else if interactive {
             task.run(&instruction, &mut Terminal)
         } else {
             task.run(&instruction, &mut scripted)

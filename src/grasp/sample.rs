@@ -170,14 +170,16 @@ impl Scene<'_> {
         let max_w = g.max_opening - 2.0 * MIN_CLEARANCE;
         let (mut any_fit, mut any_points) = (false, false);
         let steps = (MAX_DEPTH / CELL).round() as i64;
-        // GPD pushes the hand as deep as it goes; a rim is held best higher up, so two
-        // shallower depths (1.5 and 3 cm up) are kept too.
+        // GPD pushes the hand as deep as it goes; a rim is held best higher up, so
+        // shallower depths (1.5 and 3 cm up, and just 1 cm past the sampled point) are kept
+        // too.
         let mut all: Vec<Placement> = Vec::new();
         let mut deepest: Option<i64> = None;
         for k in (0..=steps).rev() {
             if let Some(d) = deepest
                 && k != d - 3
                 && k != d - 6
+                && k != 2
             {
                 continue;
             }

@@ -251,9 +251,22 @@ impl Task {
         let friction = gopts.friction_deg.to_radians();
         let mut held: Option<(Isometry3<f64>, Vec<f64>, Isometry3<f64>, f64)> = None; // (tool pose, q, x_tool_obj_true, opening)
         let mut reachable_any = false;
+        let mut missed: Vec<Isometry3<f64>> = Vec::new();
         for g in &grasps {
             if report.grasp_attempts >= self.opts.grasp_attempts {
                 break;
+            }
+            // After a miss, a person tries a different grasp, not the same one again.
+            let like_a_miss = missed.iter().any(|m| {
+                let dp = (m.translation.vector - g.pose.translation.vector).norm();
+                let ax = (m.rotation * Vector3::x()).dot(&(g.pose.rotation * Vector3::x()));
+                let ay = (m.rotation * Vector3::y())
+                    .dot(&(g.pose.rotation * Vector3::y()))
+                    .abs();
+                dp < 0.02 && ax > 30f64.to_radians().cos() && ay > 30f64.to_radians().cos()
+            });
+            if like_a_miss {
+                continue;
             }
             let Some((pose, qg, qp)) = reach.solve(&g.pose) else {
                 continue;
@@ -278,6 +291,7 @@ impl Task {
                 break;
             }
             // Missed: the fingers close on nothing firm; back to the pre-grasp.
+            missed.push(g.pose);
         }
         let Some((x_grasp, qg, x_tool_obj, width)) = held else {
             report.failure = Some(if reachable_any {

@@ -406,6 +406,64 @@ impl Task {
         out
     }
 
+    /// Runs a tidy-up request ([`tidy_up`]): one pick-and-place into a container per
+    /// object, each step looking again (things move). One report per move.
+    pub fn run_tidy_up(&mut self, request: &str) -> Vec<StepReport> {
+        let moves = match tidy_up(self, request) {
+            Ok(m) => m,
+            Err(why) => {
+                return vec![StepReport {
+                    instruction: request.to_owned(),
+                    failure: Some(format!("language: {why}")),
+                    ..StepReport::default()
+                }];
+            }
+        };
+        let mut out = Vec::new();
+        for (obj, container) in moves {
+            let mut report = StepReport {
+                instruction: request.to_owned(),
+                relation: Some("inside".into()),
+                ..StepReport::default()
+            };
+            let (p, render_us) = self.look();
+            report.render_us = render_us;
+            let t = Instant::now();
+            let nearest = |q: &Point3<f64>| {
+                (0..p.views.len()).min_by(|&a, &b| {
+                    (p.views[a].centroid - q)
+                        .norm()
+                        .total_cmp(&(p.views[b].centroid - q).norm())
+                })
+            };
+            match (nearest(&obj), nearest(&container)) {
+                (Some(k), Some(c)) if k != c && (p.views[k].centroid - obj).norm() < 0.05 => {
+                    report.target_id = self.object_of(&p.views[k]);
+                    report.reference_id = self.object_of(&p.views[c]);
+                    let exec = self.execute(
+                        &p,
+                        k,
+                        Some((crate::place::Relation::Inside, c)),
+                        &mut report,
+                    );
+                    if let Some(m) = &exec.map
+                        && let Ok(png) = draw_top_view(&self.scene, Some(m))
+                    {
+                        self.pictures.push(("heatmap".into(), png));
+                    }
+                }
+                _ => {
+                    report.failure = Some(
+                        "perception: the object or its container is no longer where it was".into(),
+                    )
+                }
+            }
+            report.total_us = t.elapsed().as_secs_f64() * 1e6;
+            out.push(report);
+        }
+        out
+    }
+
     /// Final poses of the objects: (id, centre, quaternion xyzw).
     pub fn final_objects(&self) -> Vec<(String, [f64; 3], [f64; 4])> {
         self.scene
