@@ -13,8 +13,7 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::{Point3, Vector2};
-use pickplace::lang::features::SegmentView;
+use pickplace::lang::features::truth_views;
 use pickplace::lang::grammar::{instruction, referring_expression};
 use pickplace::lang::ground::{GroundOptions, ground};
 use pickplace::lang::parse::parse_expression;
@@ -26,34 +25,6 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde_json::json;
-
-/// Views of the true objects: what a perfect perception would see.
-fn truth_views(scene: &Scene) -> Vec<SegmentView> {
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .map(|(k, o)| {
-            let mut color = [0.0; 10];
-            color[o.color as usize] = 1.0;
-            let mut category = [0.0; 10];
-            category[o.category as usize] = 1.0;
-            SegmentView {
-                label: k as u32 + 1,
-                centroid: Point3::from(o.xyz),
-                centre: Vector2::new(o.xyz[0], o.xyz[1]),
-                extent: Vector2::new(o.size[0].max(o.size[1]), o.size[0].min(o.size[1])),
-                yaw: o.yaw,
-                height: o.size[2],
-                bbox: [0; 4],
-                albedo: [0.0; 3],
-                color,
-                shape: [0.0; 9],
-                category,
-            }
-        })
-        .collect()
-}
 
 /// Answers as a person who knows which object is meant.
 struct Truthful {

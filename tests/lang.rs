@@ -1,10 +1,9 @@
 //! Language: parsing, grounding on rendered frames, the dialogue, and the grammar's
 //! expressions grounded back to their objects.
 
-use nalgebra::{Point3, Vector2};
 use pickplace::kinematics::Robot;
 use pickplace::lang::dialogue::{Dialogue, Turn};
-use pickplace::lang::features::{CategoryModel, SegmentView, view_segments};
+use pickplace::lang::features::{CategoryModel, SegmentView, truth_views, view_segments};
 use pickplace::lang::grammar::referring_expression;
 use pickplace::lang::ground::{GroundError, GroundOptions, best_reading, ground};
 use pickplace::lang::parse::{
@@ -194,34 +193,6 @@ fn relations_in_expressions_pick_the_reading_that_fits() {
     assert_eq!(rel, Relation::Behind);
     let g = ground(&views, &r, None, &GroundOptions::default()).unwrap();
     assert_eq!(object_at(&scene, &views[g.best]), "box");
-}
-
-/// Views of the true objects (perfect perception).
-fn truth_views(scene: &Scene) -> Vec<SegmentView> {
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .map(|(k, o)| {
-            let mut color = [0.0; 10];
-            color[o.color as usize] = 1.0;
-            let mut category = [0.0; 10];
-            category[o.category as usize] = 1.0;
-            SegmentView {
-                label: k as u32 + 1,
-                centroid: Point3::from(o.xyz),
-                centre: Vector2::new(o.xyz[0], o.xyz[1]),
-                extent: Vector2::new(o.size[0].max(o.size[1]), o.size[0].min(o.size[1])),
-                yaw: o.yaw,
-                height: o.size[2],
-                bbox: [0; 4],
-                albedo: [0.0; 3],
-                color,
-                shape: [0.0; 9],
-                category,
-            }
-        })
-        .collect()
 }
 
 #[test]

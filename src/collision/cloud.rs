@@ -405,3 +405,28 @@ impl PointGrid {
         false
     }
 }
+
+/// Keeps the first point of every `voxel`-metre cell (order kept): a cheap thinning that
+/// leaves extreme points where they were.
+///
+/// # Examples
+/// ```
+/// use nalgebra::Point3;
+/// let pts = [Point3::new(0.001, 0.0, 0.0), Point3::new(0.002, 0.0, 0.0), Point3::new(0.5, 0.0, 0.0)];
+/// assert_eq!(pickplace::collision::voxel_filter(&pts, 0.01).len(), 2);
+/// ```
+pub fn voxel_filter(points: &[Point3<f64>], voxel: f64) -> Vec<Point3<f64>> {
+    let v = voxel.max(1e-6);
+    let mut seen = std::collections::HashSet::new();
+    points
+        .iter()
+        .filter(|p| {
+            seen.insert((
+                (p.x / v).floor() as i64,
+                (p.y / v).floor() as i64,
+                (p.z / v).floor() as i64,
+            ))
+        })
+        .copied()
+        .collect()
+}

@@ -30,7 +30,7 @@ use thiserror::Error;
 
 pub use check::{ShapeCheck, check_on_shape};
 pub use gripper::{GripperModel, HandBox};
-pub use reach::{Reachability, ReachabilityOptions, finger_angle};
+pub use reach::{Reachability, ReachabilityOptions, finger_angle, set_finger_opening};
 pub use sample::sample_grasps;
 
 /// Errors: the input cannot be grasped from at all.

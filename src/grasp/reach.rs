@@ -5,7 +5,7 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use super::{Grasp, GraspError};
-use crate::collision::{CheckerOptions, GroupChecker, PointCloud, RobotSpheres};
+use crate::collision::{CheckerOptions, GroupChecker, PointCloud, RobotSpheres, voxel_filter};
 use crate::kinematics::{IkMode, IkOptions, IkSolver, Robot, Seed};
 use crate::plan::MotionValidator;
 
@@ -53,19 +53,21 @@ pub struct Reachability {
     opts: ReachabilityOptions,
 }
 
-fn voxel(points: &[Point3<f64>], v: f64) -> Vec<Point3<f64>> {
-    let mut seen = std::collections::BTreeSet::new();
-    points
-        .iter()
-        .filter(|p| {
-            seen.insert((
-                (p.x / v).floor() as i64,
-                (p.y / v).floor() as i64,
-                (p.z / v).floor() as i64,
-            ))
-        })
-        .copied()
-        .collect()
+/// Sets the PR2 right gripper's finger joints (and their mimics) in a full robot state to
+/// `opening` metres apart.
+pub fn set_finger_opening(robot: &Robot, state: &mut [f64], opening: f64) {
+    for j in [
+        "r_gripper_l_finger_joint",
+        "r_gripper_r_finger_joint",
+        "r_gripper_l_finger_tip_joint",
+        "r_gripper_r_finger_tip_joint",
+    ] {
+        if let Some(id) = robot.joint_id(j)
+            && let Some(k) = robot.variable_index(id)
+        {
+            state[k] = finger_angle(opening);
+        }
+    }
 }
 
 impl Reachability {
@@ -80,24 +82,13 @@ impl Reachability {
         opts: &ReachabilityOptions,
     ) -> Result<Reachability, GraspError> {
         let mut state = state.to_vec();
-        for j in [
-            "r_gripper_l_finger_joint",
-            "r_gripper_r_finger_joint",
-            "r_gripper_l_finger_tip_joint",
-            "r_gripper_r_finger_tip_joint",
-        ] {
-            if let Some(id) = robot.joint_id(j)
-                && let Some(k) = robot.variable_index(id)
-            {
-                state[k] = finger_angle(0.05);
-            }
-        }
+        set_finger_opening(robot, &mut state, 0.05);
         let g = robot.require_group(&opts.group)?;
         let base = robot.require_link("base_footprint")?;
         let tip = robot.require_link("r_gripper_tool_frame")?;
         let ik = IkSolver::new(robot, &g.joints, base, tip, &state)?;
         let labels = cloud.labels.as_deref();
-        let all = voxel(&cloud.points, opts.voxel);
+        let all = voxel_filter(&cloud.points, opts.voxel);
         let others: Vec<Point3<f64>> = cloud
             .points
             .iter()
@@ -105,7 +96,7 @@ impl Reachability {
             .filter(|(i, _)| labels.is_none_or(|l| l[*i] != target))
             .map(|(_, p)| *p)
             .collect();
-        let others = voxel(&others, opts.voxel);
+        let others = voxel_filter(&others, opts.voxel);
         // The fitted boxes of the proximal finger links cover the finger meshes generously
         // and touch the forearm's boxes at full wrist flex, where the meshes never meet (the
         // reference PR2 SRDF disables these pairs as Never): grasps from above need that flex.

@@ -402,3 +402,40 @@ pub fn view_segments(
         })
         .collect()
 }
+
+/// Views of a scene's true objects, as perfect perception would see them (one-hot colour
+/// and category, true centres and extents): for evaluations and simulated operators that
+/// know the truth, never for the robot.
+///
+/// # Examples
+/// ```
+/// let scene = pickplace::world::scenes::random_scene(1, 0.03);
+/// let v = pickplace::lang::features::truth_views(&scene);
+/// assert_eq!(v.len(), scene.objects.len());
+/// ```
+pub fn truth_views(scene: &crate::world::Scene) -> Vec<SegmentView> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(k, o)| {
+            let mut color = [0.0; 10];
+            color[o.color as usize] = 1.0;
+            let mut category = [0.0; 10];
+            category[o.category as usize] = 1.0;
+            SegmentView {
+                label: k as u32 + 1,
+                centroid: Point3::from(o.xyz),
+                centre: Vector2::new(o.xyz[0], o.xyz[1]),
+                extent: Vector2::new(o.size[0].max(o.size[1]), o.size[0].min(o.size[1])),
+                yaw: o.yaw,
+                height: o.size[2],
+                bbox: [0; 4],
+                albedo: [0.0; 3],
+                color,
+                shape: [0.0; NUM_FEATURES],
+                category,
+            }
+        })
+        .collect()
+}

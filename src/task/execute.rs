@@ -93,33 +93,7 @@ fn set_arm_q(task: &mut Task, chain: &crate::kinematics::Chain, q: &[f64]) {
 }
 
 fn set_fingers(task: &mut Task, opening: f64) {
-    for j in [
-        "r_gripper_l_finger_joint",
-        "r_gripper_r_finger_joint",
-        "r_gripper_l_finger_tip_joint",
-        "r_gripper_r_finger_tip_joint",
-    ] {
-        if let Some(id) = task.robot.joint_id(j)
-            && let Some(k) = task.robot.variable_index(id)
-        {
-            task.state[k] = crate::grasp::finger_angle(opening);
-        }
-    }
-}
-
-fn voxel(points: &[Point3<f64>], v: f64) -> Vec<Point3<f64>> {
-    let mut seen = std::collections::BTreeSet::new();
-    points
-        .iter()
-        .filter(|p| {
-            seen.insert((
-                (p.x / v).floor() as i64,
-                (p.y / v).floor() as i64,
-                (p.z / v).floor() as i64,
-            ))
-        })
-        .copied()
-        .collect()
+    crate::grasp::set_finger_opening(&task.robot, &mut task.state, opening);
 }
 
 fn gripper_links() -> Vec<String> {
@@ -328,7 +302,7 @@ impl Task {
             .filter(|(i, _)| labels.get(*i) != Some(&label))
             .map(|(_, q)| *q)
             .collect();
-        let others = voxel(&others, 0.01);
+        let others = crate::collision::voxel_filter(&others, 0.01);
         // The attached box, its bottom raised 1.5 cm so that lifting off and setting down
         // do not count the support as a collision.
         let lift_bottom = 0.015;
