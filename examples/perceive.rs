@@ -6,13 +6,11 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use nalgebra::Point3;
-use pickplace::collision::PointCloud;
 use pickplace::kinematics::Robot;
 use pickplace::world::Scene;
 use pickplace::world::camera::{Frame, Intrinsics, render};
 use pickplace::world::image_io::{encode_depth, encode_rgb, load_frame};
-use pickplace::world::segment::{SegmentOptions, segment};
+use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment};
 use serde_json::json;
 
 fn fail(msg: &str) -> ! {
@@ -76,28 +74,7 @@ fn main() {
         "depth.png",
         encode_depth(w, h, &frame.depth, 1000.0).unwrap_or_else(|e| fail(&e.to_string())),
     );
-    let mut label = vec![0u32; w * h];
-    for s in &segs {
-        for &i in &s.pixels {
-            label[i] = s.label;
-        }
-    }
-    let normals = frame.normals();
-    let (mut points, mut ns, mut colors, mut labels) = (vec![], vec![], vec![], vec![]);
-    for i in 0..w * h {
-        if let Some(p) = frame.point(i % w, i / w) {
-            points.push(Point3::from(p.coords));
-            ns.push(normals[i]);
-            colors.push(frame.rgb[i]);
-            labels.push(label[i]);
-        }
-    }
-    let cloud = PointCloud {
-        points,
-        normals: Some(ns),
-        colors: Some(colors),
-        labels: Some(labels),
-    };
+    let cloud = labelled_cloud(&frame, &segs);
     let f = std::fs::File::create(out.join("cloud.ply")).unwrap_or_else(|e| fail(&e.to_string()));
     cloud
         .write_ply(std::io::BufWriter::new(f))
