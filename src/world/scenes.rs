@@ -69,31 +69,7 @@ pub fn random_scene(seed: u64, gap: f64) -> Scene {
         tries += 1;
         let c = Category::ALL[rng.random_range(0..Category::ALL.len())];
         let k = rng.random_range(0.8..1.2);
-        let s = typical_size(c).map(|v| v * k);
-        let o = SceneObject {
-            id: format!("{}{}", c.name(), scene.objects.len() + 1),
-            category: c,
-            color: Color::ALL[rng.random_range(0..Color::ALL.len())],
-            size: s,
-            xyz: [
-                rng.random_range(0.62..1.05),
-                rng.random_range(-0.4..0.4),
-                0.72 + s[2] / 2.0,
-            ],
-            yaw: rng.random_range(-1.5..1.5),
-        };
-        let r = |o: &SceneObject| 0.5 * (o.size[0] * o.size[0] + o.size[1] * o.size[1]).sqrt();
-        let spaced = scene.objects.iter().all(|p| {
-            let d = ((p.xyz[0] - o.xyz[0]).powi(2) + (p.xyz[1] - o.xyz[1]).powi(2)).sqrt();
-            d > r(p) + r(&o) + gap
-        });
-        if spaced {
-            let mut cand = scene.clone();
-            cand.objects.push(o);
-            if cand.validate().is_ok() {
-                scene = cand;
-            }
-        }
+        try_add(&mut scene, c, k, (0.62..1.05, -0.4..0.4), gap, &mut rng);
     }
     scene
 }
@@ -138,31 +114,43 @@ pub fn reachable_scene(seed: u64, gap: f64) -> Scene {
             pool[rng.random_range(0..pool.len())]
         };
         let k = rng.random_range(0.85..1.15);
-        let s = typical_size(c).map(|v| v * k);
-        let o = SceneObject {
-            id: format!("{}{}", c.name(), scene.objects.len() + 1),
-            category: c,
-            color: Color::ALL[rng.random_range(0..Color::ALL.len())],
-            size: s,
-            xyz: [
-                rng.random_range(0.55..0.82),
-                rng.random_range(-0.45..0.25),
-                0.72 + s[2] / 2.0,
-            ],
-            yaw: rng.random_range(-1.5..1.5),
-        };
-        let r = |o: &SceneObject| 0.5 * (o.size[0] * o.size[0] + o.size[1] * o.size[1]).sqrt();
-        let spaced = scene.objects.iter().all(|p| {
-            let d = ((p.xyz[0] - o.xyz[0]).powi(2) + (p.xyz[1] - o.xyz[1]).powi(2)).sqrt();
-            d > r(p) + r(&o) + gap
-        });
-        if spaced {
-            let mut cand = scene.clone();
-            cand.objects.push(o);
-            if cand.validate().is_ok() {
-                scene = cand;
-            }
-        }
+        try_add(&mut scene, c, k, (0.55..0.82, -0.45..0.25), gap, &mut rng);
     }
     scene
+}
+
+/// Adds an object of category `c` scaled by `k` at a random place and yaw in `area`
+/// (x range, y range) when it stays `gap` clear of the others and the scene stays valid.
+fn try_add(
+    scene: &mut Scene,
+    c: Category,
+    k: f64,
+    area: (std::ops::Range<f64>, std::ops::Range<f64>),
+    gap: f64,
+    rng: &mut ChaCha8Rng,
+) {
+    let s = typical_size(c).map(|v| v * k);
+    let o = SceneObject {
+        id: format!("{}{}", c.name(), scene.objects.len() + 1),
+        category: c,
+        color: Color::ALL[rng.random_range(0..Color::ALL.len())],
+        size: s,
+        xyz: [
+            rng.random_range(area.0),
+            rng.random_range(area.1),
+            0.72 + s[2] / 2.0,
+        ],
+        yaw: rng.random_range(-1.5..1.5),
+    };
+    let r = |o: &SceneObject| 0.5 * (o.size[0] * o.size[0] + o.size[1] * o.size[1]).sqrt();
+    let spaced = scene.objects.iter().all(|p| {
+        let d = ((p.xyz[0] - o.xyz[0]).powi(2) + (p.xyz[1] - o.xyz[1]).powi(2)).sqrt();
+        d > r(p) + r(&o) + gap
+    });
+    if spaced {
+        scene.objects.push(o);
+        if scene.validate().is_err() {
+            scene.objects.pop();
+        }
+    }
 }
