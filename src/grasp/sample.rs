@@ -540,7 +540,6 @@ fn local_frames(
         }
         normals.push(n);
         neigh.push(nb);
-        let _ = i;
     }
     let up = Vector3::z();
     (0..pts.len())

@@ -203,16 +203,14 @@ pub fn shape_features(
         None => (0.0, 0.0),
     };
     // Bend: the mid-line's quadratic coefficient along the length, times the length.
-    let (mut sxx, mut sxxy, mut sx4) = (0.0, 0.0, 0.0);
+    let (mut sxxy, mut sx4) = (0.0, 0.0);
     for p in points {
         let d = p.coords.xy() - centre;
         let (x, y) = (d.dot(&u), d.dot(&w));
         let x2 = x * x;
-        sxx += x2;
         sxxy += x2 * y;
         sx4 += x2 * x2;
     }
-    let _ = sxx;
     let bend = if sx4 > 1e-12 {
         (sxxy / sx4).abs() * length
     } else {

@@ -340,7 +340,6 @@ impl Task {
         };
         let mut out = Vec::new();
         for step in &parsed.steps {
-            let t = Instant::now();
             let mut report = StepReport {
                 instruction: step.text.clone(),
                 ..StepReport::default()
@@ -397,7 +396,6 @@ impl Task {
                 self.pictures.push(("heatmap".into(), png));
             }
             report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
-            let _ = t;
             if report.grasped {
                 self.last = report.target_id.clone();
             }
