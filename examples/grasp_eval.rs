@@ -138,8 +138,33 @@ fn main() {
                 for g in r.grasps.iter().take(3) {
                     let x = g.pose.rotation * nalgebra::Vector3::x();
                     let y = g.pose.rotation * nalgebra::Vector3::y();
-                    let rel = g.pose.translation.vector - nalgebra::Vector3::from(o.xyz);
+                    let inv = o.pose().inverse();
+                    let rel = (inv * g.pose).translation.vector;
+                    let x = inv.rotation * x;
+                    let y = inv.rotation * y;
                     let j = judge(g);
+                    let parts: Vec<bool> = gripper
+                        .boxes(g.opening)
+                        .iter()
+                        .map(|b| {
+                            use pickplace::collision::convert as cv;
+                            let pose = g.pose
+                                * nalgebra::Isometry3::translation(
+                                    b.centre.x, b.centre.y, b.centre.z,
+                                );
+                            let shape = cv::trimesh_to_parry(&mesh).expect("mesh");
+                            parry3d::query::intersection_test(
+                                &cv::pose_to_parry(&pose),
+                                cv::cuboid_to_parry(&b.half).as_ref(),
+                                &cv::pose_to_parry(&o.pose()),
+                                shape.as_ref(),
+                            )
+                            .map(|r| r.intersecting)
+                            .unwrap_or(true)
+                        })
+                        .collect();
+                    println!("      parts palm/left/right collide: {parts:?}");
+                    println!("    size {:.3?}", o.size);
                     println!(
                         "    grasp rel {:.3?} x {:.2?} y {:.2?} w {:.3} open {:.3} f {:?} -> {:?}",
                         rel.as_slice(),

@@ -125,6 +125,9 @@ pub struct GraspFeatures {
     pub centring: f64,
     /// Room between each finger and the object at the arrival opening (m).
     pub clearance: f64,
+    /// Free room around the fingers, past the tips and outside the outer faces, in the
+    /// cloud and its inferred hidden volume (m, measured up to 1 cm).
+    pub margin: f64,
     /// `-approach.z` (1 = straight down).
     pub approach_down: f64,
     /// Approach direction's component away from the robot, `approach.x`.
@@ -154,6 +157,7 @@ impl GraspScorer for HeuristicScorer {
             + 0.3 * support
             + 0.25 * clearance
             + 0.3 * centring
+            + 0.4 * (f.margin / 0.01).clamp(0.0, 1.0)
             + 0.35 * f.approach_down.max(0.0)
             + 0.15 * f.approach_forward.max(0.0)
     }

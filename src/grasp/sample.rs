@@ -24,7 +24,10 @@ const GY: f64 = 0.13;
 /// Width added to the measured one for silhouette points the camera missed (m).
 const SILHOUETTE: f64 = 0.004;
 /// Least room between a finger and the object when the hand arrives (m).
-const MIN_CLEARANCE: f64 = 0.006;
+const MIN_CLEARANCE: f64 = 0.003;
+
+/// Free room around the fingers measured up to this many grid cells.
+const MARGIN_CELLS: i64 = 2;
 /// Approach depths searched past the sampled surface point (m).
 const MAX_DEPTH: f64 = 0.08;
 
@@ -114,6 +117,8 @@ struct Placement {
     pose: Isometry3<f64>,
     width: f64,
     opening: f64,
+    /// Free room around the fingers (m, up to `MARGIN_CELLS` cells).
+    margin: f64,
 }
 
 enum Outcome {
@@ -261,10 +266,26 @@ impl Scene<'_> {
                 if g.lowest_z(&pose, opening) < self.table_z + self.opts.table_clearance {
                     continue;
                 }
+                // Free room around the fingers (past the tips and outside the outer
+                // faces), in whole cells up to MARGIN_CELLS: a hidden floor or wall seen
+                // through noise is nearer than it looks.
+                let margin = (1..=MARGIN_CELLS)
+                    .take_while(|&j| {
+                        let (a, b) = (fl.0, fl.1 + j);
+                        let (c, d) = (fr.0 - j, fr.1);
+                        let rows = (fr0, fr1 + j);
+                        let n = |sat: &Sat| {
+                            sat.rect(rows.0, rows.1, a, b) + sat.rect(rows.0, rows.1, c, d)
+                        };
+                        n(&fing_s) + n(&obst_s) == 0
+                    })
+                    .count() as f64
+                    * CELL;
                 found.push(Placement {
                     pose,
                     width,
                     opening,
+                    margin,
                 });
             }
             if !found.is_empty() {
@@ -388,6 +409,33 @@ impl Scene<'_> {
     }
 }
 
+/// Whether the side surfaces are flat faces: most of their horizontal normal directions
+/// (`angles`, rad) fall within 8 degrees of two directions, as a block's visible faces do
+/// and a cylinder's (spread over half a turn) do not.
+fn faceted(angles: &[f64]) -> bool {
+    if angles.len() < 10 {
+        return false;
+    }
+    const BINS: usize = 90;
+    let mut h = [0usize; BINS];
+    for a in angles {
+        let k = ((a + std::f64::consts::PI) / std::f64::consts::TAU * BINS as f64) as usize;
+        h[k.min(BINS - 1)] += 1;
+    }
+    // Counts within +-8 degrees (two bins either side) of each direction.
+    let win = |k: usize| (0..5).map(|d| h[(k + BINS + d - 2) % BINS]).sum::<usize>();
+    let (best, at) = (0..BINS).map(|k| (win(k), k)).max().unwrap_or((0, 0));
+    let second = (0..BINS)
+        .filter(|&k| {
+            let d = (k + BINS - at) % BINS;
+            d.min(BINS - d) > 5
+        })
+        .map(win)
+        .max()
+        .unwrap_or(0);
+    (best + second) * 10 > angles.len() * 6
+}
+
 /// Points for the side the camera does not see, by the symmetry most tabletop objects
 /// have ("mind the gap" completion, Bohg et al. 2011): a surface of revolution about a
 /// fitted vertical axis when the footprint is round, otherwise the point reflection
@@ -395,7 +443,9 @@ impl Scene<'_> {
 fn complete_by_symmetry(
     vis: &[Point3<f64>],
     sides: &[Point3<f64>],
+    faceted: bool,
     table_z: f64,
+    viewpoint: Option<Point3<f64>>,
 ) -> (Vec<Point3<f64>>, Option<nalgebra::Vector2<f64>>) {
     if vis.len() < 10 {
         return (Vec::new(), None);
@@ -446,9 +496,60 @@ fn complete_by_symmetry(
             .iter()
             .filter(|p| dist(p, cx, cy) > r * 1.15 + 0.004)
             .count();
-        (sides.len() >= 10 && r < 0.15 && on * 10 >= sides.len() * 6 && outside * 10 < vis.len())
-            .then_some((cx, cy))
+        (!faceted
+            && sides.len() >= 10
+            && r < 0.15
+            && on * 10 >= sides.len() * 6
+            && outside * 10 < vis.len())
+        .then_some((cx, cy))
     });
+    // The side points of a container are its near outer wall and its far inner wall, two
+    // radii: fitted together they pull the centre towards the camera. The outline on the
+    // side facing the camera (the farthest point in each direction about the first fit)
+    // is the outer wall alone. (Far away the outline is the top's edge, which a bottle's
+    // shoulder pulls in.)
+    let mut outline_centre = None;
+    if let Some((cx, cy, _)) = circle {
+        let towards = viewpoint
+            .map(|v| nalgebra::Vector2::new(v.x - cx, v.y - cy))
+            .filter(|d| d.norm() > 1e-6)
+            .map(|d| d.normalize());
+        const BINS: usize = 36;
+        let mut far: [Option<(f64, &Point3<f64>)>; BINS] = [None; BINS];
+        for p in vis {
+            let (dx, dy) = (p.x - cx, p.y - cy);
+            let k = (((dy.atan2(dx) + std::f64::consts::PI) / std::f64::consts::TAU * BINS as f64)
+                as usize)
+                .min(BINS - 1);
+            let d = dx.hypot(dy);
+            if towards.is_some_and(|t| t.x * dx + t.y * dy < -0.1 * d) {
+                continue;
+            }
+            if far[k].is_none_or(|(best, _)| d > best) {
+                far[k] = Some((d, p));
+            }
+        }
+        let outline: Vec<&Point3<f64>> = far.iter().flatten().map(|(_, p)| *p).collect();
+        if outline.len() >= 8 {
+            let mut pts = outline.clone();
+            let mut c2 = fit(&pts);
+            for _ in 0..2 {
+                let Some((cx, cy, r)) = c2 else { break };
+                let keep: Vec<&Point3<f64>> = outline
+                    .iter()
+                    .copied()
+                    .filter(|p| (dist(p, cx, cy) - r).abs() < (0.08 * r).max(0.004))
+                    .collect();
+                if keep.len() < 7 {
+                    break;
+                }
+                pts = keep;
+                c2 = fit(&pts);
+            }
+            outline_centre = c2.map(|(x, y, _)| (x, y));
+        }
+    }
+    let round = round.map(|c| outline_centre.unwrap_or(c));
     let mut out = Vec::with_capacity(vis.len() * 3);
     if let Some((cx, cy)) = round {
         for p in vis {
@@ -481,10 +582,63 @@ fn complete_by_symmetry(
             lo = [lo[0].min(a), lo[1].min(b)];
             hi = [hi[0].max(a), hi[1].max(b)];
         }
-        let centre = m + u * (lo[0] + hi[0]) / 2.0 + w * (lo[1] + hi[1]) / 2.0;
-        for p in vis {
-            let q = 2.0 * centre - p.coords.xy();
-            out.push(Point3::new(q.x, q.y, p.z));
+        let (la, lb) = (hi[0] - lo[0], hi[1] - lo[1]);
+        if la.max(lb) > 1.8 * la.min(lb) && la.max(lb) > 0.06 {
+            // Elongated (a banana): mirror each cross-section about the spine, the ridge
+            // of highest points along the long axis, fitted as a quadratic (a curved body
+            // is not point-symmetric about its centre).
+            let (ax, bx) = if la >= lb { (u, w) } else { (w, u) };
+            let (a0, a1) = if la >= lb {
+                (lo[0], hi[0])
+            } else {
+                (lo[1], hi[1])
+            };
+            let ab = |p: &Point3<f64>| {
+                let d = p.coords.xy() - m;
+                (d.dot(&ax), d.dot(&bx))
+            };
+            let bins = (((a1 - a0) / 0.01).ceil() as usize).max(1);
+            let mut top = vec![(f64::NEG_INFINITY, 0.0, 0.0); bins];
+            for p in vis {
+                let (a, b) = ab(p);
+                let k = (((a - a0) / 0.01) as usize).min(bins - 1);
+                if p.z > top[k].0 {
+                    top[k] = (p.z, a, b);
+                }
+            }
+            let ridge: Vec<(f64, f64)> = top
+                .iter()
+                .filter(|t| t.0.is_finite())
+                .map(|t| (t.1, t.2))
+                .collect();
+            let mut ata = nalgebra::Matrix3::zeros();
+            let mut atb = Vector3::zeros();
+            for &(a, b) in &ridge {
+                let r = Vector3::new(1.0, a, a * a);
+                ata += r * r.transpose();
+                atb += r * b;
+            }
+            let coef = if ridge.len() >= 4 {
+                ata.lu().solve(&atb)
+            } else {
+                None
+            }
+            .unwrap_or_else(|| {
+                let mean = ridge.iter().map(|r| r.1).sum::<f64>() / ridge.len().max(1) as f64;
+                Vector3::new(mean, 0.0, 0.0)
+            });
+            for p in vis {
+                let (a, b) = ab(p);
+                let spine = coef.x + coef.y * a + coef.z * a * a;
+                let q = m + ax * a + bx * (2.0 * spine - b);
+                out.push(Point3::new(q.x, q.y, p.z));
+            }
+        } else {
+            let centre = m + u * (lo[0] + hi[0]) / 2.0 + w * (lo[1] + hi[1]) / 2.0;
+            for p in vis {
+                let q = 2.0 * centre - p.coords.xy();
+                out.push(Point3::new(q.x, q.y, p.z));
+            }
         }
     }
     out.retain(|p| p.z > table_z);
@@ -725,7 +879,17 @@ pub fn sample_grasps(
         .filter(|&i| frames[i].0.z.abs() < 0.5)
         .map(|i| vis[i])
         .collect();
-    let (completion, axis) = complete_by_symmetry(&vis, &sides, table_z);
+    let side_normals: Vec<f64> = (0..vis.len())
+        .filter(|&i| frames[i].0.z.abs() < 0.5)
+        .map(|i| frames[i].0.y.atan2(frames[i].0.x))
+        .collect();
+    let (completion, axis) = complete_by_symmetry(
+        &vis,
+        &sides,
+        faceted(&side_normals),
+        table_z,
+        opts.viewpoint,
+    );
     solid.extend(completion);
     // The object's centre: the fitted axis of a round object (the visible points' centroid
     // leans towards the camera), else the centroid.
@@ -866,6 +1030,7 @@ pub fn sample_grasps(
                                 points: npts,
                                 centring: (centre_pt.xy() - scene.centre.xy()).norm(),
                                 clearance: (pl.opening - pl.width) / 2.0,
+                                margin: pl.margin,
                                 approach_down: -x.z,
                                 approach_forward: x.x,
                                 height: centre_pt.z - table_z,
