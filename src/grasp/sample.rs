@@ -409,6 +409,71 @@ impl Scene<'_> {
     }
 }
 
+/// What the camera saw past: a range image about the viewpoint (the nearest return in
+/// each quarter-degree direction bin), over the directions near the target. A point the
+/// camera saw beyond is empty space, so the hidden volume hypothesised under and around
+/// the visible surface is carved where it contradicts the view.
+struct FreeSpace {
+    view: Point3<f64>,
+    az0: f64,
+    el0: f64,
+    cols: usize,
+    rows: usize,
+    range: Vec<f32>,
+}
+
+impl FreeSpace {
+    const BIN: f64 = 0.25 * std::f64::consts::PI / 180.0;
+    /// Seen free only this far (m) in front of the nearest return: noise and bin size.
+    const TOLERANCE: f64 = 0.012;
+
+    fn angles(view: &Point3<f64>, q: &Point3<f64>) -> (f64, f64, f64) {
+        let d = q - view;
+        let h = d.x.hypot(d.y);
+        (d.y.atan2(d.x), d.z.atan2(h), d.norm())
+    }
+
+    fn new(view: Point3<f64>, all: &[Point3<f64>], target: &[Point3<f64>]) -> FreeSpace {
+        let (mut a0, mut a1, mut e0, mut e1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for q in target {
+            let (a, e, _) = Self::angles(&view, q);
+            (a0, a1, e0, e1) = (a0.min(a), a1.max(a), e0.min(e), e1.max(e));
+        }
+        let m = 0.2;
+        let (az0, el0) = (a0 - m, e0 - m);
+        let cols = (((a1 + m - az0) / Self::BIN).ceil().max(1.0) as usize).min(4000);
+        let rows = (((e1 + m - el0) / Self::BIN).ceil().max(1.0) as usize).min(4000);
+        let mut range = vec![f32::INFINITY; rows * cols];
+        for q in all {
+            let (a, e, r) = Self::angles(&view, q);
+            let (c, rr) = ((a - az0) / Self::BIN, (e - el0) / Self::BIN);
+            if c >= 0.0 && rr >= 0.0 && (c as usize) < cols && (rr as usize) < rows {
+                let k = rr as usize * cols + c as usize;
+                range[k] = range[k].min(r as f32);
+            }
+        }
+        FreeSpace {
+            view,
+            az0,
+            el0,
+            cols,
+            rows,
+            range,
+        }
+    }
+
+    /// Whether the camera saw past `q` (empty space there).
+    fn seen_free(&self, q: &Point3<f64>) -> bool {
+        let (a, e, r) = Self::angles(&self.view, q);
+        let (c, rr) = ((a - self.az0) / Self::BIN, (e - self.el0) / Self::BIN);
+        if c < 0.0 || rr < 0.0 || c as usize >= self.cols || rr as usize >= self.rows {
+            return false;
+        }
+        let seen = self.range[rr as usize * self.cols + c as usize] as f64;
+        seen.is_finite() && seen > r + Self::TOLERANCE
+    }
+}
+
 /// Whether the side surfaces are flat faces: most of their horizontal normal directions
 /// (`angles`, rad) fall within 8 degrees of two directions, as a block's visible faces do
 /// and a cylinder's (spread over half a turn) do not.
@@ -857,11 +922,18 @@ pub fn sample_grasps(
     // Solid: the visible surface and the unseen volume under it, down to the table, and
     // (when the viewpoint is known) the volume it hides from the camera, within the
     // segment's footprint: a hidden inner wall may be anywhere in that shadow.
+    let free = opts
+        .viewpoint
+        .map(|v| FreeSpace::new(v, &cloud.points, &vis));
+    let carved = |q: &Point3<f64>| free.as_ref().is_some_and(|f| f.seen_free(q));
     let mut solid = vis.clone();
     for p in &vis {
         let mut z = p.z - 0.01;
         while z > table_z + 0.004 {
-            solid.push(Point3::new(p.x, p.y, z));
+            let q = Point3::new(p.x, p.y, z);
+            if !carved(&q) {
+                solid.push(q);
+            }
             z -= 0.01;
         }
         if let Some(v) = opts.viewpoint {
@@ -890,7 +962,7 @@ pub fn sample_grasps(
         table_z,
         opts.viewpoint,
     );
-    solid.extend(completion);
+    solid.extend(completion.into_iter().filter(|q| !carved(q)));
     // The object's centre: the fitted axis of a round object (the visible points' centroid
     // leans towards the camera), else the centroid.
     let centre = match axis {
