@@ -26,6 +26,8 @@ const SILHOUETTE: f64 = 0.004;
 /// Least room between a finger and the object when the hand arrives (m).
 const MIN_CLEARANCE: f64 = 0.003;
 
+/// Voxel of the solid estimate (m).
+const SOLID_VOXEL: f64 = 0.003;
 /// Free room around the fingers measured up to this many grid cells.
 const MARGIN_CELLS: i64 = 2;
 /// Approach depths searched past the sampled surface point (m).
@@ -963,6 +965,9 @@ pub fn sample_grasps(
         opts.viewpoint,
     );
     solid.extend(completion.into_iter().filter(|q| !carved(q)));
+    // The extrusions and the completion repeat points many times over: one per voxel, at
+    // the grids' resolution, is all the search and the contact test need.
+    solid = voxelize(&solid, None, SOLID_VOXEL).0;
     // The object's centre: the fitted axis of a round object (the visible points' centroid
     // leans towards the camera), else the centroid.
     let centre = match axis {
