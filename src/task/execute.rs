@@ -2,6 +2,7 @@
 //! planned motions (pre-grasp, approach, lift, carry with the object attached, descend,
 //! retreat), the grasp judged on the object's true shape, release and settling.
 
+use std::f64::consts::FRAC_PI_2;
 use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
@@ -9,7 +10,8 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3
 use super::{Perception, StepReport, Task};
 use crate::collision::{AttachedObject, CheckerOptions, GroupChecker, ObstacleShape};
 use crate::grasp::{
-    GraspOptions, HeuristicScorer, Reachability, ReachabilityOptions, check_on_shape, sample_grasps,
+    Grasp, GraspOptions, HeuristicScorer, Reachability, ReachabilityOptions, check_on_shape,
+    sample_grasps,
 };
 use crate::kinematics::{IkMode, IkOptions, IkSolver, Seed};
 use crate::place::{
@@ -107,6 +109,45 @@ fn gripper_links() -> Vec<String> {
     .iter()
     .map(|s| (*s).to_owned())
     .collect()
+}
+
+/// The right shoulder pan axis in `base_footprint` (x, y).
+const SHOULDER: Vector2<f64> = Vector2::new(-0.05, -0.188);
+/// Farthest horizontal reach of the right gripper's tool frame from [`SHOULDER`] (m): the
+/// shoulder lift offset, upper arm, forearm and wrist-to-tool lengths in a line.
+const ARM_REACH: f64 = 0.1 + 0.4 + 0.321 + 0.18;
+
+/// Where the object would go, roughly, for `rel` with reference view `r` (object centre).
+fn rough_goal(
+    rel: Relation,
+    r: &crate::lang::features::SegmentView,
+    t: &crate::lang::features::SegmentView,
+    table_z: f64,
+) -> Vec<Vector3<f64>> {
+    let d = 0.5 * (r.extent.max() + t.extent.max()) + 0.03;
+    let z = match rel {
+        Relation::OnTop | Relation::Inside => table_z + r.height + 0.01 + t.height / 2.0,
+        _ => table_z + t.height / 2.0 + 0.01,
+    };
+    let c = r.centre;
+    // The relation's region: along its direction, and slid across it as the contract allows.
+    let (along, across) = match rel {
+        Relation::Left => (Vector2::new(0.0, 1.0), Vector2::new(1.0, 0.0)),
+        Relation::Right => (Vector2::new(0.0, -1.0), Vector2::new(1.0, 0.0)),
+        Relation::Behind => (Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0)),
+        Relation::InFront => (Vector2::new(-1.0, 0.0), Vector2::new(0.0, 1.0)),
+        Relation::OnTop | Relation::Inside => {
+            return vec![Vector3::new(c.x, c.y, z)];
+        }
+    };
+    let slide = 0.4 * r.extent.max().max(t.extent.max());
+    [(d, 0.0), (d, -slide), (d, slide), (d + 0.05, 0.0)]
+        .iter()
+        .map(|&(a, b)| {
+            let q = c + along * a + across * b;
+            Vector3::new(q.x, q.y, z)
+        })
+        .collect()
 }
 
 fn up(x: &Isometry3<f64>, dz: f64) -> Isometry3<f64> {
@@ -223,6 +264,54 @@ impl Task {
         };
         let chain = reach.ik().chain().clone();
         let friction = gopts.friction_deg.to_radians();
+        // A grasp is only as good as the placement it allows: the hand keeps its hold on
+        // the way, so grasps from which the arm can reach the rough goal of the placement
+        // (at some yaw the placement tries) come first, in their own order.
+        let grasps = {
+            let table_z = p
+                .plane
+                .map(|pl| pl.d / pl.normal.z)
+                .unwrap_or(self.scene.table.top());
+            let x_world_obj = Isometry3::from_parts(
+                Translation3::new(view.centre.x, view.centre.y, table_z + view.height / 2.0),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), view.yaw),
+            );
+            let goals = place_req
+                .map(|(rel, r)| rough_goal(rel, &p.views[r], view, table_z))
+                .unwrap_or_default();
+            let seed_q = arm_q(self, &chain);
+            let place_ok = |g: &Grasp| {
+                let x_obj_tool = x_world_obj.inverse() * g.pose;
+                goals.iter().any(|c| {
+                    [0.0, FRAC_PI_2, -FRAC_PI_2, std::f64::consts::PI]
+                        .iter()
+                        .any(|dyaw| {
+                            let goal = Isometry3::from_parts(
+                                Translation3::from(*c),
+                                UnitQuaternion::from_axis_angle(
+                                    &Vector3::z_axis(),
+                                    view.yaw + dyaw,
+                                ),
+                            ) * x_obj_tool;
+                            let o = IkOptions {
+                                seed: Seed::Given(seed_q.clone()),
+                                max_attempts: 1,
+                                timeout: Duration::from_micros(200),
+                                ..IkOptions::default()
+                            };
+                            reach.ik().solve(&goal, &o).is_ok()
+                        })
+                })
+            };
+            if goals.is_empty() {
+                grasps
+            } else {
+                let (mut first, rest): (Vec<Grasp>, Vec<Grasp>) =
+                    grasps.into_iter().partition(|g| place_ok(g));
+                first.extend(rest);
+                first
+            }
+        };
         let mut held: Option<(Isometry3<f64>, Vec<f64>, Isometry3<f64>, f64)> = None; // (tool pose, q, x_tool_obj_true, opening)
         let mut reachable_any = false;
         let mut missed: Vec<Isometry3<f64>> = Vec::new();
@@ -428,6 +517,10 @@ impl Task {
         for iy in 0..mask.ny {
             for ix in 0..mask.nx {
                 let c = mask.centre(ix, iy);
+                // Beyond the arm's length from the shoulder pan axis no IK can succeed.
+                if (c - SHOULDER).norm() > ARM_REACH {
+                    continue;
+                }
                 let x_world_obj = Isometry3::from_parts(
                     Translation3::new(c.x, c.y, z_place + 0.01),
                     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
@@ -458,13 +551,21 @@ impl Task {
         };
         exec.map = Some(result.map.clone());
         if result.placements.is_empty() {
-            report.failure = Some(format!("place: {}", result.status.as_str()));
+            // Room on the table but none within the arm's reach is a different failure.
+            let beyond = result.status == crate::place::PlaceStatus::NoRoom
+                && place(&ps, target, rel, ref_view, &prior, &popts)
+                    .is_ok_and(|r| !r.placements.is_empty());
+            report.failure = Some(if beyond {
+                "place: out_of_reach: there is room, but beyond the arm's reach from where the robot stands".into()
+            } else {
+                format!("place: {}", result.status.as_str())
+            });
             self.put_down(oi, &x_grasp, &x_tool_obj);
             return exec;
         }
         // The right arm reaches best near its shoulder: try placements in the order of
         // their rank less a penalty for reaching far (IK decides in the end).
-        let shoulder = Vector2::new(-0.05, -0.19);
+        let shoulder = SHOULDER;
         let mut order: Vec<&crate::place::Placement> = result.placements.iter().collect();
         let key = |pl: &crate::place::Placement| {
             let d = (pl.body.centre.xy() - shoulder).norm();
