@@ -18,7 +18,7 @@ use pickplace::lang::grammar::{instruction, referring_expression};
 use pickplace::lang::ground::{GroundOptions, ground};
 use pickplace::lang::parse::parse_expression;
 use pickplace::place::Relation;
-use pickplace::task::{Operator, Task, TaskOptions};
+use pickplace::task::{Operator, Role, Task, TaskOptions};
 use pickplace::world::Scene;
 use pickplace::world::scenes::reachable_scene;
 use rand::{Rng, SeedableRng};
@@ -29,12 +29,22 @@ use serde_json::json;
 /// Answers as a person who knows which object is meant.
 struct Truthful {
     scene: Scene,
+    /// The object meant by the pick phrase and by the place phrase.
     target: usize,
+    reference: usize,
     rng: ChaCha8Rng,
 }
 
 impl Operator for Truthful {
     fn answer(&mut self, question: &str) -> Option<String> {
+        self.answer_about(Role::Target, question)
+    }
+
+    fn answer_about(&mut self, role: Role, question: &str) -> Option<String> {
+        let meant = match role {
+            Role::Target => self.target,
+            Role::Reference => self.reference,
+        };
         let desc = question
             .trim_start_matches("Do you mean ")
             .trim_end_matches('?')
@@ -43,14 +53,14 @@ impl Operator for Truthful {
             return Some("no".into());
         };
         let views = truth_views(&self.scene);
-        let yes = ground(&views, &e, None, &GroundOptions::default())
-            .is_ok_and(|g| g.best == self.target);
+        let yes =
+            ground(&views, &e, None, &GroundOptions::default()).is_ok_and(|g| g.best == meant);
         Some(if yes {
             "yes".into()
         } else if self.rng.random_bool(0.3) {
             format!(
                 "no, {}",
-                referring_expression(&self.scene, self.target, false, &mut self.rng).0
+                referring_expression(&self.scene, meant, false, &mut self.rng).0
             )
         } else {
             "no".into()
@@ -141,6 +151,7 @@ fn main() {
             let mut op = Truthful {
                 scene: scene.clone(),
                 target: t,
+                reference: r,
                 rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed),
             };
             let reports = task.run(&text, &mut op);
@@ -166,7 +177,10 @@ fn main() {
                     let stage = f.split(':').next().unwrap_or("").to_owned();
                     *tally.failures.entry(stage).or_default() += 1;
                     if args_verbose() {
-                        eprintln!("seed {seed}: [{}] `{text}`: {f}", scene.objects[t].id);
+                        eprintln!(
+                            "seed {seed}: [{}] `{text}` (reference {}; asked {:?}): {f}",
+                            scene.objects[t].id, scene.objects[r].id, rep.questions
+                        );
                     }
                 }
             }

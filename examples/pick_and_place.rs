@@ -13,7 +13,7 @@
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::PathBuf;
 
-use pickplace::task::{Operator, Scripted, StepReport, Task, TaskOptions, draw_top_view};
+use pickplace::task::{Operator, Role, Scripted, StepReport, Task, TaskOptions, draw_top_view};
 use pickplace::world::Scene;
 use pickplace::world::image_io::load_frame;
 use serde_json::json;
@@ -37,6 +37,13 @@ impl Operator for Terminal {
         std::io::stdin().lock().read_line(&mut line).ok()?;
         let a = line.trim().to_owned();
         (!a.is_empty()).then_some(a)
+    }
+
+    fn answer_about(&mut self, role: Role, question: &str) -> Option<String> {
+        match role {
+            Role::Target => self.answer(question),
+            Role::Reference => self.answer(&format!("(where to put it) {question}")),
+        }
     }
 }
 

@@ -36,10 +36,26 @@ use crate::world::{Scene, SceneError};
 pub use execute::{Execution, settle};
 pub use report::{draw_camera_view, draw_top_view};
 
+/// What a question asks about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The object to pick up.
+    Target,
+    /// The object the placement is relative to.
+    Reference,
+}
+
 /// Answers the robot's questions.
 pub trait Operator {
     /// The answer to `question`, or `None` when no answer comes.
     fn answer(&mut self, question: &str) -> Option<String>;
+
+    /// The answer to `question` about the object in `role` (a person knows which of the
+    /// instruction's phrases the robot is asking about); [`Operator::answer`] by default.
+    fn answer_about(&mut self, role: Role, question: &str) -> Option<String> {
+        let _ = role;
+        self.answer(question)
+    }
 }
 
 /// Replies given in advance (the `--answers` of the main job), in order.
@@ -291,6 +307,7 @@ impl Task {
         p: &Perception,
         e: &Expr,
         referent: Option<usize>,
+        role: Role,
         op: &mut dyn Operator,
         report: &mut StepReport,
         exclude: &[usize],
@@ -307,7 +324,7 @@ impl Task {
                         break Err(format!("still unsure after {asked} questions"));
                     }
                     asked += 1;
-                    match op.answer(&q) {
+                    match op.answer_about(role, &q) {
                         Some(a) => turn = d.reply(&a),
                         None => {
                             // No answer: keep the question on record and stop.
@@ -349,21 +366,30 @@ impl Task {
             let t_compute = Instant::now();
             let referent = self.last_view(&p);
             let (target_e, place) = best_reading(&p.views, step, referent);
-            let target = match self.resolve(&p, &target_e, referent, op, &mut report, &[]) {
-                Ok(k) => k,
-                Err(why) => {
-                    report.failure = Some(format!("grounding: {why}"));
-                    report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
-                    out.push(report);
-                    continue;
-                }
-            };
+            let target =
+                match self.resolve(&p, &target_e, referent, Role::Target, op, &mut report, &[]) {
+                    Ok(k) => k,
+                    Err(why) => {
+                        report.failure = Some(format!("grounding: {why}"));
+                        report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
+                        out.push(report);
+                        continue;
+                    }
+                };
             report.target_id = self.object_of(&p.views[target]);
             let place = match place {
                 None => None,
                 Some((rel, rexpr)) => {
                     report.relation = Some(rel.name().to_owned());
-                    match self.resolve(&p, &rexpr, Some(target), op, &mut report, &[target]) {
+                    match self.resolve(
+                        &p,
+                        &rexpr,
+                        Some(target),
+                        Role::Reference,
+                        op,
+                        &mut report,
+                        &[target],
+                    ) {
                         Ok(r) if r == target => {
                             report.failure =
                                 Some("grounding: the reference is the object to move".into());
