@@ -310,10 +310,14 @@ impl Task {
         role: Role,
         op: &mut dyn Operator,
         report: &mut StepReport,
-        exclude: &[usize],
     ) -> Result<usize, String> {
         let opts = GroundOptions::default();
-        let (mut d, mut turn) = Dialogue::start_excluding(&p.views, e, referent, opts, exclude);
+        // A placement's reference is never the object in hand (the referent).
+        let exclude: Vec<usize> = match role {
+            Role::Target => Vec::new(),
+            Role::Reference => referent.into_iter().collect(),
+        };
+        let (mut d, mut turn) = Dialogue::start_excluding(&p.views, e, referent, opts, &exclude);
         let mut asked = 0;
         let out = loop {
             match turn {
@@ -366,30 +370,22 @@ impl Task {
             let t_compute = Instant::now();
             let referent = self.last_view(&p);
             let (target_e, place) = best_reading(&p.views, step, referent);
-            let target =
-                match self.resolve(&p, &target_e, referent, Role::Target, op, &mut report, &[]) {
-                    Ok(k) => k,
-                    Err(why) => {
-                        report.failure = Some(format!("grounding: {why}"));
-                        report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
-                        out.push(report);
-                        continue;
-                    }
-                };
+            let target = match self.resolve(&p, &target_e, referent, Role::Target, op, &mut report)
+            {
+                Ok(k) => k,
+                Err(why) => {
+                    report.failure = Some(format!("grounding: {why}"));
+                    report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
+                    out.push(report);
+                    continue;
+                }
+            };
             report.target_id = self.object_of(&p.views[target]);
             let place = match place {
                 None => None,
                 Some((rel, rexpr)) => {
                     report.relation = Some(rel.name().to_owned());
-                    match self.resolve(
-                        &p,
-                        &rexpr,
-                        Some(target),
-                        Role::Reference,
-                        op,
-                        &mut report,
-                        &[target],
-                    ) {
+                    match self.resolve(&p, &rexpr, Some(target), Role::Reference, op, &mut report) {
                         Ok(r) if r == target => {
                             report.failure =
                                 Some("grounding: the reference is the object to move".into());
