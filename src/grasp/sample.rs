@@ -7,6 +7,7 @@ use nalgebra::{
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use super::{
     Grasp, GraspError, GraspFeatures, GraspOptions, GraspResult, GraspScorer, GraspStats,
@@ -95,11 +96,18 @@ impl Sat {
     }
 }
 
+/// `v.floor() as i64` without the libm call that baseline x86-64 makes of `floor` (the
+/// grids call this millions of times per object).
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    t - ((t as f64) > v) as i64
+}
 fn row_of(x: f64) -> i64 {
-    ((x - GX0) / CELL).floor() as i64
+    floor_i64((x - GX0) / CELL)
 }
 fn col_of(y: f64) -> i64 {
-    ((y + GY) / CELL).floor() as i64
+    floor_i64((y + GY) / CELL)
 }
 
 struct Scene<'a> {
@@ -1025,6 +1033,8 @@ pub fn sample_grasps(
     let mut candidates = 0;
     let mut out: Vec<Grasp> = Vec::new();
     let down = -Vector3::z();
+    let mut jobs: Vec<(Point3<f64>, Rotation3<f64>)> = Vec::new();
+    let mut seen: std::collections::HashSet<[i64; 9]> = std::collections::HashSet::new();
     for &i in &order {
         let p = vis[i];
         let (n, a) = frames[i];
@@ -1074,56 +1084,83 @@ pub fn sample_grasps(
                 }
             }
             for p in origins {
-                stats.orientations += 1;
-                match scene.search(&p, &r) {
-                    Outcome::TooWide => stats.too_wide += 1,
-                    Outcome::Collides => stats.collisions += 1,
-                    Outcome::TooFew => stats.too_few_points += 1,
-                    Outcome::Found(pls) => {
-                        for pl in pls {
-                            candidates += 1;
-                            let (angle, npts) = scene.antipodal(&pl);
-                            if npts < opts.min_points || angle > 1.75 * friction {
-                                stats.not_antipodal += 1;
-                                continue;
-                            }
-                            // Outside the cone as estimated from one view, but not far:
-                            // kept as a fallback, ranked after every grasp inside it.
-                            let fallback = angle > friction;
-                            if fallback {
-                                stats.not_antipodal += 1;
-                            } else {
-                                stats.passed += 1;
-                            }
-                            let x = pl.pose.rotation * Vector3::x();
-                            let centre_pt = pl.pose
-                                * Point3::new(
-                                    (gripper.pad_x[0] + gripper.pad_x[1]) / 2.0,
-                                    0.0,
-                                    0.0,
-                                );
-                            let features = GraspFeatures {
-                                antipodal_angle: angle,
-                                points: npts,
-                                centring: (centre_pt.xy() - scene.centre.xy()).norm(),
-                                clearance: (pl.opening - pl.width) / 2.0,
-                                margin: pl.margin,
-                                approach_down: -x.z,
-                                approach_forward: x.x,
-                                height: centre_pt.z - table_z,
-                            };
-                            out.push(Grasp {
-                                pose: pl.pose,
-                                width: pl.width,
-                                opening: pl.opening,
-                                score: scorer.score(&features, friction)
-                                    - if fallback { 10.0 } else { 0.0 },
-                                features,
-                                reachable: false,
-                                q: None,
-                            });
-                        }
+                // Neighbouring samples often give the same hand (the top-down ones slide
+                // to the same centre): search each once.
+                let q = |v: f64, s: f64| (v / s).round() as i64;
+                let (xa, ya) = (r * Vector3::x(), r * Vector3::y());
+                let key = [
+                    q(p.x, 0.003),
+                    q(p.y, 0.003),
+                    q(p.z, 0.003),
+                    q(xa.x, 0.03),
+                    q(xa.y, 0.03),
+                    q(xa.z, 0.03),
+                    q(ya.x, 0.03),
+                    q(ya.y, 0.03),
+                    q(ya.z, 0.03),
+                ];
+                if seen.insert(key) {
+                    jobs.push((p, r));
+                }
+            }
+        }
+    }
+    // The searches are independent: in parallel, merged in job order (deterministic).
+    let results: Vec<(Outcome, Vec<(f64, usize)>)> = jobs
+        .par_iter()
+        .map(|(p, r)| {
+            let oc = scene.search(p, r);
+            let tests = match &oc {
+                Outcome::Found(pls) => pls.iter().map(|pl| scene.antipodal(pl)).collect(),
+                _ => Vec::new(),
+            };
+            (oc, tests)
+        })
+        .collect();
+    for (oc, tests) in results {
+        stats.orientations += 1;
+        match oc {
+            Outcome::TooWide => stats.too_wide += 1,
+            Outcome::Collides => stats.collisions += 1,
+            Outcome::TooFew => stats.too_few_points += 1,
+            Outcome::Found(pls) => {
+                for (pl, (angle, npts)) in pls.into_iter().zip(tests) {
+                    candidates += 1;
+                    if npts < opts.min_points || angle > 1.75 * friction {
+                        stats.not_antipodal += 1;
+                        continue;
                     }
+                    // Outside the cone as estimated from one view, but not far: kept as
+                    // a fallback, ranked after every grasp inside it.
+                    let fallback = angle > friction;
+                    if fallback {
+                        stats.not_antipodal += 1;
+                    } else {
+                        stats.passed += 1;
+                    }
+                    let x = pl.pose.rotation * Vector3::x();
+                    let centre_pt = pl.pose
+                        * Point3::new((gripper.pad_x[0] + gripper.pad_x[1]) / 2.0, 0.0, 0.0);
+                    let features = GraspFeatures {
+                        antipodal_angle: angle,
+                        points: npts,
+                        centring: (centre_pt.xy() - scene.centre.xy()).norm(),
+                        clearance: (pl.opening - pl.width) / 2.0,
+                        margin: pl.margin,
+                        approach_down: -x.z,
+                        approach_forward: x.x,
+                        height: centre_pt.z - table_z,
+                    };
+                    out.push(Grasp {
+                        pose: pl.pose,
+                        width: pl.width,
+                        opening: pl.opening,
+                        score: scorer.score(&features, friction)
+                            - if fallback { 10.0 } else { 0.0 },
+                        features,
+                        reachable: false,
+                        q: None,
+                    });
                 }
             }
         }
@@ -1175,4 +1212,35 @@ pub fn sample_grasps(
         stats,
         reason,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_floor_matches_floor() {
+        for v in [
+            -2.0, -1.5, -1.0, -0.5, -1e-12, 0.0, 1e-12, 0.5, 1.0, 1.5, 2.0, 26.0, -26.0, 25.999,
+        ] {
+            assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
+        }
+        let mut x = -3.7f64;
+        while x < 3.7 {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+            x += 0.0137;
+        }
+    }
+
+    #[test]
+    fn blocks_are_faceted_and_cylinders_are_not() {
+        // Two faces of a block seen at an angle: normals in two directions.
+        let block: Vec<f64> = (0..60)
+            .map(|i| if i % 2 == 0 { 0.3 } else { 1.87 })
+            .collect();
+        assert!(faceted(&block));
+        // A cylinder's side: normals spread over half a turn.
+        let cyl: Vec<f64> = (0..60).map(|i| -1.5 + 3.0 * i as f64 / 59.0).collect();
+        assert!(!faceted(&cyl));
+    }
 }
