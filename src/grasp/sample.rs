@@ -390,6 +390,26 @@ impl Scene<'_> {
                 None
             };
             let mut worst: f64 = 0.0;
+            // The face's tilt across the pad (a body held at a slant): the least-squares
+            // slope of the reach along the pad's width, in the extreme's row.
+            {
+                let (mut sz, mut sv, mut szz, mut szv, mut k) = (0.0, 0.0, 0.0, 0.0, 0.0);
+                for z in 0..nz {
+                    let zz = z0 + (z as f64 + 0.5) * BIN;
+                    let val = v(r0, z);
+                    if zz.abs() <= g.pad_half_z + BIN && val.is_finite() && m - val < 0.01 {
+                        sz += zz;
+                        sv += val;
+                        szz += zz * zz;
+                        szv += zz * val;
+                        k += 1.0;
+                    }
+                }
+                let den = k * szz - sz * sz;
+                if k >= 4.0 && den > 1e-12 {
+                    worst = worst.max(((k * szv - sz * sv) / den).abs().atan());
+                }
+            }
             for (dr, dz) in [(1i64, 0i64), (0, 1)] {
                 let (a, b) = (reach(dr, dz), reach(-dr, dz.wrapping_neg()));
                 if a.is_none() && b.is_none() {
@@ -484,6 +504,27 @@ impl FreeSpace {
     }
 }
 
+/// The ridge line of an elongated object: `across` offset `coef . (1, a, a^2)` at `a`
+/// along `along` from `origin` (top view), for `a` in `range`.
+struct Spine {
+    origin: nalgebra::Vector2<f64>,
+    along: nalgebra::Vector2<f64>,
+    across: nalgebra::Vector2<f64>,
+    coef: Vector3<f64>,
+    range: (f64, f64),
+}
+
+impl Spine {
+    /// The ridge point and the unit tangent there, at fraction `t` of the length.
+    fn at(&self, t: f64) -> (nalgebra::Vector2<f64>, nalgebra::Vector2<f64>) {
+        let a = self.range.0 + t * (self.range.1 - self.range.0);
+        let c = &self.coef;
+        let p = self.origin + self.along * a + self.across * (c.x + c.y * a + c.z * a * a);
+        let d = self.along + self.across * (c.y + 2.0 * c.z * a);
+        (p, d.normalize())
+    }
+}
+
 /// Whether the side surfaces are flat faces: most of their horizontal normal directions
 /// (`angles`, rad) fall within 8 degrees of two directions, as a block's visible faces do
 /// and a cylinder's (spread over half a turn) do not.
@@ -521,9 +562,13 @@ fn complete_by_symmetry(
     faceted: bool,
     table_z: f64,
     viewpoint: Option<Point3<f64>>,
-) -> (Vec<Point3<f64>>, Option<nalgebra::Vector2<f64>>) {
+) -> (
+    Vec<Point3<f64>>,
+    Option<nalgebra::Vector2<f64>>,
+    Option<Spine>,
+) {
     if vis.len() < 10 {
-        return (Vec::new(), None);
+        return (Vec::new(), None, None);
     }
     // Algebraic circle fit (Kasa) to the side surfaces' footprint, refitted twice to the
     // points near the circle (a bottle's neck or a mug's handle are not its body).
@@ -626,6 +671,7 @@ fn complete_by_symmetry(
     }
     let round = round.map(|c| outline_centre.unwrap_or(c));
     let mut out = Vec::with_capacity(vis.len() * 3);
+    let mut spine = None;
     if let Some((cx, cy)) = round {
         for p in vis {
             let (dx, dy) = (p.x - cx, p.y - cy);
@@ -708,6 +754,13 @@ fn complete_by_symmetry(
                 let q = m + ax * a + bx * (2.0 * spine - b);
                 out.push(Point3::new(q.x, q.y, p.z));
             }
+            spine = Some(Spine {
+                origin: m,
+                along: ax,
+                across: bx,
+                coef,
+                range: (a0, a1),
+            });
         } else {
             let centre = m + u * (lo[0] + hi[0]) / 2.0 + w * (lo[1] + hi[1]) / 2.0;
             for p in vis {
@@ -717,7 +770,7 @@ fn complete_by_symmetry(
         }
     }
     out.retain(|p| p.z > table_z);
-    (out, round.map(|(x, y)| nalgebra::Vector2::new(x, y)))
+    (out, round.map(|(x, y)| nalgebra::Vector2::new(x, y)), spine)
 }
 
 /// The PCA normal and curvature axis at each point: normal = least-variance direction of
@@ -965,7 +1018,7 @@ pub fn sample_grasps(
         .filter(|&i| frames[i].0.z.abs() < 0.5)
         .map(|i| frames[i].0.y.atan2(frames[i].0.x))
         .collect();
-    let (completion, axis) = complete_by_symmetry(
+    let (completion, axis, spine) = complete_by_symmetry(
         &vis,
         &sides,
         faceted(&side_normals),
@@ -1102,6 +1155,25 @@ pub fn sample_grasps(
                 if seen.insert(key) {
                     jobs.push((p, r));
                 }
+            }
+        }
+    }
+    // An elongated body is held across its ridge line, near the middle where it is
+    // thickest: top-down hands closing normal to the ridge's local tangent.
+    if let Some(sp) = &spine {
+        for t in [0.5, 0.4, 0.6, 0.3, 0.7] {
+            let (c, d) = sp.at(t);
+            let top = vis
+                .iter()
+                .filter(|q| (q.xy() - Point3::new(c.x, c.y, 0.0).xy()).norm() < 0.01)
+                .map(|q| q.z)
+                .fold(f64::NEG_INFINITY, f64::max);
+            if !top.is_finite() {
+                continue;
+            }
+            let y = Vector3::new(-d.y, d.x, 0.0);
+            if let Some(r) = frame(down, y) {
+                jobs.push((Point3::new(c.x, c.y, top), r));
             }
         }
     }
