@@ -148,6 +148,9 @@ impl Scene<'_> {
         let mut fing = vec![0u32; rows * cols];
         let mut obst = vec![0u32; rows * cols];
         let mut palm = vec![0u32; rows * cols];
+        // The pad points' exact extent across each cell, for widths finer than a cell.
+        let mut ymin = vec![f64::INFINITY; rows * cols];
+        let mut ymax = vec![f64::NEG_INFINITY; rows * cols];
         let rt = r.inverse();
         let reach2 = (GX0.abs() + 0.05).powi(2);
         let mut bin = |q: &Point3<f64>, solid: bool| {
@@ -166,6 +169,8 @@ impl Scene<'_> {
                     fing[k] += 1;
                     if h.z.abs() <= g.pad_half_z {
                         pad[k] += 1;
+                        ymin[k] = ymin[k].min(h.y);
+                        ymax[k] = ymax[k].max(h.y);
                     }
                 } else {
                     obst[k] += 1;
@@ -223,8 +228,25 @@ impl Scene<'_> {
                 }
                 c = j;
                 any_points = true;
-                let y0 = -GY + start as f64 * CELL;
-                let y1 = -GY + (end + 1) as f64 * CELL;
+                let span = |c: usize, lo: bool| {
+                    (pr0.max(0)..pr1.min(rows as i64))
+                        .map(|r| {
+                            let k = r as usize * cols + c;
+                            if lo { ymin[k] } else { -ymax[k] }
+                        })
+                        .fold(f64::INFINITY, f64::min)
+                };
+                let (e0, e1) = (span(start, true), -span(end, false));
+                let y0 = if e0.is_finite() {
+                    e0
+                } else {
+                    -GY + start as f64 * CELL
+                };
+                let y1 = if e1.is_finite() {
+                    e1
+                } else {
+                    -GY + (end + 1) as f64 * CELL
+                };
                 // Silhouette pixels are the first a depth camera drops: allow for them.
                 let width = y1 - y0 + SILHOUETTE;
                 let npts = pad_s.rect(pr0, pr1, start as i64, end as i64 + 1);
