@@ -1,6 +1,7 @@
 //! The main job's evaluation (the paper's robot-table experiment, in simulation): N seeded
 //! episodes in parallel. Each: a scene within the right arm's reach, an instruction from the
-//! grammar (pick a random object, place it in a random relation to another; a quarter of
+//! grammar (pick a random object, place it in a random relation to another whose region a
+//! top-down hand can reach without moving the base; a quarter of
 //! the descriptions deliberately ambiguous), a truthful simulated operator who answers the
 //! robot's questions by the scene's truth (and sometimes corrects it), and the whole
 //! pipeline executed. Scenes from seed 3,000,000 on (not used for any tuning or training).
@@ -13,6 +14,7 @@
 
 use std::collections::BTreeMap;
 
+use pickplace::kinematics::{IkOptions, IkSolver, Robot};
 use pickplace::lang::features::truth_views;
 use pickplace::lang::grammar::{instruction, referring_expression};
 use pickplace::lang::ground::{GroundOptions, ground};
@@ -95,6 +97,7 @@ fn main() {
         .unwrap_or(3_000_000);
     let noise = args.iter().any(|a| a == "--noise");
     let out = std::path::PathBuf::from(flag("--out").unwrap_or_else(|| "evaluation".into()));
+    let robot = Robot::pr2();
     let tallies: Vec<Tally> = (0..n)
         .into_par_iter()
         .map(|k| {
@@ -118,7 +121,39 @@ fn main() {
                 &Relation::ALL[..4]
             };
             // Relations whose region lies within the arm's reach, as an experimenter would
-            // ask on the real robot.
+            // ask on the real robot: a top-down hand at the region's centre, at some yaw,
+            // has an IK solution (the PR2 stands still; it cannot drive closer).
+            let state = robot
+                .state_from_map(scene.state.iter().map(|(k, v)| (k.as_str(), *v)))
+                .expect("scene state");
+            let ik = IkSolver::for_group(
+                &robot,
+                "right_arm_and_torso",
+                "base_footprint",
+                "r_gripper_tool_frame",
+                &state,
+            )
+            .expect("PR2 group");
+            let top_down = |x: f64, y: f64, z: f64| {
+                (0..4).any(|k| {
+                    let yaw = std::f64::consts::FRAC_PI_2 * k as f64;
+                    let pose = nalgebra::Isometry3::from_parts(
+                        nalgebra::Translation3::new(x, y, z),
+                        nalgebra::UnitQuaternion::from_axis_angle(
+                            &nalgebra::Vector3::z_axis(),
+                            yaw,
+                        ) * nalgebra::UnitQuaternion::from_axis_angle(
+                            &nalgebra::Vector3::y_axis(),
+                            std::f64::consts::FRAC_PI_2,
+                        ),
+                    );
+                    let o = IkOptions {
+                        timeout: std::time::Duration::from_millis(2),
+                        ..IkOptions::default()
+                    };
+                    ik.solve(&pose, &o).is_ok()
+                })
+            };
             let reachable = |rel: Relation| {
                 let o = &scene.objects[r];
                 let h = &scene.objects[t];
@@ -130,7 +165,8 @@ fn main() {
                     Relation::InFront => (o.xyz[0] - d, o.xyz[1]),
                     _ => (o.xyz[0], o.xyz[1]),
                 };
-                (0.52..0.82).contains(&x) && (-0.5..0.3).contains(&y)
+                let top = scene.table.top() + scene.objects[t].size[2] + 0.03;
+                (0.52..0.82).contains(&x) && (-0.5..0.3).contains(&y) && top_down(x, y, top)
             };
             let ok: Vec<Relation> = rels.iter().copied().filter(|&r| reachable(r)).collect();
             let rel = if ok.is_empty() {

@@ -10,6 +10,16 @@
 //! closing region holds enough points, and when both contact surfaces are antipodal inside
 //! the friction cone. Survivors are ranked by a [`GraspScorer`].
 //!
+//! One view hides half the object, so the sampler reasons about the hidden side:
+//! - the volume under the visible surface and behind it along the view rays counts as
+//!   solid, except where the camera saw past it (a range image about the viewpoint carves
+//!   it: a cup's rim does not extrude into a column wider than its base);
+//! - round objects are completed by rotation about an axis fitted to the outline on the
+//!   camera's side (a container's inner and outer walls are two radii), elongated ones
+//!   (bananas) by mirroring about their ridge line, others by point reflection; faceted
+//!   sides (blocks) are never taken for round;
+//! - elongated bodies are also tried with top-down hands normal to the ridge line.
+//!
 //! [`Reachability`] then checks, as MoveIt did in the paper, IK for the grasp and for a
 //! pre-grasp 10 cm back along the approach axis (`right_arm_and_torso`), robot collisions
 //! against the cloud, and a collision-free straight approach.

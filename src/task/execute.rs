@@ -494,7 +494,25 @@ impl Task {
                 wall,
             });
         }
-        let (tmin, tmax) = table_extent(p, table_z);
+        let (mut tmin, mut tmax) = table_extent(p, table_z);
+        // A round object has no yaw to see, but its box (which decides whether it stands on
+        // the table) turns with it: keep the box's corners on the table at any yaw.
+        let held_cat = Category::ALL[argmax(&p.views[target].category)];
+        if matches!(
+            held_cat,
+            Category::Bowl
+                | Category::Ball
+                | Category::Can
+                | Category::Cup
+                | Category::Bottle
+                | Category::Plate
+                | Category::Mug
+        ) {
+            let r = 0.5 * est.size.x.max(est.size.y);
+            let extra = (std::f64::consts::SQRT_2 - 1.0) * r;
+            tmin += Vector2::repeat(extra);
+            tmax -= Vector2::repeat(extra);
+        }
         let ps = PlaceScene {
             table_min: tmin,
             table_max: tmax,
@@ -662,7 +680,8 @@ impl Task {
             let upright = roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
             let stable = settle(&mut self.scene, oi);
             report.placement = Some([pl.body.centre.x, pl.body.centre.y, pl.body.centre.z]);
-            let valid = self.scene.validate().is_ok();
+            let validity = self.scene.validate();
+            let valid = validity.is_ok();
             report.placed = valid && stable && upright;
             // The relation on the true geometry.
             let rid = report.reference_id.clone().unwrap_or_default();
@@ -683,8 +702,14 @@ impl Task {
                     report.placed && support_ok && relation_holds(rel, &b(r), &b(pobj), r.wall());
             }
             if !report.placed {
-                report.failure =
-                    Some("place: the object did not come to rest clear and upright".into());
+                let why = match validity {
+                    Err(e) => e.to_string(),
+                    Ok(()) if !upright => "tilted past 15 degrees".into(),
+                    Ok(()) => "its centre is not over its support".into(),
+                };
+                report.failure = Some(format!(
+                    "place: the object did not come to rest clear and upright: {why}"
+                ));
             }
             // Retreat.
             set_fingers(self, 0.088);
