@@ -1,0 +1,62 @@
+//! Criterion benchmarks of grasp candidates and ranking (`sample_grasps`) on single
+//! objects seen by the head camera with Kinect-like noise: the grasping issue's time per
+//! object (rendering and segmentation are set-up, not timed).
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use pickplace::grasp::{GraspOptions, GripperModel, HeuristicScorer, sample_grasps};
+use pickplace::kinematics::Robot;
+use pickplace::world::camera::{Intrinsics, render};
+use pickplace::world::scenes::{typical_size, typical_state};
+use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment};
+use pickplace::world::{Category, Color, Scene, SceneObject, Table};
+
+fn benches(c: &mut Criterion) {
+    let robot = Robot::pr2();
+    let gripper = GripperModel::pr2();
+    let opts = GraspOptions::default();
+    let mut group = c.benchmark_group("sample_grasps");
+    group.sample_size(20);
+    for (k, cat) in [Category::Mug, Category::Bowl, Category::Banana, Category::Can]
+        .into_iter()
+        .enumerate()
+    {
+        let s = typical_size(cat);
+        let scene = Scene {
+            table: Table {
+                size: [0.9, 1.4, 0.04],
+                xyz: [0.95, 0.0, 0.70],
+            },
+            objects: vec![SceneObject {
+                id: cat.name().into(),
+                category: cat,
+                color: Color::ALL[k],
+                size: s,
+                xyz: [0.72, -0.1, 0.72 + s[2] / 2.0],
+                yaw: 0.4,
+            }],
+            state: typical_state(),
+        };
+        let mut f = render(&scene, &robot, Intrinsics::default()).expect("render");
+        f.add_kinect_noise(k as u64);
+        let (_, segs) = segment(
+            &f.depth,
+            &f.rgb,
+            &f.intrinsics,
+            &f.pose,
+            &SegmentOptions::default(),
+        );
+        let label = segs.first().expect("one segment").label;
+        let cloud = labelled_cloud(&f, &segs);
+        group.bench_function(cat.name(), |b| {
+            b.iter(|| {
+                black_box(sample_grasps(&cloud, label, &gripper, &opts, &HeuristicScorer).unwrap())
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(grasp, benches);
+criterion_main!(grasp);
