@@ -18,9 +18,14 @@ fn benches(c: &mut Criterion) {
     let opts = GraspOptions::default();
     let mut group = c.benchmark_group("sample_grasps");
     group.sample_size(20);
-    for (k, cat) in [Category::Mug, Category::Bowl, Category::Banana, Category::Can]
-        .into_iter()
-        .enumerate()
+    for (k, cat) in [
+        Category::Mug,
+        Category::Bowl,
+        Category::Banana,
+        Category::Can,
+    ]
+    .into_iter()
+    .enumerate()
     {
         let s = typical_size(cat);
         let scene = Scene {

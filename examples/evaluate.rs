@@ -165,8 +165,19 @@ fn main() {
                     Relation::InFront => (o.xyz[0] - d, o.xyz[1]),
                     _ => (o.xyz[0], o.xyz[1]),
                 };
-                let top = scene.table.top() + scene.objects[t].size[2] + 0.03;
-                (0.52..0.82).contains(&x) && (-0.5..0.3).contains(&y) && top_down(x, y, top)
+                let top = scene.table.top() + h.size[2] + 0.03;
+                // The placed object's box (at any yaw) must fit on the table top there.
+                let reach = 0.5 * h.size[0].hypot(h.size[1]) + 0.01;
+                let tb = &scene.table;
+                let on_table = (tb.xyz[0] - tb.size[0] / 2.0 + reach
+                    ..tb.xyz[0] + tb.size[0] / 2.0 - reach)
+                    .contains(&x)
+                    && (tb.xyz[1] - tb.size[1] / 2.0 + reach..tb.xyz[1] + tb.size[1] / 2.0 - reach)
+                        .contains(&y);
+                (0.52..0.82).contains(&x)
+                    && (-0.5..0.3).contains(&y)
+                    && on_table
+                    && top_down(x, y, top)
             };
             let ok: Vec<Relation> = rels.iter().copied().filter(|&r| reachable(r)).collect();
             let rel = if ok.is_empty() {
