@@ -7,10 +7,10 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use pickplace::grasp::{GraspOptions, GripperModel, HeuristicScorer, sample_grasps};
 use pickplace::kinematics::Robot;
+use pickplace::world::Category;
 use pickplace::world::camera::{Intrinsics, render};
-use pickplace::world::scenes::{typical_size, typical_state};
+use pickplace::world::scenes::single_object_scene;
 use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment};
-use pickplace::world::{Category, Color, Scene, SceneObject, Table};
 
 fn benches(c: &mut Criterion) {
     let robot = Robot::pr2();
@@ -27,22 +27,7 @@ fn benches(c: &mut Criterion) {
     .into_iter()
     .enumerate()
     {
-        let s = typical_size(cat);
-        let scene = Scene {
-            table: Table {
-                size: [0.9, 1.4, 0.04],
-                xyz: [0.95, 0.0, 0.70],
-            },
-            objects: vec![SceneObject {
-                id: cat.name().into(),
-                category: cat,
-                color: Color::ALL[k],
-                size: s,
-                xyz: [0.72, -0.1, 0.72 + s[2] / 2.0],
-                yaw: 0.4,
-            }],
-            state: typical_state(),
-        };
+        let scene = single_object_scene(cat, 60_000 + k as u64);
         let mut f = render(&scene, &robot, Intrinsics::default()).expect("render");
         f.add_kinect_noise(k as u64);
         let (_, segs) = segment(

@@ -14,39 +14,11 @@ use pickplace::grasp::{
     sample_grasps,
 };
 use pickplace::kinematics::Robot;
+use pickplace::world::Category;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::models::object_mesh;
-use pickplace::world::scenes::{typical_size, typical_state};
+use pickplace::world::scenes::single_object_scene;
 use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment};
-use pickplace::world::{Category, Color, Scene, SceneObject, Table};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
-/// A scene with one object of `c`, placed and sized from `seed`.
-pub fn single_object_scene(c: Category, seed: u64) -> Scene {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let k = rng.random_range(0.85..1.15);
-    let s = typical_size(c).map(|v| v * k);
-    Scene {
-        table: Table {
-            size: [0.9, 1.4, 0.04],
-            xyz: [0.95, 0.0, 0.70],
-        },
-        objects: vec![SceneObject {
-            id: c.name().into(),
-            category: c,
-            color: Color::ALL[rng.random_range(0..Color::ALL.len())],
-            size: s,
-            xyz: [
-                rng.random_range(0.6..0.85),
-                rng.random_range(-0.35..0.2),
-                0.72 + s[2] / 2.0,
-            ],
-            yaw: rng.random_range(-1.5..1.5),
-        }],
-        state: typical_state(),
-    }
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -121,6 +121,44 @@ pub fn reachable_scene(seed: u64, gap: f64) -> Scene {
 
 /// Adds an object of category `c` scaled by `k` at a random place and yaw in `area`
 /// (x range, y range) when it stays `gap` clear of the others and the scene stays valid.
+/// A scene with one object of category `c` on the table in front of the robot, its
+/// size (0.85 to 1.15 times typical), colour, position and yaw drawn from `seed`: the
+/// grasping evaluation's and benchmark's scenes.
+///
+/// # Examples
+/// ```
+/// use pickplace::world::Category;
+/// use pickplace::world::scenes::single_object_scene;
+/// let s = single_object_scene(Category::Mug, 7);
+/// assert_eq!(s.objects.len(), 1);
+/// assert!(s.validate().is_ok());
+/// assert_eq!(s, single_object_scene(Category::Mug, 7));
+/// ```
+pub fn single_object_scene(c: Category, seed: u64) -> Scene {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let k = rng.random_range(0.85..1.15);
+    let s = typical_size(c).map(|v| v * k);
+    Scene {
+        table: Table {
+            size: [0.9, 1.4, 0.04],
+            xyz: [0.95, 0.0, 0.70],
+        },
+        objects: vec![SceneObject {
+            id: c.name().into(),
+            category: c,
+            color: Color::ALL[rng.random_range(0..Color::ALL.len())],
+            size: s,
+            xyz: [
+                rng.random_range(0.6..0.85),
+                rng.random_range(-0.35..0.2),
+                0.72 + s[2] / 2.0,
+            ],
+            yaw: rng.random_range(-1.5..1.5),
+        }],
+        state: typical_state(),
+    }
+}
+
 fn try_add(
     scene: &mut Scene,
     c: Category,
