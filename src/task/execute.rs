@@ -264,24 +264,30 @@ impl Task {
         };
         let chain = reach.ik().chain().clone();
         let friction = gopts.friction_deg.to_radians();
+        // The object as perceived (on the perceived table).
+        let table_z = p
+            .plane
+            .map(|pl| pl.d / pl.normal.z)
+            .unwrap_or(self.scene.table.top());
+        let est = Body {
+            centre: Vector3::new(view.centre.x, view.centre.y, table_z + view.height / 2.0),
+            size: Vector3::new(view.extent.x, view.extent.y, view.height),
+            yaw: view.yaw,
+        };
+        let x_world_est = Isometry3::from_parts(
+            Translation3::from(est.centre),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
+        );
         // A grasp is only as good as the placement it allows: the hand keeps its hold on
         // the way, so grasps from which the arm can reach the rough goal of the placement
         // (at some yaw the placement tries) come first, in their own order.
         let grasps = {
-            let table_z = p
-                .plane
-                .map(|pl| pl.d / pl.normal.z)
-                .unwrap_or(self.scene.table.top());
-            let x_world_obj = Isometry3::from_parts(
-                Translation3::new(view.centre.x, view.centre.y, table_z + view.height / 2.0),
-                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), view.yaw),
-            );
             let goals = place_req
                 .map(|(rel, r)| rough_goal(rel, &p.views[r], view, table_z))
                 .unwrap_or_default();
             let seed_q = arm_q(self, &chain);
             let place_ok = |g: &Grasp| {
-                let x_obj_tool = x_world_obj.inverse() * g.pose;
+                let x_obj_tool = x_world_est.inverse() * g.pose;
                 goals.iter().any(|c| {
                     [0.0, FRAC_PI_2, -FRAC_PI_2, std::f64::consts::PI]
                         .iter()
@@ -367,19 +373,6 @@ impl Task {
         report.grasped = true;
         set_fingers(self, width);
         // The object as perceived, in the hand.
-        let table_z = p
-            .plane
-            .map(|pl| pl.d / pl.normal.z)
-            .unwrap_or(self.scene.table.top());
-        let est = Body {
-            centre: Vector3::new(view.centre.x, view.centre.y, table_z + view.height / 2.0),
-            size: Vector3::new(view.extent.x, view.extent.y, view.height),
-            yaw: view.yaw,
-        };
-        let x_world_est = Isometry3::from_parts(
-            Translation3::from(est.centre),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
-        );
         let x_tool_est = x_grasp.inverse() * x_world_est;
         // Motions with the object attached: against the cloud without the object.
         let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
