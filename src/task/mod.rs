@@ -52,6 +52,27 @@ pub trait Operator {
 
     /// The answer to `question` about the object in `role` (a person knows which of the
     /// instruction's phrases the robot is asking about); [`Operator::answer`] by default.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::task::{Operator, Role};
+    /// /// Agrees about the pick target, never about the reference.
+    /// struct Picky;
+    /// impl Operator for Picky {
+    ///     fn answer(&mut self, _q: &str) -> Option<String> {
+    ///         Some("yes".into())
+    ///     }
+    ///     fn answer_about(&mut self, role: Role, q: &str) -> Option<String> {
+    ///         match role {
+    ///             Role::Target => self.answer(q),
+    ///             Role::Reference => Some("no".into()),
+    ///         }
+    ///     }
+    /// }
+    /// let mut op = Picky;
+    /// assert_eq!(op.answer_about(Role::Target, "Do you mean the mug?").as_deref(), Some("yes"));
+    /// assert_eq!(op.answer_about(Role::Reference, "Do you mean the bowl?").as_deref(), Some("no"));
+    /// ```
     fn answer_about(&mut self, role: Role, question: &str) -> Option<String> {
         let _ = role;
         self.answer(question)
