@@ -10,7 +10,50 @@ use rand::seq::IndexedRandom;
 use crate::place::Relation;
 use crate::world::{Category, Scene, SceneObject};
 
-fn noun<R: Rng>(c: Category, rng: &mut R) -> &'static str {
+/// Which phrasings the grammar may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Phrasing {
+    /// Every form the grammar knows.
+    #[default]
+    All,
+    /// Without the forms in [`HELD_OUT`]: the learned listener's training phrasings, so that
+    /// its evaluation meets synonyms and templates it never saw.
+    Train,
+}
+
+/// Word forms and templates held out of [`Phrasing::Train`] (templates written with `X`
+/// for the noun phrase).
+pub const HELD_OUT: [&str; 12] = [
+    "coffee mug",
+    "glass",
+    "crate",
+    "sphere",
+    "tin",
+    "dish",
+    "cube",
+    "item",
+    "X in the center",
+    "nearest X",
+    "farthest X",
+    "on the left of",
+];
+
+fn held_out(form: &str) -> bool {
+    HELD_OUT.contains(&form)
+}
+
+/// One of `options` (forms, with `X` for the noun phrase), never a held-out one under
+/// [`Phrasing::Train`] (the first option is never held out).
+fn pick<'a, R: Rng>(options: &[&'a str], phrasing: Phrasing, rng: &mut R) -> &'a str {
+    let allowed: Vec<&str> = options
+        .iter()
+        .copied()
+        .filter(|f| phrasing == Phrasing::All || !held_out(f))
+        .collect();
+    allowed.choose(rng).copied().unwrap_or(options[0])
+}
+
+fn noun<R: Rng>(c: Category, phrasing: Phrasing, rng: &mut R) -> &'static str {
     let options: &[&str] = match c {
         Category::Mug => &["mug", "mug", "coffee mug"],
         Category::Cup => &["cup", "cup", "glass"],
@@ -23,7 +66,7 @@ fn noun<R: Rng>(c: Category, rng: &mut R) -> &'static str {
         Category::Plate => &["plate", "plate", "dish"],
         Category::Block => &["block", "cube", "block"],
     };
-    options.choose(rng).expect("non-empty")
+    pick(options, phrasing, rng)
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -67,36 +110,15 @@ fn locations(scene: &Scene, set: &[usize], t: usize) -> Vec<Loc> {
     out
 }
 
-fn loc_phrase<R: Rng>(l: Loc, np: &str, rng: &mut R) -> String {
-    let forms: Vec<String> = match l {
-        Loc::Left => vec![
-            format!("left {np}"),
-            format!("{np} on the left"),
-            format!("leftmost {np}"),
-        ],
-        Loc::Right => vec![
-            format!("right {np}"),
-            format!("{np} on the right"),
-            format!("rightmost {np}"),
-        ],
-        Loc::Middle => vec![
-            format!("middle {np}"),
-            format!("{np} in the middle"),
-            format!("{np} in the center"),
-        ],
-        Loc::Front => vec![
-            format!("front {np}"),
-            format!("{np} in the front"),
-            format!("{np} closest to you"),
-            format!("nearest {np}"),
-        ],
-        Loc::Back => vec![
-            format!("back {np}"),
-            format!("{np} at the back"),
-            format!("farthest {np}"),
-        ],
+fn loc_phrase<R: Rng>(l: Loc, np: &str, phrasing: Phrasing, rng: &mut R) -> String {
+    let forms: &[&str] = match l {
+        Loc::Left => &["left X", "X on the left", "leftmost X"],
+        Loc::Right => &["right X", "X on the right", "rightmost X"],
+        Loc::Middle => &["middle X", "X in the middle", "X in the center"],
+        Loc::Front => &["front X", "X in the front", "X closest to you", "nearest X"],
+        Loc::Back => &["back X", "X at the back", "farthest X"],
     };
-    forms.choose(rng).expect("non-empty").clone()
+    pick(forms, phrasing, rng).replace('X', np)
 }
 
 /// Whether `a` is in `rel` to `b` clearly enough to say so (for relations in expressions).
@@ -114,7 +136,7 @@ fn clearly(scene: &Scene, a: usize, b: usize, rel: Relation) -> bool {
     }
 }
 
-fn rel_words<R: Rng>(rel: Relation, rng: &mut R) -> &'static str {
+fn rel_words<R: Rng>(rel: Relation, phrasing: Phrasing, rng: &mut R) -> &'static str {
     let f: &[&str] = match rel {
         Relation::Left => &["left of", "to the left of", "on the left of"],
         Relation::Right => &["right of", "to the right of", "on the right of"],
@@ -123,7 +145,7 @@ fn rel_words<R: Rng>(rel: Relation, rng: &mut R) -> &'static str {
         Relation::OnTop => &["on top of", "on", "onto"],
         Relation::Inside => &["in", "into", "inside"],
     };
-    f.choose(rng).expect("non-empty")
+    pick(f, phrasing, rng)
 }
 
 /// A referring expression for object `t` (with "the"), and whether it is unique by
@@ -132,6 +154,17 @@ pub fn referring_expression<R: Rng>(
     scene: &Scene,
     t: usize,
     ambiguous: bool,
+    rng: &mut R,
+) -> (String, bool) {
+    referring_expression_in(scene, t, ambiguous, Phrasing::All, rng)
+}
+
+/// [`referring_expression`] with the phrasings of `phrasing` only.
+pub fn referring_expression_in<R: Rng>(
+    scene: &Scene,
+    t: usize,
+    ambiguous: bool,
+    phrasing: Phrasing,
     rng: &mut R,
 ) -> (String, bool) {
     let n = scene.objects.len();
@@ -148,9 +181,10 @@ pub fn referring_expression<R: Rng>(
         .filter(|k| same_col.contains(k))
         .collect();
     let generic = ["thing", "object", "one", "item"];
+    let ph = phrasing;
     let mut unique: Vec<String> = Vec::new();
     let mut vague: Vec<String> = Vec::new();
-    let cat = noun(o.category, rng);
+    let cat = noun(o.category, ph, rng);
     let col = o.color.name();
     let push = |list: &mut Vec<String>, s: String| list.push(s);
     if same_cat.len() == 1 {
@@ -164,16 +198,13 @@ pub fn referring_expression<R: Rng>(
         push(&mut vague, format!("{col} {cat}"));
     }
     if same_col.len() == 1 {
-        push(
-            &mut unique,
-            format!("{col} {}", generic.choose(rng).expect("four")),
-        );
+        push(&mut unique, format!("{col} {}", pick(&generic, ph, rng)));
     }
     for l in locations(scene, &same_cat, t) {
-        push(&mut unique, loc_phrase(l, cat, rng));
+        push(&mut unique, loc_phrase(l, cat, ph, rng));
     }
     for l in locations(scene, &same_both, t) {
-        push(&mut unique, loc_phrase(l, &format!("{col} {cat}"), rng));
+        push(&mut unique, loc_phrase(l, &format!("{col} {cat}"), ph, rng));
     }
     // Relations to a uniquely nameable other object.
     for b in 0..n {
@@ -206,9 +237,9 @@ pub fn referring_expression<R: Rng>(
                 .count();
             let s = format!(
                 "{cat} {} the {} {}",
-                rel_words(rel, rng),
+                rel_words(rel, ph, rng),
                 ob.color.name(),
-                noun(ob.category, rng)
+                noun(ob.category, ph, rng)
             );
             if rivals == 0 {
                 push(&mut unique, s);
@@ -254,18 +285,24 @@ pub fn instruction<R: Rng>(
             let forms = [
                 format!(
                     "{verb} {target} and place it {} {reference}",
-                    rel_words(rel, rng)
+                    rel_words(rel, Phrasing::All, rng)
                 ),
                 format!(
                     "{verb} {target} and put it {} {reference}",
-                    rel_words(rel, rng)
+                    rel_words(rel, Phrasing::All, rng)
                 ),
-                format!("put {target} {} {reference}", rel_words(rel, rng)),
+                format!(
+                    "put {target} {} {reference}",
+                    rel_words(rel, Phrasing::All, rng)
+                ),
                 format!(
                     "{verb} {target}, then set it down {} {reference}",
-                    rel_words(rel, rng)
+                    rel_words(rel, Phrasing::All, rng)
                 ),
-                format!("move {target} {} {reference} please", rel_words(rel, rng)),
+                format!(
+                    "move {target} {} {reference} please",
+                    rel_words(rel, Phrasing::All, rng)
+                ),
             ];
             (forms.choose(rng).expect("non-empty").clone(), tu && ru)
         }

@@ -263,7 +263,44 @@ fn filler(w: &str) -> bool {
     )
 }
 
-fn tokenize(s: &str) -> Vec<String> {
+/// Number of lexicon classes of [`word_class`].
+pub const NUM_WORD_CLASSES: usize = 31;
+
+/// The lexicon's class of a word, the keyword spotting's knowledge handed to the learned
+/// listener beside the word itself: 0 unknown or structural, 1..=10 colours and 11..=20
+/// categories (in `ALL` order), 21 container, 22 generic noun, 23..=27 locations (left,
+/// right, middle, front, back), 28 filler, 29 pronoun, 30 relation word.
+pub fn word_class(w: &str) -> usize {
+    if let Some(c) = color_word(w) {
+        return 1 + Color::ALL.iter().position(|x| *x == c).unwrap_or(0);
+    }
+    if let Some(cs) = category_word(w) {
+        return match cs.len() {
+            0 => 22,
+            1 => 11 + Category::ALL.iter().position(|x| *x == cs[0]).unwrap_or(0),
+            _ => 21,
+        };
+    }
+    if let Some(l) = location_word(w) {
+        return 23 + l as usize;
+    }
+    if is_pronoun(w) {
+        return 29;
+    }
+    if matches!(
+        w,
+        "of" | "in" | "inside" | "into" | "onto" | "on" | "top" | "atop" | "within" | "before"
+    ) {
+        return 30;
+    }
+    if filler(w) {
+        return 28;
+    }
+    0
+}
+
+/// Lower-case word tokens of `s` (letters, digits and apostrophes).
+pub fn tokenize(s: &str) -> Vec<String> {
     s.to_lowercase()
         .chars()
         .map(|c| {
