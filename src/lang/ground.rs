@@ -33,9 +33,26 @@ pub enum GroundError {
     },
 }
 
+/// Which comprehension scores the candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Comprehension {
+    /// The hand-built modular scores of this module (products of soft matches, in [0, 1]).
+    #[default]
+    Rules,
+    /// The learned listener ([`super::net::Listener`], cosine scores in [-1, 1]);
+    /// expressions with a pronoun fall back to the rules, which know what "it" is.
+    Net,
+}
+
 /// Options. Defaults in brackets.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundOptions {
+    /// The comprehension [`Comprehension::Rules`].
+    pub comprehension: Comprehension,
+    /// [`Comprehension::Net`]: below this best score nothing matches [0.0].
+    pub net_min_score: f64,
+    /// [`Comprehension::Net`]: below this best score the match is confirmed [0.5].
+    pub net_confident: f64,
     /// Candidates within this of the best score are possible targets [0.1].
     pub margin: f64,
     /// Below this best score nothing matches [0.02].
@@ -47,6 +64,9 @@ pub struct GroundOptions {
 impl Default for GroundOptions {
     fn default() -> Self {
         GroundOptions {
+            comprehension: Comprehension::Rules,
+            net_min_score: 0.0,
+            net_confident: 0.5,
             margin: 0.1,
             min_score: 0.02,
             confident: 0.5,
@@ -211,6 +231,10 @@ pub fn scores(views: &[SegmentView], e: &Expr, referent: Option<usize>) -> Vec<f
     s
 }
 
+fn mentions_pronoun(e: &Expr) -> bool {
+    e.pronoun || e.related.as_ref().is_some_and(|(_, r)| mentions_pronoun(r))
+}
+
 /// Grounds `e` among `views`.
 ///
 /// # Examples
@@ -227,11 +251,19 @@ pub fn ground(
     if e.pronoun && referent.is_none() {
         return Err(GroundError::NoReferent);
     }
-    let s = scores(views, e, referent);
+    let use_net = opts.comprehension == Comprehension::Net && !mentions_pronoun(e);
+    let (s, min_score, confident) = if use_net {
+        let s = super::net::Listener::pr2()
+            .scores(views, &e.text)
+            .unwrap_or_else(|_| vec![-1.0; views.len()]);
+        (s, opts.net_min_score, opts.net_confident)
+    } else {
+        (scores(views, e, referent), opts.min_score, opts.confident)
+    };
     let best = (0..s.len())
         .max_by(|&a, &b| s[a].total_cmp(&s[b]))
         .expect("non-empty");
-    if s[best] < opts.min_score {
+    if s[best] < min_score {
         return Err(GroundError::NotFound {
             expr: e.text.clone(),
             best: s[best],
@@ -244,7 +276,7 @@ pub fn ground(
     Ok(Grounding {
         best,
         // A weak match is a guess: it is confirmed before it is acted on.
-        ambiguous: candidates.len() > 1 || s[best] < opts.confident,
+        ambiguous: candidates.len() > 1 || s[best] < confident,
         candidates,
         scores: s,
     })

@@ -15,4 +15,5 @@ pub mod dialogue;
 pub mod features;
 pub mod grammar;
 pub mod ground;
+pub mod net;
 pub mod parse;

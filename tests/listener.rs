@@ -1,0 +1,99 @@
+//! The learned listener under tract reproduces the PyTorch outputs on committed fixtures,
+//! and grounds held-out expressions in rendered scenes.
+
+use pickplace::lang::net::{Listener, OBJECT_FEATURES};
+
+#[derive(serde::Deserialize)]
+struct Fixture {
+    text: String,
+    words: Vec<i64>,
+    classes: Vec<i64>,
+    objects: Vec<Vec<f32>>,
+    scores: Vec<f32>,
+}
+
+#[derive(serde::Deserialize)]
+struct Fixtures {
+    fixtures: Vec<Fixture>,
+}
+
+#[test]
+fn tract_reproduces_pytorch_on_fixtures() {
+    let f: Fixtures =
+        serde_json::from_str(include_str!("../models/listener_fixtures.json")).expect("fixtures");
+    assert!(f.fixtures.len() >= 4);
+    let l = Listener::pr2();
+    for fx in &f.fixtures {
+        // The Rust encoding of the text matches what the exporter fed PyTorch.
+        let (w, c) = l.encode(&fx.text);
+        assert_eq!(w.to_vec(), fx.words, "word ids of `{}`", fx.text);
+        assert_eq!(c.to_vec(), fx.classes, "classes of `{}`", fx.text);
+        let rows: Vec<[f32; OBJECT_FEATURES]> = fx
+            .objects
+            .iter()
+            .map(|r| r.as_slice().try_into().expect("feature width"))
+            .collect();
+        let s = l.run(&w, &c, &rows).expect("runs");
+        assert_eq!(s.len(), fx.scores.len());
+        for (a, b) in s.iter().zip(&fx.scores) {
+            assert!(
+                (a - b).abs() < 1e-4,
+                "`{}`: tract {a} vs PyTorch {b}",
+                fx.text
+            );
+        }
+    }
+}
+
+/// The listener grounds expressions in rendered, segmented scenes it never saw, in every
+/// phrasing (the held-out synonyms and templates included).
+#[test]
+fn listener_grounds_unseen_scenes() {
+    use pickplace::kinematics::Robot;
+    use pickplace::lang::features::{CategoryModel, view_segments};
+    use pickplace::lang::grammar::referring_expression;
+    use pickplace::lang::ground::{Comprehension, GroundOptions, ground};
+    use pickplace::lang::parse::parse_expression;
+    use pickplace::world::camera::{Intrinsics, render};
+    use pickplace::world::scenes::random_scene;
+    use pickplace::world::segment::{SegmentOptions, segment};
+    use rand::SeedableRng;
+
+    let robot = Robot::pr2();
+    let model = CategoryModel::pr2();
+    let opts = GroundOptions {
+        comprehension: Comprehension::Net,
+        ..GroundOptions::default()
+    };
+    let (mut total, mut right) = (0, 0);
+    for seed in 7_000_000..7_000_012u64 {
+        let scene = random_scene(seed, 0.03);
+        let f = render(&scene, &robot, Intrinsics::default()).expect("render");
+        let (plane, segs) = segment(
+            &f.depth,
+            &f.rgb,
+            &f.intrinsics,
+            &f.pose,
+            &SegmentOptions::default(),
+        );
+        let views = view_segments(&f, plane.as_ref(), &segs, &model);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        for t in 0..scene.objects.len() {
+            let (text, unique) = referring_expression(&scene, t, false, &mut rng);
+            let o = &scene.objects[t];
+            let hits: Vec<usize> = (0..views.len())
+                .filter(|&k| o.footprint_contains(views[k].centroid.x, views[k].centroid.y, -0.01))
+                .collect();
+            if !unique || hits.len() != 1 {
+                continue;
+            }
+            total += 1;
+            let e = parse_expression(&text).expect("grammar parses");
+            if ground(&views, &e, None, &opts).is_ok_and(|g| g.best == hits[0]) {
+                right += 1;
+            }
+        }
+    }
+    assert!(total >= 30, "{total} expressions");
+    assert!(right as f64 >= 0.93 * total as f64, "{right} of {total}");
+}
