@@ -6,13 +6,18 @@
 //! (reference) grounding. Scenes from seed 2,000,000 on: not used to train the category
 //! model.
 //!
-//! `cargo run --release --example ground_eval -- [SCENES] [--first SEED]`
+//! With `--net`, the learned listener (`lang::net`) scores instead of the hand-built
+//! modules; the unique expressions are also counted apart when they use a synonym or
+//! template held out of the listener's training (`grammar::HELD_OUT`).
+//!
+//! `cargo run --release --example ground_eval -- [SCENES] [--first SEED] [--net] [--net-confident S]`
 
 use pickplace::kinematics::Robot;
 use pickplace::lang::dialogue::{Dialogue, Turn};
 use pickplace::lang::features::{CategoryModel, SegmentView, view_segments};
+use pickplace::lang::grammar::HELD_OUT;
 use pickplace::lang::grammar::{instruction, referring_expression};
-use pickplace::lang::ground::{GroundOptions, best_reading, describe, ground};
+use pickplace::lang::ground::{Comprehension, GroundOptions, best_reading, describe, ground};
 use pickplace::lang::parse::parse_instruction;
 use pickplace::place::Relation;
 use pickplace::world::Scene;
@@ -42,6 +47,18 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(2_000_000);
     let verbose = args.iter().any(|a| a == "-v");
+    let opts = GroundOptions {
+        comprehension: if args.iter().any(|a| a == "--net") {
+            Comprehension::Net
+        } else {
+            Comprehension::Rules
+        },
+        net_confident: flag("--net-confident")
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(GroundOptions::default().net_confident),
+        ..GroundOptions::default()
+    };
+    let (mut held, mut held_right) = (0, 0);
     let robot = Robot::pr2();
     let model = CategoryModel::pr2();
     let (mut total, mut top1, mut resolved_right, mut questions, mut unseg, mut parse_fail) =
@@ -72,7 +89,7 @@ fn main() {
         for i in 0..views.len() {
             let (_, e, _) = describe(&views, i);
             own += 1;
-            if ground(&views, &e, None, &GroundOptions::default()).is_ok_and(|g| g.best == i) {
+            if ground(&views, &e, None, &opts).is_ok_and(|g| g.best == i) {
                 own_right += 1;
             }
         }
@@ -115,7 +132,6 @@ fn main() {
                     continue;
                 }
             };
-            let opts = GroundOptions::default();
             let tg = std::time::Instant::now();
             let g = ground(&views, &step.target, None, &opts);
             t_ground += tg.elapsed().as_secs_f64();
@@ -127,8 +143,24 @@ fn main() {
             }
             if unique {
                 uniq += 1;
-                if g.as_ref().is_ok_and(|g| g.best == tv) {
+                let right = g.as_ref().is_ok_and(|g| g.best == tv);
+                if right {
                     uniq_right += 1;
+                }
+                let padded = format!(" {} ", step.target.text);
+                if HELD_OUT
+                    .iter()
+                    .any(|h| padded.contains(&format!(" {} ", h.replace('X', "").trim())))
+                {
+                    held += 1;
+                    held_right += usize::from(right);
+                }
+                if !right && verbose {
+                    println!(
+                        "  seed {seed}: unique `{}` -> {:?}, truth {tv}",
+                        step.target.text,
+                        g.as_ref().map(|g| (g.best, &g.scores))
+                    );
                 }
             } else {
                 // Described so that others fit too: a question is due, unless the truth
@@ -199,6 +231,10 @@ fn main() {
         100.0 * own_right as f64 / own.max(1) as f64,
         1e3 * t_ground / n_ground.max(1) as f64,
         1e3 * t_views / n as f64
+    );
+    println!(
+        "unique expressions with a form held out of the listener's training: {:.1}% correct of {held}",
+        100.0 * held_right as f64 / held.max(1) as f64
     );
     println!(
         "{total} instructions over {n} scenes: target selection {:.1}% with dialogue ({:.1}% top-1 without), {:.2} questions per instruction; not segmented {unseg}, not parsed {parse_fail}; placing-base grounding {:.1}% of {refs}",
