@@ -293,10 +293,23 @@ pub fn place(
     };
     let mut yaws = vec![h.yaw];
     if opts.try_rotations {
-        for k in [2.0, 1.0, 3.0] {
-            yaws.push(h.yaw + k * std::f64::consts::FRAC_PI_4);
+        use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+        yaws.push(h.yaw + FRAC_PI_2);
+        // Square to the table's axes: the narrowest footprint along the relation's
+        // direction, which a tight gap (by the table's edge, between objects) may need.
+        let aligned = h.yaw.rem_euclid(FRAC_PI_2);
+        if aligned.min(FRAC_PI_2 - aligned) > 0.02 {
+            yaws.push(h.yaw - aligned);
+            yaws.push(h.yaw - aligned + FRAC_PI_2);
+        }
+        for k in [1.0, 3.0] {
+            yaws.push(h.yaw + k * FRAC_PI_4);
         }
     }
+    let diagonal = |yaw: f64| {
+        let d = (yaw - h.yaw).rem_euclid(std::f64::consts::FRAC_PI_2);
+        (d - std::f64::consts::FRAC_PI_4).abs() < 1e-9
+    };
     let base = Body {
         centre: Vector3::new(h.centre.x, h.centre.y, z),
         ..*h
@@ -335,7 +348,7 @@ pub fn place(
         if seeds.is_empty() {
             seeds.push(r.body.centre.xy());
         }
-        if !placements.is_empty() && yaw != h.yaw && yaw != h.yaw + std::f64::consts::FRAC_PI_2 {
+        if !placements.is_empty() && diagonal(yaw) {
             // Diagonal yaws only when nothing square-on fitted.
             continue;
         }
