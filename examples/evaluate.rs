@@ -19,10 +19,11 @@ use pickplace::lang::features::truth_views;
 use pickplace::lang::grammar::{instruction, referring_expression};
 use pickplace::lang::ground::{GroundOptions, ground};
 use pickplace::lang::parse::parse_expression;
-use pickplace::place::Relation;
+use pickplace::place::{Body, Relation, relation_holds};
 use pickplace::task::{Operator, Role, Task, TaskOptions};
 use pickplace::world::Scene;
 use pickplace::world::scenes::reachable_scene;
+use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -70,6 +71,10 @@ impl Operator for Truthful {
     }
 }
 
+/// Room to spare that a request must leave (m): perception sees sizes to about a
+/// centimetre, and a request feasible only to the millimetre is not one a person makes.
+const SLACK: f64 = 0.02;
+
 #[derive(Default, Clone)]
 struct Tally {
     episodes: usize,
@@ -82,6 +87,17 @@ struct Tally {
     total_us: f64,
     actions: usize,
     failures: BTreeMap<String, usize>,
+    /// Scenes where no reference had a feasible relation (not counted as episodes).
+    infeasible: usize,
+}
+
+impl Tally {
+    fn infeasible() -> Tally {
+        Tally {
+            infeasible: 1,
+            ..Tally::default()
+        }
+    }
 }
 
 fn main() {
@@ -106,19 +122,21 @@ fn main() {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let m = scene.objects.len();
             let t = rng.random_range(0..m);
-            let others: Vec<usize> = (0..m).filter(|&i| i != t).collect();
-            let r = others[rng.random_range(0..others.len())];
-            let rels: &[Relation] = if scene.objects[r].category.is_container() {
-                &[
-                    Relation::Inside,
-                    Relation::Inside,
-                    Relation::Left,
-                    Relation::Right,
-                    Relation::InFront,
-                    Relation::Behind,
-                ]
-            } else {
-                &Relation::ALL[..4]
+            let mut others: Vec<usize> = (0..m).filter(|&i| i != t).collect();
+            others.shuffle(&mut rng);
+            let rels_of = |r: usize| -> &'static [Relation] {
+                if scene.objects[r].category.is_container() {
+                    &[
+                        Relation::Inside,
+                        Relation::Inside,
+                        Relation::Left,
+                        Relation::Right,
+                        Relation::InFront,
+                        Relation::Behind,
+                    ]
+                } else {
+                    &Relation::ALL[..4]
+                }
             };
             // Relations whose region lies within the arm's reach, as an experimenter would
             // ask on the real robot: a top-down hand at the region's centre, at some yaw,
@@ -154,37 +172,103 @@ fn main() {
                     ik.solve(&pose, &o).is_ok()
                 })
             };
-            let reachable = |rel: Relation| {
-                let o = &scene.objects[r];
+            // Whether there is clear room for the request, judged from the true scene by
+            // brute force (not by our placer), as an experimenter at the real table would
+            // ask: some pose of the held object on a 1 cm grid, at yaw 0 or 90 degrees,
+            // satisfies the contract's relation with room to spare (the reference taken
+            // `SLACK` larger), clears every other object and the table's edge by `SLACK`,
+            // and a top-down hand above it has an IK solution at some yaw.
+            let body = |o: &pickplace::world::SceneObject| Body {
+                centre: nalgebra::Vector3::from(o.xyz),
+                size: nalgebra::Vector3::from(o.size),
+                yaw: o.yaw,
+            };
+            let reachable = |r: usize, rel: Relation| {
+                let ro = &scene.objects[r];
                 let h = &scene.objects[t];
-                let d = 0.5 * (o.size[0].max(o.size[1]) + h.size[0].max(h.size[1])) + 0.04;
-                let (x, y) = match rel {
-                    Relation::Left => (o.xyz[0], o.xyz[1] + d),
-                    Relation::Right => (o.xyz[0], o.xyz[1] - d),
-                    Relation::Behind => (o.xyz[0] + d, o.xyz[1]),
-                    Relation::InFront => (o.xyz[0] - d, o.xyz[1]),
-                    _ => (o.xyz[0], o.xyz[1]),
-                };
-                let top = scene.table.top() + h.size[2] + 0.03;
-                // The placed object's box (at any yaw) must fit on the table top there.
-                let reach = 0.5 * h.size[0].hypot(h.size[1]) + 0.01;
+                let rb = body(ro);
                 let tb = &scene.table;
-                let on_table = (tb.xyz[0] - tb.size[0] / 2.0 + reach
-                    ..tb.xyz[0] + tb.size[0] / 2.0 - reach)
-                    .contains(&x)
-                    && (tb.xyz[1] - tb.size[1] / 2.0 + reach..tb.xyz[1] + tb.size[1] / 2.0 - reach)
-                        .contains(&y);
-                (0.52..0.82).contains(&x)
-                    && (-0.5..0.3).contains(&y)
-                    && on_table
-                    && top_down(x, y, top)
+                let table_top = tb.top();
+                if rel == Relation::Inside {
+                    // The held object must fit within the inner walls.
+                    let inner = ro.size[0].min(ro.size[1]) - 0.03;
+                    if h.size[0].hypot(h.size[1]) > inner + 0.02 || h.size[0].max(h.size[1]) > inner
+                    {
+                        return false;
+                    }
+                }
+                if rel == Relation::OnTop && ro.category.is_container() {
+                    return false;
+                }
+                let base_z = match rel {
+                    Relation::OnTop => rb.top(),
+                    Relation::Inside => rb.bottom() + 0.01,
+                    _ => table_top,
+                };
+                let mut ik_tries = 0;
+                for ix in 0..90 {
+                    let x = tb.xyz[0] - tb.size[0] / 2.0 + 0.005 + 0.01 * ix as f64;
+                    for iy in 0..140 {
+                        let y = tb.xyz[1] - tb.size[1] / 2.0 + 0.005 + 0.01 * iy as f64;
+                        if !(0.45..0.85).contains(&x) || !(-0.6..0.4).contains(&y) {
+                            continue;
+                        }
+                        for yaw in [0.0, std::f64::consts::FRAC_PI_2] {
+                            let p = Body {
+                                centre: nalgebra::Vector3::new(x, y, base_z + h.size[2] / 2.0),
+                                size: nalgebra::Vector3::from(h.size),
+                                yaw,
+                            };
+                            let wall = 0.015;
+                            // Clear room: the relation holds with the reference 2 cm
+                            // larger, 2 cm from the table's edge and from other objects.
+                            let grown = Body {
+                                size: rb.size + nalgebra::Vector3::new(SLACK, SLACK, 0.0),
+                                ..rb
+                            };
+                            let inside = matches!(rel, Relation::Inside | Relation::OnTop);
+                            if !relation_holds(rel, if inside { &rb } else { &grown }, &p, wall) {
+                                continue;
+                            }
+                            let on_table = p.corners().iter().all(|c| {
+                                (c.x - tb.xyz[0]).abs() < tb.size[0] / 2.0 - SLACK
+                                    && (c.y - tb.xyz[1]).abs() < tb.size[1] / 2.0 - SLACK
+                            });
+                            if !on_table {
+                                continue;
+                            }
+                            let clear = scene.objects.iter().enumerate().all(|(k, o)| {
+                                k == t
+                                    || (k == r && matches!(rel, Relation::OnTop | Relation::Inside))
+                                    || !p.overlaps(&body(o), SLACK)
+                            });
+                            if !clear {
+                                continue;
+                            }
+                            if ik_tries >= 40 {
+                                return false;
+                            }
+                            ik_tries += 1;
+                            if top_down(x, y, p.top() + 0.03) {
+                                return true;
+                            }
+                        }
+                    }
+                }
+                false
             };
-            let ok: Vec<Relation> = rels.iter().copied().filter(|&r| reachable(r)).collect();
-            let rel = if ok.is_empty() {
-                Relation::InFront
-            } else {
-                ok[rng.random_range(0..ok.len())]
+            // The first reference (in a seeded random order) with a feasible relation.
+            let Some((r, ok)) = others.iter().find_map(|&r| {
+                let ok: Vec<Relation> = rels_of(r)
+                    .iter()
+                    .copied()
+                    .filter(|&rel| reachable(r, rel))
+                    .collect();
+                (!ok.is_empty()).then_some((r, ok))
+            }) else {
+                return Tally::infeasible();
             };
+            let rel = ok[rng.random_range(0..ok.len())];
             let (text, _) = instruction(&scene, t, Some((rel, r)), rng.random_bool(0.25), &mut rng);
             let mut task = Task::new(
                 scene.clone(),
@@ -237,6 +321,7 @@ fn main() {
     let mut s = Tally::default();
     for t in &tallies {
         s.episodes += t.episodes;
+        s.infeasible += t.infeasible;
         s.target_ok += t.target_ok;
         s.grasped += t.grasped;
         s.reference_ok += t.reference_ok;
@@ -282,17 +367,18 @@ fn main() {
         md.push_str(&format!("| {name} | {v:.1}% | {paper:.1}% |\n"));
     }
     md.push_str(&format!(
-        "| Questions per instruction | {:.2} | |\n| Computation per instruction (ms, rendering excluded) | {:.0} | ~20000 |\n\nFailures by stage: {:?}\n\nReproduce: `cargo run --release --example evaluate -- {n} --first {first}{}`\n",
+        "| Questions per instruction | {:.2} | |\n| Computation per instruction (ms, rendering excluded) | {:.0} | ~20000 |\n\nFailures by stage: {:?}\n\nScenes skipped because no reference had a feasible relation (by the brute-force check from the true scene): {}\n\nReproduce: `cargo run --release --example evaluate -- {n} --first {first}{}`\n",
         s.questions as f64 / s.episodes as f64,
         s.total_us / 1e3 / s.episodes as f64,
         s.failures,
+        s.infeasible,
         if noise { " --noise" } else { "" }
     ));
     println!("{md}");
     std::fs::create_dir_all(&out).expect("create the output folder");
     std::fs::write(out.join("evaluation.md"), &md).expect("write evaluation.md");
     let j = json!({
-        "episodes": s.episodes, "first_seed": first, "noise": noise,
+        "episodes": s.episodes, "infeasible_scenes_skipped": s.infeasible, "first_seed": first, "noise": noise,
         "target_selection": pct(s.target_ok, s.episodes) / 100.0,
         "grasping": pct(s.grasped, s.target_ok) / 100.0,
         "placing_base_grounding": pct(s.reference_ok, s.episodes) / 100.0,
