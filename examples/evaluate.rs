@@ -313,6 +313,16 @@ fn main() {
                             scene.objects[t].id, scene.objects[r].id, rep.questions
                         );
                     }
+                } else if args_verbose() && !(target_ok && reference_ok && rep.relation_holds) {
+                    eprintln!(
+                        "seed {seed}: [{}] `{text}` (reference {}; asked {:?}): no failure reported, but target {:?} reference {:?} relation holds {}",
+                        scene.objects[t].id,
+                        scene.objects[r].id,
+                        rep.questions,
+                        rep.target_id,
+                        rep.reference_id,
+                        rep.relation_holds
+                    );
                 }
             }
             tally

@@ -383,6 +383,15 @@ impl Task {
             .enumerate()
             .filter(|(i, _)| labels.get(*i) != Some(&label))
             .map(|(_, q)| *q)
+            // Nor the points left where the object stood (its edge pixels that the
+            // segmentation gave to the background): nothing else can be in that space.
+            .filter(|q| {
+                let l = x_world_est.inverse_transform_point(q);
+                !(l.x.abs() < est.size.x / 2.0 + 0.015
+                    && l.y.abs() < est.size.y / 2.0 + 0.015
+                    && q.z > table_z + 0.005
+                    && l.z < est.size.z / 2.0 + 0.01)
+            })
             .collect();
         let others = crate::collision::voxel_filter(&others, 0.01);
         // The attached box, its bottom raised 1.5 cm so that lifting off and setting down
@@ -552,8 +561,36 @@ impl Task {
             inner: &prior,
             mask,
         };
+        // The hand sticks out of a side-held object's footprint (the palm behind it, the
+        // fingers beside it) at the height of its neighbours: first look for room for
+        // object and hand together, then for the object alone (IK and collision decide).
+        let hand = hand_protrusion(&x_tool_est.inverse(), &est.size, width);
+        let with_hand = if hand.norm() > 0.005 && rel != Relation::Inside {
+            let mut ph = ps.clone();
+            ph.objects[target].body.size += Vector3::new(2.0 * hand.x, 2.0 * hand.y, 0.0);
+            place(&ph, target, rel, ref_view, &source, &popts)
+                .ok()
+                .map(|mut r| {
+                    r.placements.retain_mut(|pl| {
+                        pl.body.size = ps.objects[target].body.size;
+                        crate::place::placement_valid(&ps, target, rel, ref_view, &pl.body)
+                    });
+                    r
+                })
+                .filter(|r| !r.placements.is_empty())
+        } else {
+            None
+        };
         let result = match place(&ps, target, rel, ref_view, &source, &popts) {
-            Ok(r) => r,
+            Ok(mut r) => {
+                if let Some(h) = &with_hand {
+                    // Room for the hand too first, then the rest.
+                    let mut first = h.placements.clone();
+                    first.extend(r.placements);
+                    r.placements = first;
+                }
+                r
+            }
             Err(e) => {
                 report.failure = Some(format!("place: {e}"));
                 self.put_down(oi, &x_grasp, &x_tool_obj);
@@ -577,12 +614,14 @@ impl Task {
         // The right arm reaches best near its shoulder: try placements in the order of
         // their rank less a penalty for reaching far (IK decides in the end).
         let shoulder = SHOULDER;
+        let hand_first = with_hand.as_ref().map_or(0, |h| h.placements.len());
         let mut order: Vec<&crate::place::Placement> = result.placements.iter().collect();
         let key = |pl: &crate::place::Placement| {
             let d = (pl.body.centre.xy() - shoulder).norm();
             pl.probability + 0.5 * pl.clearance / 0.03 - 4.0 * (d - 0.6).max(0.0)
         };
-        order.sort_by(|a, b| key(b).total_cmp(&key(a)));
+        order[..hand_first].sort_by(|a, b| key(b).total_cmp(&key(a)));
+        order[hand_first..].sort_by(|a, b| key(b).total_cmp(&key(a)));
         let mut done = false;
         let mut why = [0usize; 4];
         let mut last_plan = String::new();
@@ -742,6 +781,38 @@ impl Task {
 }
 
 /// The table's extent as seen: the table-plane points' 1st to 99th percentiles.
+/// How far the hand reaches beyond the held object's box on each side, along the object's
+/// x and y (m, at most 6 cm): the corners of the fingers and the palm (boxes in the tool
+/// frame: +x approach, closing along y) below the object's top plus 2 cm.
+fn hand_protrusion(x_obj_tool: &Isometry3<f64>, size: &Vector3<f64>, width: f64) -> Vector2<f64> {
+    let boxes = [
+        // Fingers, open to the grasp's width.
+        (
+            [-0.05, 0.005],
+            [-(width / 2.0 + 0.015), width / 2.0 + 0.015],
+            [-0.012, 0.012],
+        ),
+        // Palm.
+        ([-0.16, -0.05], [-0.045, 0.045], [-0.03, 0.03]),
+    ];
+    let mut out = Vector2::<f64>::zeros();
+    for (bx, by, bz) in boxes {
+        for &x in &bx {
+            for &y in &by {
+                for &z in &bz {
+                    let c = x_obj_tool * Point3::new(x, y, z);
+                    if c.z > size.z / 2.0 + 0.02 {
+                        continue;
+                    }
+                    out.x = out.x.max(c.x.abs() - size.x / 2.0);
+                    out.y = out.y.max(c.y.abs() - size.y / 2.0);
+                }
+            }
+        }
+    }
+    out.map(|v| v.clamp(0.0, 0.06))
+}
+
 fn table_extent(p: &Perception, table_z: f64) -> (Vector2<f64>, Vector2<f64>) {
     let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
     let mut xs = Vec::new();
