@@ -7,13 +7,17 @@
 //! whole instruction ("pick up the yellow thing and put it behind the red bowl"), whose
 //! place clause gives `relation` and `reference`. Extra output fields: `error` (parse or
 //! grounding failures, with `target` null), `target.label`, `target.description`,
-//! `reference.score`, `segments`. `--noise` adds Kinect-like noise to a rendered frame.
+//! `reference.score`, `segments`, `comprehension`. `--noise` adds Kinect-like noise to a
+//! rendered frame. `--net` scores with the learned ONNX listener (`lang::net`, run by
+//! tract) instead of the hand-built modules (see `models/LISTENER.md` for both figures).
 
 use std::time::Instant;
 
 use pickplace::kinematics::Robot;
 use pickplace::lang::features::{CategoryModel, view_segments};
-use pickplace::lang::ground::{GroundOptions, best_reading, describe, ground, question};
+use pickplace::lang::ground::{
+    Comprehension, GroundOptions, best_reading, describe, ground, question,
+};
 use pickplace::lang::parse::{parse_expression, parse_instruction};
 use pickplace::world::Scene;
 use pickplace::world::camera::{Intrinsics, render};
@@ -87,7 +91,15 @@ fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant
             Err(e) => return error(e.to_string()),
         },
     };
-    let opts = GroundOptions::default();
+    let net = std::env::args().any(|a| a == "--net");
+    let opts = GroundOptions {
+        comprehension: if net {
+            Comprehension::Net
+        } else {
+            Comprehension::Rules
+        },
+        ..GroundOptions::default()
+    };
     let g = match ground(views, &target, None, &opts) {
         Ok(g) => g,
         Err(e) => return error(e.to_string()),
@@ -128,5 +140,6 @@ fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant
         "relation": relation,
         "reference": reference,
         "ground_us": us(t0),
+        "comprehension": if net { "net" } else { "rules" },
     })
 }
