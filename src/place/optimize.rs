@@ -24,16 +24,29 @@ pub struct Solve {
     pub iterations: u32,
 }
 
-/// Linear constraints `a . (x, y, t) <= b`.
+/// Linear constraints `a . (x, y, t, u) <= b`: `t` the clearance from other objects, `u`
+/// the margin inside the relation's region (both rewarded).
 struct Lp {
-    rows: Vec<([f64; 3], f64)>,
+    rows: Vec<([f64; 4], f64)>,
 }
 
 impl Lp {
     fn le(&mut self, a: [f64; 3], b: f64) {
-        self.rows.push((a, b));
+        self.rows.push(([a[0], a[1], a[2], 0.0], b));
+    }
+
+    /// A relation constraint, tightened by the margin `u`.
+    fn le_rel(&mut self, a: [f64; 2], b: f64) {
+        self.rows.push(([a[0], a[1], 0.0, 1.0], b));
     }
 }
+
+/// Margin inside a side relation's region that the objective rewards, at most (m): the
+/// perceived centres and extents are good to about a centimetre (round objects' centres
+/// fall short along the line of sight by up to 1.5 cm). 1.5, 2.5 and 3.5 cm gave 79, 81
+/// and 79% overall on `evaluate 100 --first 6000000`, and 1.5 and 2.5 cm the same 70% on
+/// `--first 7000000`.
+pub const MAX_RELATION_MARGIN: f64 = 0.025;
 
 /// Minimum margin kept on every strict inequality (m).
 pub const MARGIN: f64 = 0.004;
@@ -53,6 +66,9 @@ pub fn solve(
     // Clearance slack: 0 <= t <= max.
     lp.le([0.0, 0.0, -1.0], 0.0);
     lp.le([0.0, 0.0, 1.0], max_clearance);
+    // Relation margin: 0 <= u <= max.
+    lp.rows.push(([0.0, 0.0, 0.0, -1.0], 0.0));
+    lp.rows.push(([0.0, 0.0, 0.0, 1.0], MAX_RELATION_MARGIN));
     // On the table: the held footprint's world box inside the table top.
     let a = held.aabb_size() / 2.0;
     let (lo, hi) = (scene.table_min, scene.table_max);
@@ -78,16 +94,16 @@ pub fn solve(
             if dir.x == 0.0 {
                 // Along y beyond R, aligned in x.
                 let need = (sr.y + sp.y) / 2.0 + MARGIN;
-                lp.le([0.0, -dir.y, 0.0], -(dir.y * cr.y + need));
+                lp.le_rel([0.0, -dir.y], -(dir.y * cr.y + need));
                 let w = ar.x.max(ap.x) - MARGIN;
-                lp.le([1.0, 0.0, 0.0], cr.x + w);
-                lp.le([-1.0, 0.0, 0.0], -(cr.x - w));
+                lp.le_rel([1.0, 0.0], cr.x + w);
+                lp.le_rel([-1.0, 0.0], -(cr.x - w));
             } else {
                 let need = (sr.x + sp.x) / 2.0 + MARGIN;
-                lp.le([-dir.x, 0.0, 0.0], -(dir.x * cr.x + need));
+                lp.le_rel([-dir.x, 0.0], -(dir.x * cr.x + need));
                 let w = ar.y.max(ap.y) - MARGIN;
-                lp.le([0.0, 1.0, 0.0], cr.y + w);
-                lp.le([0.0, -1.0, 0.0], -(cr.y - w));
+                lp.le_rel([0.0, 1.0], cr.y + w);
+                lp.le_rel([0.0, -1.0], -(cr.y - w));
             }
         }
         Relation::OnTop | Relation::Inside => {
@@ -141,15 +157,23 @@ pub fn solve(
         // n . (p - cb) >= need + t
         lp.le([-n.x, -n.y, 1.0], -(n.dot(&cb) + need));
     }
-    // Objective: ||p - mode||^2 - w t.
+    // Objective: ||p - mode||^2 - w t - w_u u.
     let w_t = 4.0 * max_clearance.max(1e-3);
-    let p = CscMatrix::new(3, 3, vec![0, 1, 2, 3], vec![0, 1, 2], vec![2.0, 2.0, 1e-6]);
-    let q = vec![-2.0 * mode.x, -2.0 * mode.y, -w_t];
+    // Strong enough to move a centimetre and a half inwards from a mode up to 15 cm away.
+    let w_u = 0.5;
+    let p = CscMatrix::new(
+        4,
+        4,
+        vec![0, 1, 2, 3, 4],
+        vec![0, 1, 2, 3],
+        vec![2.0, 2.0, 1e-6, 1e-6],
+    );
+    let q = vec![-2.0 * mode.x, -2.0 * mode.y, -w_t, -w_u];
     let m = lp.rows.len();
     let mut colptr = vec![0usize];
     let mut rowval = Vec::new();
     let mut nzval = Vec::new();
-    for j in 0..3 {
+    for j in 0..4 {
         for (i, (a, _)) in lp.rows.iter().enumerate() {
             if a[j] != 0.0 {
                 rowval.push(i);
@@ -158,7 +182,7 @@ pub fn solve(
         }
         colptr.push(rowval.len());
     }
-    let a = CscMatrix::new(m, 3, colptr, rowval, nzval);
+    let a = CscMatrix::new(m, 4, colptr, rowval, nzval);
     let b: Vec<f64> = lp.rows.iter().map(|r| r.1).collect();
     let settings = DefaultSettings {
         verbose: false,
