@@ -252,3 +252,32 @@ fn numeric_solver_alone_solves_a_chain_without_closed_form() {
     let (dp, dr) = pose_error(&ik.chain().fk(&s.q), &target);
     assert!(dp < 1e-5 && dr < 1e-4);
 }
+
+/// Without the numeric fallback, the closed form still solves reachable poses, and an
+/// unreachable one is refused as such.
+#[test]
+fn closed_form_without_numeric_fallback() {
+    let chain = right_arm_chain();
+    let ik = IkSolver::from_chain(chain.clone());
+    assert!(ik.has_analytic());
+    let o = IkOptions {
+        numeric_fallback: false,
+        ..IkOptions::default()
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut solved = 0;
+    for _ in 0..50 {
+        let q = random_config(&chain, &mut rng);
+        let target = chain.fk(&q);
+        if let Ok(s) = ik.solve(&target, &o) {
+            assert!(pose_error(&chain.fk(&s.q), &target).0 < 1e-4);
+            solved += 1;
+        }
+    }
+    assert!(solved >= 45, "{solved} of 50");
+    let far = Isometry3::translation(3.0, 0.0, 0.0);
+    assert!(matches!(
+        ik.solve(&far, &o),
+        Err(pickplace::kinematics::KinematicsError::Unreachable { .. })
+    ));
+}

@@ -185,6 +185,7 @@ impl Reachability {
                     rng_seed: s as u64,
                     timeout: std::time::Duration::from_micros(800),
                     max_attempts: 8,
+                    numeric_fallback: false,
                     ..IkOptions::default()
                 };
                 let Ok(qg) = self.ik.solve(&pose, &o) else {

@@ -177,6 +177,7 @@ impl Task {
                 rng_seed: self.opts.seed.wrapping_add(s),
                 timeout: Duration::from_millis(1),
                 max_attempts: 8,
+                numeric_fallback: false,
                 ..IkOptions::default()
             };
             if let Ok(sol) = ik.solve(pose, &o)
@@ -303,6 +304,7 @@ impl Task {
                                 seed: Seed::Given(seed_q.clone()),
                                 max_attempts: 1,
                                 timeout: Duration::from_micros(200),
+                                numeric_fallback: false,
                                 ..IkOptions::default()
                             };
                             reach.ik().solve(&goal, &o).is_ok()
@@ -549,6 +551,7 @@ impl Task {
                     seed: Seed::Given(q_lift.clone()),
                     max_attempts: 1,
                     timeout: Duration::from_micros(300),
+                    numeric_fallback: false,
                     ..IkOptions::default()
                 };
                 if ik.solve(&(x_world_obj * x_tool_est.inverse()), &o).is_ok() {

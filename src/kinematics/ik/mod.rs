@@ -65,6 +65,10 @@ pub struct IkOptions {
     pub rot_tolerance: f64,
     /// Seed of the random restarts [0].
     pub rng_seed: u64,
+    /// Where the chain has a closed-form solver and its sweep found nothing, also try the
+    /// numeric solver [true]. Off, an unreachable pose costs the sweep only (hot loops over
+    /// many candidate poses).
+    pub numeric_fallback: bool,
 }
 
 impl Default for IkOptions {
@@ -77,6 +81,7 @@ impl Default for IkOptions {
             pos_tolerance: 1e-5,
             rot_tolerance: 1e-4,
             rng_seed: 0,
+            numeric_fallback: true,
         }
     }
 }
@@ -268,6 +273,13 @@ impl IkSolver {
                 }
                 best = (pe, re);
                 attempts = n;
+            }
+            if !opts.numeric_fallback {
+                return Err(KinematicsError::Unreachable {
+                    pos_err: best.0,
+                    rot_err: best.1,
+                    attempts,
+                });
             }
         }
         let mut ws = numeric::Workspace::new(self.chain.dof());
