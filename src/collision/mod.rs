@@ -6,7 +6,7 @@
 
 pub mod acm;
 mod checker;
-mod cloud;
+pub(crate) mod cloud;
 pub mod convert;
 pub mod fit;
 mod robot;

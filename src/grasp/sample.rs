@@ -807,7 +807,7 @@ fn local_frames(
     centre: &Point3<f64>,
 ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
     let grid = PointGrid::new(pts, radius);
-    let index: std::collections::HashMap<[u64; 3], usize> = pts
+    let index: std::collections::HashMap<[u64; 3], usize, crate::collision::cloud::FastHash> = pts
         .iter()
         .enumerate()
         .map(|(i, p)| ([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()], i))
@@ -1109,7 +1109,8 @@ pub fn sample_grasps(
     let mut out: Vec<Grasp> = Vec::new();
     let down = -Vector3::z();
     let mut jobs: Vec<(Point3<f64>, Rotation3<f64>)> = Vec::new();
-    let mut seen: std::collections::HashSet<[i64; 9]> = std::collections::HashSet::new();
+    let mut seen: std::collections::HashSet<[i64; 9], crate::collision::cloud::FastHash> =
+        std::collections::HashSet::with_hasher(crate::collision::cloud::FastHash);
     for &i in &order {
         let p = vis[i];
         let (n, a) = frames[i];

@@ -195,15 +195,17 @@ pub fn segment(
     // Euclidean clustering on a voxel grid: occupied voxels of `cluster_gap` that touch
     // (26-neighbourhood) belong to one cluster, and points to their voxel's cluster.
     let cell = opts.cluster_gap;
-    let key = |p: &Point3<f64>| {
-        (
-            (p.x / cell).floor() as i64,
-            (p.y / cell).floor() as i64,
-            (p.z / cell).floor() as i64,
-        )
+    let inv = 1.0 / cell;
+    let floor = |x: f64| {
+        let t = x as i64;
+        t - ((t as f64) > x) as i64
     };
-    let mut voxel_of: std::collections::HashMap<(i64, i64, i64), usize> =
-        std::collections::HashMap::new();
+    let key = |p: &Point3<f64>| (floor(p.x * inv), floor(p.y * inv), floor(p.z * inv));
+    let mut voxel_of: std::collections::HashMap<
+        (i64, i64, i64),
+        usize,
+        crate::collision::cloud::FastHash,
+    > = std::collections::HashMap::with_hasher(crate::collision::cloud::FastHash);
     let mut point_voxel = Vec::with_capacity(above.len());
     for (_, p) in &above {
         let n = voxel_of.len();
