@@ -129,8 +129,14 @@ pub fn solve(
                     return None;
                 }
                 let o = axis.dot(&cr);
-                lp.le([axis.x, axis.y, 0.0], o + reach);
-                lp.le([-axis.x, -axis.y, 0.0], -(o - reach));
+                if rel == Relation::Inside {
+                    // Centred in the container as far as the margin goes.
+                    lp.le_rel([axis.x, axis.y], o + reach);
+                    lp.le_rel([-axis.x, -axis.y], -(o - reach));
+                } else {
+                    lp.le([axis.x, axis.y, 0.0], o + reach);
+                    lp.le([-axis.x, -axis.y, 0.0], -(o - reach));
+                }
             }
         }
     }
