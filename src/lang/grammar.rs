@@ -160,6 +160,17 @@ pub fn referring_expression<R: Rng>(
 }
 
 /// [`referring_expression`] with the phrasings of `phrasing` only.
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::grammar::{Phrasing, referring_expression_in};
+/// use rand::SeedableRng;
+/// let scene = pickplace::world::scenes::random_scene(5, 0.03);
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+/// let (text, _) = referring_expression_in(&scene, 0, false, Phrasing::Train, &mut rng);
+/// assert!(text.starts_with("the "));
+/// assert!(!text.contains("crate") && !text.contains("farthest"));
+/// ```
 pub fn referring_expression_in<R: Rng>(
     scene: &Scene,
     t: usize,

@@ -61,6 +61,13 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// The network's input features of every view (in view order), `OBJECT_FEATURES` each.
+///
+/// # Examples
+/// ```
+/// let scene = pickplace::world::scenes::random_scene(4, 0.03);
+/// let f = pickplace::lang::net::object_features(&pickplace::lang::features::truth_views(&scene));
+/// assert_eq!(f.len(), scene.objects.len());
+/// ```
 pub fn object_features(views: &[SegmentView]) -> Vec<[f32; OBJECT_FEATURES]> {
     let n = views.len();
     (0..n)
@@ -142,6 +149,12 @@ const FILLER: usize = 28;
 /// The word tokens of an expression and their lexicon classes, as the network reads them:
 /// filler words at either end are dropped ("could you pick up the red cup and" reads as
 /// "red cup"), at most [`MAX_TOKENS`] kept.
+///
+/// # Examples
+/// ```
+/// let t = pickplace::lang::net::expression_tokens("could you pick up the red cup and");
+/// assert_eq!(t.iter().map(|x| x.0.as_str()).collect::<Vec<_>>(), ["red", "cup"]);
+/// ```
 pub fn expression_tokens(text: &str) -> Vec<(String, usize)> {
     let words = tokenize(text);
     let t: Vec<(String, usize)> = words
@@ -251,6 +264,18 @@ impl Listener {
     }
 
     /// The score of every view for the expression `text` (cosine-weighted, in [-1, 1]).
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::lang::features::truth_views;
+    /// use pickplace::lang::net::Listener;
+    /// let scene = pickplace::world::scenes::random_scene(2, 0.03);
+    /// let views = truth_views(&scene);
+    /// let s = Listener::pr2().scores(&views, "the red bowl").unwrap();
+    /// assert_eq!(s.len(), views.len());
+    /// assert!(s.iter().all(|v| (-1.0..=1.0).contains(v)));
+    /// assert!(Listener::pr2().scores(&views, "please").is_err());
+    /// ```
     pub fn scores(&self, views: &[SegmentView], text: &str) -> Result<Vec<f64>, NetError> {
         let (w, c) = self.encode(text);
         if w[0] == 0 {

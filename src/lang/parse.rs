@@ -270,6 +270,14 @@ pub const NUM_WORD_CLASSES: usize = 31;
 /// listener beside the word itself: 0 unknown or structural, 1..=10 colours and 11..=20
 /// categories (in `ALL` order), 21 container, 22 generic noun, 23..=27 locations (left,
 /// right, middle, front, back), 28 filler, 29 pronoun, 30 relation word.
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::parse::word_class;
+/// assert_eq!(word_class("scarlet"), word_class("red"));
+/// assert_eq!(word_class("leftmost"), 23);
+/// assert_eq!(word_class("glorp"), 0);
+/// ```
 pub fn word_class(w: &str) -> usize {
     if let Some(c) = color_word(w) {
         return 1 + Color::ALL.iter().position(|x| *x == c).unwrap_or(0);
@@ -300,6 +308,11 @@ pub fn word_class(w: &str) -> usize {
 }
 
 /// Lower-case word tokens of `s` (letters, digits and apostrophes).
+///
+/// # Examples
+/// ```
+/// assert_eq!(pickplace::lang::parse::tokenize("The RED cup, please!"), ["the", "red", "cup", "please"]);
+/// ```
 pub fn tokenize(s: &str) -> Vec<String> {
     s.to_lowercase()
         .chars()
