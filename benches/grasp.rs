@@ -10,7 +10,7 @@ use pickplace::kinematics::Robot;
 use pickplace::world::Category;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::scenes::single_object_scene;
-use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment};
+use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment_frame};
 
 fn benches(c: &mut Criterion) {
     let robot = Robot::pr2();
@@ -30,13 +30,7 @@ fn benches(c: &mut Criterion) {
         let scene = single_object_scene(cat, 60_000 + k as u64);
         let mut f = render(&scene, &robot, Intrinsics::default()).expect("render");
         f.add_kinect_noise(k as u64);
-        let (_, segs) = segment(
-            &f.depth,
-            &f.rgb,
-            &f.intrinsics,
-            &f.pose,
-            &SegmentOptions::default(),
-        );
+        let (_, segs) = segment_frame(&f, &SegmentOptions::default());
         let label = segs.first().expect("one segment").label;
         let cloud = labelled_cloud(&f, &segs);
         group.bench_function(cat.name(), |b| {

@@ -18,7 +18,7 @@ use pickplace::world::Category;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::models::object_mesh;
 use pickplace::world::scenes::single_object_scene;
-use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment};
+use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment_frame};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -50,13 +50,7 @@ fn main() {
             if noise {
                 f.add_kinect_noise(seed);
             }
-            let (_, segs) = segment(
-                &f.depth,
-                &f.rgb,
-                &f.intrinsics,
-                &f.pose,
-                &SegmentOptions::default(),
-            );
+            let (_, segs) = segment_frame(&f, &SegmentOptions::default());
             let o = &scene.objects[0];
             let Some(seg) = segs
                 .iter()

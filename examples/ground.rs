@@ -22,7 +22,7 @@ use pickplace::lang::parse::{parse_expression, parse_instruction};
 use pickplace::world::Scene;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::image_io::load_frame;
-use pickplace::world::segment::{SegmentOptions, segment};
+use pickplace::world::segment::{SegmentOptions, segment_frame};
 use serde_json::{Value, json};
 
 fn fail(msg: &str) -> ! {
@@ -59,13 +59,7 @@ fn main() {
             _ => fail("give --scene SCENE.json, or --rgb, --depth and --camera"),
         }
     };
-    let (plane, segs) = segment(
-        &frame.depth,
-        &frame.rgb,
-        &frame.intrinsics,
-        &frame.pose,
-        &SegmentOptions::default(),
-    );
+    let (plane, segs) = segment_frame(&frame, &SegmentOptions::default());
     let views = view_segments(&frame, plane.as_ref(), &segs, &CategoryModel::pr2());
     let doc = run(&expr, &views, t0);
     let text = serde_json::to_string_pretty(&doc).expect("JSON values serialise");

@@ -14,7 +14,7 @@
 
 use pickplace::kinematics::Robot;
 use pickplace::lang::dialogue::{Dialogue, Turn};
-use pickplace::lang::features::{CategoryModel, SegmentView, view_segments};
+use pickplace::lang::features::{CategoryModel, view_of, view_segments};
 use pickplace::lang::grammar::HELD_OUT;
 use pickplace::lang::grammar::{instruction, referring_expression};
 use pickplace::lang::ground::{Comprehension, GroundOptions, best_reading, describe, ground};
@@ -23,17 +23,9 @@ use pickplace::place::Relation;
 use pickplace::world::Scene;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::scenes::random_scene;
-use pickplace::world::segment::{SegmentOptions, segment};
+use pickplace::world::segment::{SegmentOptions, segment_frame};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-fn truth(scene: &Scene, views: &[SegmentView], t: usize) -> Option<usize> {
-    let o = &scene.objects[t];
-    let hits: Vec<usize> = (0..views.len())
-        .filter(|&k| o.footprint_contains(views[k].centroid.x, views[k].centroid.y, -0.01))
-        .collect();
-    (hits.len() == 1).then(|| hits[0])
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -75,13 +67,7 @@ fn main() {
         if seed % 2 == 1 {
             f.add_kinect_noise(seed);
         }
-        let (plane, segs) = segment(
-            &f.depth,
-            &f.rgb,
-            &f.intrinsics,
-            &f.pose,
-            &SegmentOptions::default(),
-        );
+        let (plane, segs) = segment_frame(&f, &SegmentOptions::default());
         let tv0 = std::time::Instant::now();
         let views = view_segments(&f, plane.as_ref(), &segs, &model);
         t_views += tv0.elapsed().as_secs_f64();
@@ -95,7 +81,7 @@ fn main() {
         }
         for _ in 0..3 {
             let t = rng.random_range(0..scene.objects.len());
-            let Some(tv) = truth(&scene, &views, t) else {
+            let Some(tv) = view_of(&scene.objects[t], &views) else {
                 unseg += 1;
                 total += 1;
                 continue;
@@ -207,7 +193,7 @@ fn main() {
                 );
             }
             if let Some((_, r)) = place
-                && let Some(rv) = truth(&scene, &views, r)
+                && let Some(rv) = view_of(&scene.objects[r], &views)
                 && let Some((_, rexpr)) = &step.place
             {
                 refs += 1;

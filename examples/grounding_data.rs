@@ -12,13 +12,13 @@
 use std::io::Write;
 
 use pickplace::kinematics::Robot;
-use pickplace::lang::features::{CategoryModel, view_segments};
+use pickplace::lang::features::{CategoryModel, view_of, view_segments};
 use pickplace::lang::grammar::{Phrasing, referring_expression_in};
 use pickplace::lang::net::{expression_tokens, object_features};
 use pickplace::lang::parse::parse_expression;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::scenes::random_scene;
-use pickplace::world::segment::{SegmentOptions, segment};
+use pickplace::world::segment::{SegmentOptions, segment_frame};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -46,26 +46,12 @@ fn main() {
             if seed % 2 == 1 {
                 f.add_kinect_noise(seed);
             }
-            let (plane, segs) = segment(
-                &f.depth,
-                &f.rgb,
-                &f.intrinsics,
-                &f.pose,
-                &SegmentOptions::default(),
-            );
+            let (plane, segs) = segment_frame(&f, &SegmentOptions::default());
             let views = view_segments(&f, plane.as_ref(), &segs, &model);
             // Each true object to its one segment, and every segment used.
             let mut of_object = Vec::new();
             for o in &scene.objects {
-                let hits: Vec<usize> = (0..views.len())
-                    .filter(|&k| {
-                        o.footprint_contains(views[k].centroid.x, views[k].centroid.y, -0.01)
-                    })
-                    .collect();
-                if hits.len() != 1 {
-                    return None;
-                }
-                of_object.push(hits[0]);
+                of_object.push(view_of(o, &views)?);
             }
             let mut seen = of_object.clone();
             seen.sort();

@@ -10,7 +10,7 @@ use pickplace::kinematics::Robot;
 use pickplace::world::Scene;
 use pickplace::world::camera::{Frame, Intrinsics, render};
 use pickplace::world::image_io::{encode_depth, encode_rgb, load_frame};
-use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment};
+use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment_frame};
 use serde_json::json;
 
 fn fail(msg: &str) -> ! {
@@ -50,13 +50,7 @@ fn main() {
             _ => fail("give --scene SCENE.json, or --rgb, --depth and --camera"),
         }
     };
-    let (_, segs) = segment(
-        &frame.depth,
-        &frame.rgb,
-        &frame.intrinsics,
-        &frame.pose,
-        &SegmentOptions::default(),
-    );
+    let (_, segs) = segment_frame(&frame, &SegmentOptions::default());
     // From reading the input to the segments (rendering included for --scene).
     let perceive_us = t0.elapsed().as_secs_f64() * 1e6;
     std::fs::create_dir_all(&out)

@@ -9,7 +9,7 @@ use std::time::Instant;
 use pickplace::kinematics::Robot;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::scenes::random_scene;
-use pickplace::world::segment::{SegmentOptions, score, segment};
+use pickplace::world::segment::{SegmentOptions, score, segment_frame};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -36,13 +36,7 @@ fn main() {
             }
             t_render += t.elapsed().as_secs_f64();
             let t = Instant::now();
-            let (_, segs) = segment(
-                &f.depth,
-                &f.rgb,
-                &f.intrinsics,
-                &f.pose,
-                &SegmentOptions::default(),
-            );
+            let (_, segs) = segment_frame(&f, &SegmentOptions::default());
             t_seg += t.elapsed().as_secs_f64();
             let sc = score(&scene, &segs);
             objects += sc.objects;

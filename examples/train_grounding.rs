@@ -12,7 +12,7 @@ use pickplace::kinematics::Robot;
 use pickplace::lang::features::{CategoryModel, NUM_FEATURES, colour_probabilities, view_segments};
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::scenes::random_scene;
-use pickplace::world::segment::{SegmentOptions, segment};
+use pickplace::world::segment::{SegmentOptions, segment_frame};
 use pickplace::world::{Category, Color};
 use rayon::prelude::*;
 
@@ -28,13 +28,7 @@ fn samples(seeds: std::ops::Range<u64>, model: &CategoryModel) -> Vec<Sample> {
             if seed % 2 == 1 {
                 f.add_kinect_noise(seed);
             }
-            let (plane, segs) = segment(
-                &f.depth,
-                &f.rgb,
-                &f.intrinsics,
-                &f.pose,
-                &SegmentOptions::default(),
-            );
+            let (plane, segs) = segment_frame(&f, &SegmentOptions::default());
             let views = view_segments(&f, plane.as_ref(), &segs, model);
             let mut out = Vec::new();
             for v in views {

@@ -11,7 +11,7 @@ use pickplace::kinematics::Robot;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::models::object_mesh;
 use pickplace::world::scenes::{typical_size, typical_state};
-use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment};
+use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment_frame};
 use pickplace::world::{Category, Color, Scene, SceneObject, Table};
 
 fn one_object(c: Category, xy: [f64; 2], yaw: f64) -> Scene {
@@ -38,13 +38,7 @@ fn seen(scene: &Scene, noise: bool) -> (PointCloud, u32) {
     if noise {
         f.add_kinect_noise(3);
     }
-    let (_, segs) = segment(
-        &f.depth,
-        &f.rgb,
-        &f.intrinsics,
-        &f.pose,
-        &SegmentOptions::default(),
-    );
+    let (_, segs) = segment_frame(&f, &SegmentOptions::default());
     assert_eq!(segs.len(), 1);
     (labelled_cloud(&f, &segs), segs[0].label)
 }

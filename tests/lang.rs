@@ -12,7 +12,7 @@ use pickplace::lang::parse::{
 use pickplace::place::Relation;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::scenes::random_scene;
-use pickplace::world::segment::{SegmentOptions, segment};
+use pickplace::world::segment::{SegmentOptions, segment_frame};
 use pickplace::world::{Category, Color, Scene};
 use rand::SeedableRng;
 
@@ -22,13 +22,7 @@ fn demo() -> Scene {
 
 fn views_of(scene: &Scene) -> Vec<SegmentView> {
     let f = render(scene, &Robot::pr2(), Intrinsics::default()).unwrap();
-    let (plane, segs) = segment(
-        &f.depth,
-        &f.rgb,
-        &f.intrinsics,
-        &f.pose,
-        &SegmentOptions::default(),
-    );
+    let (plane, segs) = segment_frame(&f, &SegmentOptions::default());
     view_segments(&f, plane.as_ref(), &segs, &CategoryModel::pr2())
 }
 

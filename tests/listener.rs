@@ -50,13 +50,13 @@ fn tract_reproduces_pytorch_on_fixtures() {
 #[test]
 fn listener_grounds_unseen_scenes() {
     use pickplace::kinematics::Robot;
-    use pickplace::lang::features::{CategoryModel, view_segments};
+    use pickplace::lang::features::{CategoryModel, view_of, view_segments};
     use pickplace::lang::grammar::referring_expression;
     use pickplace::lang::ground::{Comprehension, GroundOptions, ground};
     use pickplace::lang::parse::parse_expression;
     use pickplace::world::camera::{Intrinsics, render};
     use pickplace::world::scenes::random_scene;
-    use pickplace::world::segment::{SegmentOptions, segment};
+    use pickplace::world::segment::{SegmentOptions, segment_frame};
     use rand::SeedableRng;
 
     let robot = Robot::pr2();
@@ -69,27 +69,20 @@ fn listener_grounds_unseen_scenes() {
     for seed in 7_000_000..7_000_012u64 {
         let scene = random_scene(seed, 0.03);
         let f = render(&scene, &robot, Intrinsics::default()).expect("render");
-        let (plane, segs) = segment(
-            &f.depth,
-            &f.rgb,
-            &f.intrinsics,
-            &f.pose,
-            &SegmentOptions::default(),
-        );
+        let (plane, segs) = segment_frame(&f, &SegmentOptions::default());
         let views = view_segments(&f, plane.as_ref(), &segs, &model);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         for t in 0..scene.objects.len() {
             let (text, unique) = referring_expression(&scene, t, false, &mut rng);
-            let o = &scene.objects[t];
-            let hits: Vec<usize> = (0..views.len())
-                .filter(|&k| o.footprint_contains(views[k].centroid.x, views[k].centroid.y, -0.01))
-                .collect();
-            if !unique || hits.len() != 1 {
+            let Some(tv) = view_of(&scene.objects[t], &views) else {
+                continue;
+            };
+            if !unique {
                 continue;
             }
             total += 1;
             let e = parse_expression(&text).expect("grammar parses");
-            if ground(&views, &e, None, &opts).is_ok_and(|g| g.best == hits[0]) {
+            if ground(&views, &e, None, &opts).is_ok_and(|g| g.best == tv) {
                 right += 1;
             }
         }

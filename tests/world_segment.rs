@@ -3,7 +3,7 @@
 
 use pickplace::kinematics::Robot;
 use pickplace::world::camera::{Intrinsics, render};
-use pickplace::world::segment::{SegmentOptions, segment};
+use pickplace::world::segment::{SegmentOptions, segment_frame};
 
 #[test]
 fn separated_objects_are_found_as_one_segment_each() {
@@ -12,13 +12,7 @@ fn separated_objects_are_found_as_one_segment_each() {
     for seed in 0..8 {
         let scene = pickplace::world::scenes::random_scene(seed, 0.03);
         let f = render(&scene, &robot, Intrinsics::default()).unwrap();
-        let (plane, segs) = segment(
-            &f.depth,
-            &f.rgb,
-            &f.intrinsics,
-            &f.pose,
-            &SegmentOptions::default(),
-        );
+        let (plane, segs) = segment_frame(&f, &SegmentOptions::default());
         let plane = plane.expect("table found");
         assert!(
             (plane.d / plane.normal.z - 0.72).abs() < 0.01,

@@ -401,6 +401,26 @@ pub fn view_segments(
         .collect()
 }
 
+/// The one view whose centroid lies in `o`'s footprint grown by 1 cm, if exactly one does:
+/// which segment shows a true object, for evaluations and training data (never for the
+/// robot, which does not know the truth).
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::features::{truth_views, view_of};
+/// let scene = pickplace::world::scenes::random_scene(1, 0.03);
+/// let v = truth_views(&scene);
+/// assert_eq!(view_of(&scene.objects[0], &v), Some(0));
+/// ```
+pub fn view_of(o: &crate::world::SceneObject, views: &[SegmentView]) -> Option<usize> {
+    let mut hits = (0..views.len())
+        .filter(|&k| o.footprint_contains(views[k].centroid.x, views[k].centroid.y, -0.01));
+    match (hits.next(), hits.next()) {
+        (Some(k), None) => Some(k),
+        _ => None,
+    }
+}
+
 /// Views of a scene's true objects, as perfect perception would see them (one-hot colour
 /// and category, true centres and extents): for evaluations and simulated operators that
 /// know the truth, never for the robot.

@@ -30,7 +30,7 @@ use crate::lang::features::{CategoryModel, SegmentView, view_segments};
 use crate::lang::ground::{GroundOptions, best_reading};
 use crate::lang::parse::{Expr, parse_instruction};
 use crate::world::camera::{Frame, Intrinsics, render};
-use crate::world::segment::{Plane, SegmentOptions, labelled_cloud, segment};
+use crate::world::segment::{Plane, SegmentOptions, labelled_cloud, segment_frame};
 use crate::world::{Scene, SceneError};
 
 pub use execute::{Execution, settle};
@@ -196,13 +196,7 @@ pub struct Perception {
 
 /// Perceives a frame: segments, views, cloud.
 pub fn perceive_frame(frame: Frame, model: &CategoryModel) -> Perception {
-    let (plane, segs) = segment(
-        &frame.depth,
-        &frame.rgb,
-        &frame.intrinsics,
-        &frame.pose,
-        &SegmentOptions::default(),
-    );
+    let (plane, segs) = segment_frame(&frame, &SegmentOptions::default());
     let views = view_segments(&frame, plane.as_ref(), &segs, model);
     let cloud = labelled_cloud(&frame, &segs);
     Perception {

@@ -157,6 +157,30 @@ pub fn find_table(points: &[(usize, Point3<f64>)], opts: &SegmentOptions) -> Opt
     Some(plane)
 }
 
+/// [`segment`] on a camera frame's depth, colour, intrinsics and pose.
+///
+/// # Examples
+/// ```
+/// use pickplace::world::camera::{Intrinsics, render};
+/// use pickplace::world::segment::{SegmentOptions, segment_frame};
+/// let scene = pickplace::world::scenes::random_scene(1, 0.03);
+/// let f = render(&scene, &pickplace::kinematics::Robot::pr2(), Intrinsics::default()).unwrap();
+/// let (plane, segs) = segment_frame(&f, &SegmentOptions::default());
+/// assert!(plane.is_some() && !segs.is_empty());
+/// ```
+pub fn segment_frame(
+    frame: &super::camera::Frame,
+    opts: &SegmentOptions,
+) -> (Option<Plane>, Vec<Segment>) {
+    segment(
+        &frame.depth,
+        &frame.rgb,
+        &frame.intrinsics,
+        &frame.pose,
+        opts,
+    )
+}
+
 /// Segments a frame: returns the table plane and the segments standing on it.
 pub fn segment(
     depth: &[f32],
