@@ -54,6 +54,9 @@ pub enum NetError {
     /// The expression has no words.
     #[error("the expression is empty")]
     Empty,
+    /// More feature rows than one call takes.
+    #[error("{0} feature rows in one call; at most {MAX_OBJECTS}")]
+    TooManyRows(usize),
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -199,6 +202,14 @@ struct Vocab {
 
 impl Listener {
     /// Loads a listener from ONNX bytes and its vocabulary JSON.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::lang::net::{Listener, NetError};
+    /// let bad = Listener::from_bytes(b"not onnx", r#"{"words": ["<pad>", "<unk>"]}"#);
+    /// assert!(matches!(bad, Err(NetError::Load(_))));
+    /// assert!(matches!(Listener::from_bytes(b"", "{"), Err(NetError::Load(_))));
+    /// ```
     pub fn from_bytes(model: &[u8], vocab: &str) -> Result<Listener, NetError> {
         let v: Vocab = serde_json::from_str(vocab).map_err(|e| NetError::Load(e.to_string()))?;
         let vocab = v
@@ -221,12 +232,19 @@ impl Listener {
     }
 
     /// The committed PR2 listener (loaded once per process).
+    ///
+    /// # Examples
+    /// ```
+    /// let l = pickplace::lang::net::Listener::pr2();
+    /// let (words, classes) = l.encode("the red bowl");
+    /// assert!(words[0] > 1 && classes[0] == 1);
+    /// ```
     pub fn pr2() -> &'static Listener {
         static L: OnceLock<Listener> = OnceLock::new();
         L.get_or_init(|| Listener::from_bytes(MODEL, VOCAB).expect("the committed listener loads"))
     }
 
-    /// Word ids and classes of `text`, padded to [`MAX_TOKENS`].
+    /// Word ids and classes of `text`, padded to [`MAX_TOKENS`] (see [`Listener::pr2`]).
     pub fn encode(&self, text: &str) -> ([i64; MAX_TOKENS], [i64; MAX_TOKENS]) {
         let mut w = [0i64; MAX_TOKENS];
         let mut c = [0i64; MAX_TOKENS];
@@ -239,13 +257,27 @@ impl Listener {
 
     /// Runs the network on encoded words and up to [`MAX_OBJECTS`] feature rows: one score
     /// per row.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::lang::net::{Listener, object_features};
+    /// let scene = pickplace::world::scenes::random_scene(3, 0.03);
+    /// let rows = object_features(&pickplace::lang::features::truth_views(&scene));
+    /// let l = Listener::pr2();
+    /// let (w, c) = l.encode("the left cup");
+    /// assert_eq!(l.run(&w, &c, &rows).unwrap().len(), rows.len());
+    /// let many = vec![rows[0]; 13];
+    /// assert!(matches!(l.run(&w, &c, &many), Err(pickplace::lang::net::NetError::TooManyRows(13))));
+    /// ```
     pub fn run(
         &self,
         words: &[i64; MAX_TOKENS],
         classes: &[i64; MAX_TOKENS],
         rows: &[[f32; OBJECT_FEATURES]],
     ) -> Result<Vec<f32>, NetError> {
-        assert!(rows.len() <= MAX_OBJECTS);
+        if rows.len() > MAX_OBJECTS {
+            return Err(NetError::TooManyRows(rows.len()));
+        }
         let run = || -> TractResult<Vec<f32>> {
             let w = Tensor::from_shape(&[1, MAX_TOKENS], words)?;
             let c = Tensor::from_shape(&[1, MAX_TOKENS], classes)?;
