@@ -10,7 +10,8 @@
 //! per instruction, overall pick-and-place and computation per action, as a table on
 //! stdout and as `evaluation.md` and `evaluation.json` in `--out DIR` (default `evaluation`).
 //!
-//! `cargo run --release --example evaluate -- [N] [--first SEED] [--noise] [--out DIR]`
+//! `cargo run --release --example evaluate -- [N] [--first SEED] [--noise] [--out DIR] [-v]
+//! [--dump DIR]`: `-v` names each failing episode, `--dump` writes its scene and instruction.
 
 use std::collections::BTreeMap;
 
@@ -304,6 +305,17 @@ fn main() {
                 tally.questions += rep.questions.len();
                 tally.total_us += rep.total_us;
                 tally.actions += rep.actions.max(1);
+                let failed = !(target_ok && reference_ok && rep.grasped && rep.relation_holds);
+                if let (true, Some(dir)) = (failed, flag("--dump")) {
+                    // The failing episode's scene and instruction, to rerun with
+                    // `pick_and_place --scene DIR/SEED.json --instruction ...`.
+                    let _ = std::fs::create_dir_all(&dir);
+                    let _ = std::fs::write(
+                        format!("{dir}/{seed}.json"),
+                        serde_json::to_string_pretty(&scene).unwrap_or_default(),
+                    );
+                    let _ = std::fs::write(format!("{dir}/{seed}.txt"), &text);
+                }
                 if let Some(f) = &rep.failure {
                     let stage = f.split(':').next().unwrap_or("").to_owned();
                     *tally.failures.entry(stage).or_default() += 1;
