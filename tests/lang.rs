@@ -210,3 +210,34 @@ fn the_grammar_s_unique_expressions_ground_to_their_objects() {
     }
     assert!(right * 100 >= total * 97, "{right} of {total}");
 }
+
+#[test]
+fn a_nested_relation_is_read_where_it_names_one_object() {
+    // One bowl, two cubes: "the cube to the left of the purple ball" is the reference;
+    // "the bowl left of the cube" would name a cube that the sentence leaves unclear.
+    let scene = Scene::from_json(
+        r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
+        "objects": [
+          {"id": "bowl", "category": "bowl", "color": "orange", "size": [0.13, 0.13, 0.06], "xyz": [0.65, 0.25, 0.75]},
+          {"id": "cube_a", "category": "block", "color": "yellow", "size": [0.06, 0.06, 0.06], "xyz": [0.7, 0.0, 0.75]},
+          {"id": "cube_b", "category": "block", "color": "green", "size": [0.06, 0.06, 0.06], "xyz": [0.7, -0.4, 0.75]},
+          {"id": "ball", "category": "ball", "color": "purple", "size": [0.07, 0.07, 0.07], "xyz": [0.7, -0.2, 0.755]}],
+        "state": {}}"#,
+    )
+    .unwrap();
+    let views = truth_views(&scene);
+    let i =
+        parse_instruction("move the bowl to the left of the cube to the left of the purple ball")
+            .unwrap();
+    let (t, p) = best_reading(&views, &i.steps[0], None);
+    let opts = GroundOptions::default();
+    assert_eq!(ground(&views, &t, None, &opts).unwrap().best, 0);
+    let (rel, r) = p.unwrap();
+    assert_eq!(rel, Relation::Left);
+    assert_eq!(
+        ground(&views, &r, None, &opts).unwrap().best,
+        1,
+        "{:?}",
+        r.text
+    );
+}

@@ -385,8 +385,46 @@ pub fn question(views: &[SegmentView], i: usize) -> String {
     format!("Do you mean the {}?", describe(views, i).0)
 }
 
+/// How well the phrases of `e` follow the maxims a speaker keeps: each phrase names one
+/// object (its best score leads the next by [`GroundOptions::margin`]) and a relation is
+/// only added where the phrase without it would not name one. A factor in (0, 1]: halved
+/// for each phrase that names several objects, times 0.8 for each redundant relation.
+fn cooperative(views: &[SegmentView], e: &Expr, referent: Option<usize>) -> f64 {
+    if e.pronoun {
+        return 1.0;
+    }
+    let unique = |e: &Expr| {
+        let s = scores(views, e, referent);
+        let (mut a, mut b) = (0.0f64, 0.0f64);
+        for v in s {
+            if v > a {
+                b = a;
+                a = v;
+            } else if v > b {
+                b = v;
+            }
+        }
+        a - b >= GroundOptions::default().margin
+    };
+    let mut f = if unique(e) { 1.0 } else { 0.5 };
+    if let Some((_, sub)) = &e.related {
+        let bare = Expr {
+            related: None,
+            ..e.clone()
+        };
+        if unique(&bare) {
+            f *= 0.8;
+        }
+        f *= cooperative(views, sub, referent);
+    }
+    f
+}
+
 /// The reading of a step that fits the scene best: the product of the best target score and
-/// the best reference score (a reference that must be a container scores as one).
+/// the best reference score (a reference that must be a container scores as one), times
+/// how cooperatively each reading's phrases name their objects: "put the bowl left of the
+/// cube left of the ball" is read with "the cube left of the ball" as the reference when
+/// there are several cubes and one bowl.
 pub fn best_reading(
     views: &[SegmentView],
     step: &super::parse::Step,
@@ -417,9 +455,9 @@ pub fn best_reading(
                     }
                 })
                 .fold(0.0, f64::max);
-            s *= rb.max(best(r, referent) * 1e-3);
+            s *= rb.max(best(r, referent) * 1e-3) * cooperative(views, r, t.or(referent));
         }
-        s
+        s * cooperative(views, target, referent)
     };
     let mut best = (step.target.clone(), step.place.clone());
     let mut top = fit(&best.0, &best.1);
