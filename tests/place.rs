@@ -210,3 +210,55 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn growing_the_boxes_for_safety_never_loosens_a_relation() {
+    // A can beside a box seen 2 cm larger than it is: beside the grown box by x, but not
+    // aligned with the box as seen.
+    let s = scene();
+    let mut ps = PlaceScene::from_scene(&s);
+    let (can, bowl) = (ps.index("can").unwrap(), ps.index("bowl").unwrap());
+    let r = ps.objects[bowl].body;
+    let held = ps.objects[can].body;
+    let sx = r.aabb_size().x.min(r.size.x);
+    let p = Body {
+        centre: Vector3::new(
+            r.centre.x + sx + 0.01,
+            r.centre.y + 0.5 * (r.aabb_size().y + held.aabb_size().y) + 0.03,
+            held.centre.z,
+        ),
+        ..held
+    };
+    ps.objects[can].body = p;
+    ps.objects[bowl].body.size += Vector3::new(0.04, 0.04, 0.0);
+    assert!(relation_holds(
+        Relation::Left,
+        &ps.objects[bowl].body,
+        &p,
+        0.0
+    ));
+    assert!(placement_valid(&ps, can, Relation::Left, bowl, &p));
+    ps.objects[bowl].grown = 0.04;
+    assert!(!placement_valid(&ps, can, Relation::Left, bowl, &p));
+    // And the optimiser keeps to the box as seen.
+    ps.objects[can].body = held;
+    let out = place(
+        &ps,
+        can,
+        Relation::Left,
+        bowl,
+        &GeometricPrior::default(),
+        &PlaceOptions::default(),
+    )
+    .unwrap();
+    let seen = ps.objects[bowl].body.shrunk(0.04);
+    for pl in &out.placements {
+        assert!(relation_holds(Relation::Left, &seen, &pl.body, 0.0));
+        assert!(relation_holds(
+            Relation::Left,
+            &ps.objects[bowl].body,
+            &pl.body,
+            0.0
+        ));
+    }
+}

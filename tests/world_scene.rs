@@ -157,6 +157,52 @@ fn objects_inside_containers_and_on_top_are_supported() {
 }
 
 #[test]
+fn true_shapes_decide_the_table_edge_and_a_bowl_s_hold() {
+    let top = 0.72;
+    // A ball at the table's near edge: its disc is on the table though its yawed box's
+    // corners are not; a block there is off.
+    let mut ball = obj("ball", Category::Ball, [0.06, 0.06, 0.06], 0.535, 0.0, top);
+    ball.yaw = 0.78;
+    scene(vec![ball.clone()]).validate().unwrap();
+    let mut block = ball.clone();
+    block.category = Category::Block;
+    assert!(matches!(
+        scene(vec![block]).validate(),
+        Err(SceneError::OffTable(_))
+    ));
+    // A mug wider than the bowl's floor rests inside it on the shell, raised, below the
+    // rim: inside. Where the shell holds it decides its height.
+    let bowl = obj("bowl", Category::Bowl, [0.164, 0.164, 0.077], 0.7, 0.0, top);
+    let floor = bowl
+        .bowl_floor(
+            obj("m", Category::Mug, [0.111, 0.081, 0.1], 0.7, 0.0, top).farthest_from(0.7, 0.0),
+        )
+        .unwrap();
+    assert!(floor > 0.02 && floor < 0.077, "{floor}");
+    let mug = obj(
+        "mug",
+        Category::Mug,
+        [0.111, 0.081, 0.1],
+        0.7,
+        0.0,
+        top + floor,
+    );
+    let s = scene(vec![bowl.clone(), mug]);
+    s.validate().unwrap();
+    assert_eq!(s.support(1).unwrap(), Support::Inside(0));
+    // A box as wide as the bowl is not held by it.
+    let wide = obj(
+        "wide",
+        Category::Box,
+        [0.15, 0.15, 0.05],
+        0.7,
+        0.0,
+        top + 0.03,
+    );
+    assert!(!wide.inside(&bowl));
+}
+
+#[test]
 fn random_and_truncated_scene_files_never_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let bytes = EXAMPLE.as_bytes();

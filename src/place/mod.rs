@@ -36,6 +36,11 @@ pub struct PlaceObject {
     /// Wall thickness when it is a container (its inner footprint is the footprint shrunk
     /// by it), else 0.
     pub wall: f64,
+    /// How much its horizontal extents were grown beyond what was seen, for safety (m);
+    /// 0 for a scene file's true sizes. Collisions and a side relation's separation use
+    /// the grown box, the relation's alignment (`|c_P.x - c_R.x| < max(s_R.x, s_P.x)` for
+    /// `left`) the box shrunk back, so that growing never loosens a relation.
+    pub grown: f64,
 }
 
 impl PlaceObject {
@@ -80,6 +85,7 @@ impl PlaceScene {
                     },
                     category: Some(o.category),
                     wall: o.wall(),
+                    grown: 0.0,
                 })
                 .collect(),
         }
@@ -216,6 +222,17 @@ pub fn placement_valid(
             && c.y <= scene.table_max.y
     });
     if !on_table || !relation_holds(rel, &r.body, p, r.wall) {
+        return false;
+    }
+    // The alignment of a side relation on the boxes as seen, not as grown.
+    if rel.direction().is_some()
+        && !relation_holds(
+            rel,
+            &r.body.shrunk(r.grown),
+            &p.shrunk(scene.objects[held].grown),
+            0.0,
+        )
+    {
         return false;
     }
     if rel == Relation::Inside
@@ -378,6 +395,7 @@ pub fn place(
             let Some(s) = optimize::solve(
                 scene,
                 &held_body,
+                scene.objects[held].grown,
                 rel,
                 reference,
                 &others,

@@ -52,10 +52,13 @@ pub const MAX_RELATION_MARGIN: f64 = 0.025;
 pub const MARGIN: f64 = 0.004;
 
 /// Solves for the held object `held` (its yaw and height fixed; its x, y free) near `mode`.
+/// `held_grown` is how much its extents were grown beyond what was seen (see
+/// [`super::PlaceObject::grown`]).
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     scene: &PlaceScene,
     held: &Body,
+    held_grown: f64,
     rel: Relation,
     reference: usize,
     others: &[usize],
@@ -90,7 +93,11 @@ pub fn solve(
         Relation::Left | Relation::Right | Relation::Behind | Relation::InFront => {
             let dir = rel.direction().expect("side relation");
             let (sr, sp) = (sep(r), sep(held));
-            let (ar, ap) = (align(r), align(held));
+            // Aligned as seen: the grown extents would loosen it.
+            let (ar, ap) = (
+                align(&r.shrunk(scene.objects[reference].grown)),
+                align(&held.shrunk(held_grown)),
+            );
             if dir.x == 0.0 {
                 // Along y beyond R, aligned in x.
                 let need = (sr.y + sp.y) / 2.0 + MARGIN;

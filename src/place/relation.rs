@@ -88,6 +88,26 @@ pub struct Body {
 }
 
 impl Body {
+    /// The same box with its horizontal extents `by` smaller (never below zero).
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::Vector3;
+    /// use pickplace::place::Body;
+    /// let b = Body { centre: Vector3::zeros(), size: Vector3::new(0.1, 0.05, 0.1), yaw: 0.0 };
+    /// assert_eq!(b.shrunk(0.02).size, Vector3::new(0.08, 0.03, 0.1));
+    /// ```
+    pub fn shrunk(&self, by: f64) -> Body {
+        Body {
+            size: Vector3::new(
+                (self.size.x - by).max(0.0),
+                (self.size.y - by).max(0.0),
+                self.size.z,
+            ),
+            ..*self
+        }
+    }
+
     /// Extents of the world-axis-aligned box around the yawed footprint.
     pub fn aabb_size(&self) -> Vector2<f64> {
         let (s, c) = self.yaw.sin_cos();

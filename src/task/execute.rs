@@ -30,25 +30,25 @@ pub struct Execution {
     pub map: Option<crate::place::PlacementMap>,
 }
 
-/// Drops object `i` of `scene` straight down onto what is under it (a container's floor
-/// when it fits inside, else the highest top under its footprint, else the table) and
-/// reports whether it then rests stably: its centre over its support.
+/// Drops object `i` of `scene` straight down onto what is under it (a box's floor or a
+/// bowl's shell when it fits inside, else the highest top under its footprint, else the
+/// table) and reports whether it then rests stably: its centre over its support.
 pub fn settle(scene: &mut Scene, i: usize) -> bool {
     let o = scene.objects[i].clone();
-    let fp = o.footprint();
     let mut bottom = scene.table.top();
     let mut stable = true;
     let mut inside = false;
     for (k, c) in scene.objects.iter().enumerate() {
-        if k == i || !c.category.is_container() {
+        if k == i || !c.category.is_container() || o.bottom() <= c.bottom() {
             continue;
         }
-        if fp
-            .iter()
-            .all(|p| c.footprint_contains(p.x, p.y, c.wall() - 0.003))
-            && o.bottom() > c.bottom()
-        {
-            bottom = c.bottom() + c.wall().min(0.01);
+        let floor = match c.category {
+            // Where the shell meets its footprint's farthest reach.
+            Category::Bowl => c.bowl_floor(o.farthest_from(c.xyz[0], c.xyz[1])),
+            _ => o.within(c, c.wall() - 0.003).then(|| c.wall().min(0.01)),
+        };
+        if let Some(f) = floor {
+            bottom = c.bottom() + f;
             inside = true;
         }
     }
@@ -476,11 +476,12 @@ impl Task {
         let argmax = |v: &[f64; 10]| (0..10).max_by(|&a, &b| v[a].total_cmp(&v[b])).expect("ten");
         for (k, v) in p.views.iter().enumerate() {
             let cat = Category::ALL[argmax(&v.category)];
+            // A little larger than seen: the far side is hidden and depth is noisy.
+            let grown = if k == target { 0.01 } else { 0.02 };
             let size = if k == target {
-                est.size + Vector3::new(0.01, 0.01, 0.0)
+                est.size + Vector3::new(grown, grown, 0.0)
             } else {
-                // A little larger than seen: the far side is hidden and depth is noisy.
-                Vector3::new(v.extent.x + 0.02, v.extent.y + 0.02, v.height)
+                Vector3::new(v.extent.x + grown, v.extent.y + grown, v.height)
             };
             let wall = match cat {
                 Category::Box => 0.006,
@@ -496,22 +497,15 @@ impl Task {
                 },
                 category: Some(cat),
                 wall,
+                grown,
             });
         }
+        // The held object's box stays on the table at the placement's yaw; a round
+        // object's true footprint (a disc inside that box) then does at any true yaw. A
+        // mug's box (its handle) turns with a yaw that is poorly seen: keep its corners on
+        // the table at any yaw.
         let (mut tmin, mut tmax) = table_extent(p, table_z);
-        // A round object has no yaw to see, but its box (which decides whether it stands on
-        // the table) turns with it: keep the box's corners on the table at any yaw.
-        let held_cat = Category::ALL[argmax(&p.views[target].category)];
-        if matches!(
-            held_cat,
-            Category::Bowl
-                | Category::Ball
-                | Category::Can
-                | Category::Cup
-                | Category::Bottle
-                | Category::Plate
-                | Category::Mug
-        ) {
+        if Category::ALL[argmax(&p.views[target].category)] == Category::Mug {
             let r = 0.5 * est.size.x.max(est.size.y);
             let extra = (std::f64::consts::SQRT_2 - 1.0) * r;
             tmin += Vector2::repeat(extra);
@@ -571,6 +565,7 @@ impl Task {
         let with_hand = if hand.norm() > 0.005 && rel != Relation::Inside {
             let mut ph = ps.clone();
             ph.objects[target].body.size += Vector3::new(2.0 * hand.x, 2.0 * hand.y, 0.0);
+            ph.objects[target].grown += 2.0 * hand.x.max(hand.y);
             place(&ph, target, rel, ref_view, &source, &popts)
                 .ok()
                 .map(|mut r| {
@@ -831,9 +826,12 @@ fn table_extent(p: &Perception, table_z: f64) -> (Vector2<f64>, Vector2<f64>) {
     }
     xs.sort_by(f64::total_cmp);
     ys.sort_by(f64::total_cmp);
-    let q = |v: &[f64], f: f64| v[((v.len() - 1) as f64 * f) as usize];
+    // The table's edges: the extreme points, less a few stray ones (a quantile of the
+    // points would move the edges inward, most where the far corners are seen sparsely).
+    let k = (xs.len() / 5000).max(20);
+    let n = xs.len() - 1;
     (
-        Vector2::new(q(&xs, 0.01), q(&ys, 0.01)),
-        Vector2::new(q(&xs, 0.99), q(&ys, 0.99)),
+        Vector2::new(xs[k], ys[k]),
+        Vector2::new(xs[n - k], ys[n - k]),
     )
 }

@@ -53,6 +53,26 @@ impl Category {
         matches!(self, Category::Bowl | Category::Box)
     }
 
+    /// Whether its footprint is round (a disc of diameter `min(size.x, size.y)`), so that
+    /// its box's yaw is invisible and its box's corners are not part of it.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::world::Category;
+    /// assert!(Category::Bowl.is_round() && !Category::Mug.is_round() && !Category::Box.is_round());
+    /// ```
+    pub fn is_round(self) -> bool {
+        matches!(
+            self,
+            Category::Bowl
+                | Category::Ball
+                | Category::Can
+                | Category::Cup
+                | Category::Bottle
+                | Category::Plate
+        )
+    }
+
     /// The contract's name.
     pub fn name(self) -> &'static str {
         match self {
@@ -227,6 +247,96 @@ impl SceneObject {
         let (dx, dy) = (x - self.xyz[0], y - self.xyz[1]);
         let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
         lx.abs() <= self.size[0] / 2.0 - margin && ly.abs() <= self.size[1] / 2.0 - margin
+    }
+
+    /// Whether its true footprint (a disc for [round](Category::is_round) objects, else its
+    /// box) lies within `other`'s footprint shrunk by `margin`.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::world::Scene;
+    /// let s = Scene::from_json(r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
+    ///   "objects": [{"id": "bowl", "category": "bowl", "color": "blue", "size": [0.16, 0.16, 0.07], "xyz": [0.8, 0.0, 0.755]},
+    ///               {"id": "ball", "category": "ball", "color": "red", "size": [0.06, 0.06, 0.06], "xyz": [0.8, 0.045, 0.76], "yaw": 0.7},
+    ///               {"id": "block", "category": "block", "color": "red", "size": [0.06, 0.06, 0.06], "xyz": [0.8, 0.3, 0.75], "yaw": 0.7}],
+    ///   "state": {}}"#).unwrap();
+    /// let (bowl, ball) = (&s.objects[0], &s.objects[1]);
+    /// // The disc fits; the ball's yawed box would reach past the bowl's side.
+    /// assert!(ball.within(bowl, 0.0));
+    /// assert!(!s.objects[2].within(bowl, 0.0));
+    /// ```
+    pub fn within(&self, other: &SceneObject, margin: f64) -> bool {
+        if self.category.is_round() {
+            let r = 0.5 * self.size[0].min(self.size[1]);
+            other.footprint_contains(self.xyz[0], self.xyz[1], margin + r)
+        } else {
+            self.footprint()
+                .iter()
+                .all(|c| other.footprint_contains(c.x, c.y, margin))
+        }
+    }
+
+    /// How far its true footprint (see [`SceneObject::within`]) reaches from the point
+    /// (x, y) at most (m).
+    pub fn farthest_from(&self, x: f64, y: f64) -> f64 {
+        let p = Vector2::new(x, y);
+        if self.category == Category::Mug {
+            // Its body (a disc off the box's centre) and its handle's tip on the local +x
+            // side, as [`super::models`] shapes it: x from -0.04 to 0.067, y within 0.04.
+            let (sx, sy) = (self.size[0] / 0.107, self.size[1] / 0.08);
+            let (sn, cs) = self.yaw.sin_cos();
+            let at = |lx: f64| Vector2::new(self.xyz[0] + cs * lx, self.xyz[1] + sn * lx);
+            let body = at(-0.0135 * sx);
+            let tip = at(self.size[0] / 2.0);
+            return ((body - p).norm() + 0.04 * sx.max(sy)).max((tip - p).norm());
+        }
+        if self.category.is_round() {
+            let r = 0.5 * self.size[0].min(self.size[1]);
+            (Vector2::new(self.xyz[0], self.xyz[1]) - p).norm() + r
+        } else {
+            self.footprint()
+                .iter()
+                .map(|c| (c - p).norm())
+                .fold(0.0, f64::max)
+        }
+    }
+
+    /// For a bowl, the height of its inner surface above its bottom (m) at horizontal
+    /// distance `d` from its axis, as [`super::models`] shapes it (a hemispherical shell
+    /// scaled to `size`); `None` beyond the inner rim or for other categories.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::world::Scene;
+    /// let s = Scene::from_json(r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
+    ///   "objects": [{"id": "bowl", "category": "bowl", "color": "blue", "size": [0.16, 0.16, 0.08], "xyz": [0.8, 0.0, 0.76]}],
+    ///   "state": {}}"#).unwrap();
+    /// let bowl = &s.objects[0];
+    /// let (floor, side) = (bowl.bowl_floor(0.0).unwrap(), bowl.bowl_floor(0.06).unwrap());
+    /// assert!(floor > 0.005 && floor < 0.015 && side > floor && side < 0.08);
+    /// assert!(bowl.bowl_floor(0.08).is_none());
+    /// ```
+    pub fn bowl_floor(&self, d: f64) -> Option<f64> {
+        if self.category != Category::Bowl {
+            return None;
+        }
+        // The unit shell: outer radius 0.05, wall 0.006, height 0.05.
+        let r_in = 0.44 * self.size[0].min(self.size[1]);
+        (d < r_in).then(|| self.size[2] * (1.0 - 0.88 * (1.0 - (d / r_in).powi(2)).sqrt()))
+    }
+
+    /// Whether it rests inside container `c`: within a box's inner walls, or within a
+    /// bowl's inner rim (the shell holds it up where it is wider than the bowl's floor),
+    /// with its bottom between the container's bottom and rim.
+    pub fn inside(&self, c: &SceneObject) -> bool {
+        let fits = match c.category {
+            Category::Bowl => c
+                .bowl_floor(self.farthest_from(c.xyz[0], c.xyz[1]))
+                .is_some(),
+            Category::Box => self.within(c, c.wall() - 0.003),
+            _ => false,
+        };
+        fits && self.bottom() >= c.bottom() - SUPPORT_TOL && self.bottom() < c.top()
     }
 
     /// Wall thickness of containers (m): the inner footprint is the footprint shrunk by it.
@@ -408,10 +518,17 @@ impl Scene {
         }
         for i in 0..self.objects.len() {
             let o = &self.objects[i];
-            if o.footprint()
-                .iter()
-                .any(|c| !self.table.contains_xy(c.x, c.y, 0.0))
-            {
+            // On the table: its true footprint (a disc for round objects, the box for the
+            // rest) within the table top.
+            let off = if o.category.is_round() {
+                let r = 0.5 * o.size[0].min(o.size[1]);
+                !self.table.contains_xy(o.xyz[0], o.xyz[1], r)
+            } else {
+                o.footprint()
+                    .iter()
+                    .any(|c| !self.table.contains_xy(c.x, c.y, 0.0))
+            };
+            if off {
                 return Err(SceneError::OffTable(o.id.clone()));
             }
             self.support(i)?;
@@ -440,14 +557,7 @@ impl Scene {
     pub fn support(&self, i: usize) -> Result<Support, SceneError> {
         let o = &self.objects[i];
         for (j, s) in self.objects.iter().enumerate() {
-            if j != i
-                && s.category.is_container()
-                && o.bottom() >= s.bottom() - SUPPORT_TOL
-                && o.bottom() < s.top()
-                && o.footprint()
-                    .iter()
-                    .all(|c| s.footprint_contains(c.x, c.y, s.wall() - 0.003))
-            {
+            if j != i && o.inside(s) {
                 return Ok(Support::Inside(j));
             }
         }
