@@ -117,6 +117,23 @@ const SHOULDER: Vector2<f64> = Vector2::new(-0.05, -0.188);
 /// shoulder lift offset, upper arm, forearm and wrist-to-tool lengths in a line.
 const ARM_REACH: f64 = 0.1 + 0.4 + 0.321 + 0.18;
 
+/// Whether the right arm's wrist can be where the tool pose `x` puts it at all: the wrist
+/// flex joint lies 0.18 m behind the tool frame along the approach, and at most the upper
+/// arm and forearm (0.721 m) from the shoulder lift joint, which circles the pan axis at
+/// 0.1 m, at a height the torso sets (0.74 to 1.07 m). A necessary condition, not IK.
+fn wrist_in_reach(x: &Isometry3<f64>) -> bool {
+    let w = x * Point3::new(-0.18, 0.0, 0.0);
+    let h = (w.coords.xy() - SHOULDER).norm() - 0.1;
+    let dz = if w.z < 0.74 {
+        0.74 - w.z
+    } else if w.z > 1.07 {
+        w.z - 1.07
+    } else {
+        0.0
+    };
+    h.hypot(dz) <= 0.4 + 0.321 + 0.005
+}
+
 /// Where the object would go, roughly, for `rel` with reference view `r` (object centre).
 fn rough_goal(
     rel: Relation,
@@ -231,12 +248,27 @@ impl Task {
             .object_index(&obj_id)
             .expect("object_of returns scene ids");
         // Grasps.
+        // More candidates than are tried: those whose wrist the arm cannot reach at all go
+        // first (far objects are reached by tilted grasps that rank below top-down ones).
         let gopts = GraspOptions {
             seed: self.opts.seed,
+            max_grasps: 3 * GraspOptions::default().max_grasps,
             ..GraspOptions::default()
         };
         let grasps = match sample_grasps(&p.cloud, label, &self.gripper, &gopts, &HeuristicScorer) {
-            Ok(r) if !r.grasps.is_empty() => r.grasps,
+            Ok(r) if !r.grasps.is_empty() => {
+                let mut g: Vec<Grasp> = r
+                    .grasps
+                    .iter()
+                    .filter(|g| wrist_in_reach(&g.pose))
+                    .cloned()
+                    .collect();
+                if g.is_empty() {
+                    g = r.grasps;
+                }
+                g.truncate(GraspOptions::default().max_grasps);
+                g
+            }
             Ok(r) => {
                 report.failure = Some(format!(
                     "grasp: {}",
@@ -834,4 +866,48 @@ fn table_extent(p: &Perception, table_z: f64) -> (Vector2<f64>, Vector2<f64>) {
         Vector2::new(xs[k], ys[k]),
         Vector2::new(xs[n - k], ys[n - k]),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn every_tool_pose_the_arm_reaches_passes_the_wrist_test() {
+        // The chain with the torso: its lift moves the shoulder too.
+        let robot = crate::kinematics::Robot::pr2();
+        let chain = crate::kinematics::Chain::new(
+            &robot,
+            robot.require_link("base_footprint").expect("base"),
+            robot.require_link("r_gripper_tool_frame").expect("tip"),
+        )
+        .expect("chain");
+        assert_eq!(chain.dof(), 8);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (lo, hi) = (chain.lower().to_vec(), chain.upper().to_vec());
+        let mut far = 0;
+        for _ in 0..20000 {
+            let q: Vec<f64> = lo
+                .iter()
+                .zip(&hi)
+                .map(|(&l, &h)| {
+                    let (l, h) = (l.max(-3.2), h.min(3.2));
+                    rng.random_range(l..h)
+                })
+                .collect();
+            let x = chain.fk(&q);
+            assert!(wrist_in_reach(&x), "{q:?}");
+            // The test is tight: some reached poses lie near its bound.
+            let w = x * Point3::new(-0.18, 0.0, 0.0);
+            far += ((w.coords.xy() - SHOULDER).norm() > 0.75) as usize;
+        }
+        assert!(far > 0);
+        // And it rules out a top-down grasp a metre away.
+        let down = Isometry3::from_parts(
+            Translation3::new(1.0, -0.2, 0.78),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2),
+        );
+        assert!(!wrist_in_reach(&down));
+    }
 }
