@@ -151,17 +151,29 @@ impl Scene<'_> {
         // The pad points' exact extent across each cell, for widths finer than a cell.
         let mut ymin = vec![f64::INFINITY; rows * cols];
         let mut ymax = vec![f64::NEG_INFINITY; rows * cols];
-        let rt = r.inverse();
-        let reach2 = (GX0.abs() + 0.05).powi(2);
+        // Hand-frame coordinates one axis at a time: the slab's thickness (z) rules out
+        // most points after one dot product.
+        let m = r.matrix();
+        let (ax, ay, az) = (
+            m.column(0).into_owned(),
+            m.column(1).into_owned(),
+            m.column(2).into_owned(),
+        );
         let mut bin = |q: &Point3<f64>, solid: bool| {
             let d = q - p;
-            if d.norm_squared() > reach2 {
+            let hz = d.dot(&az);
+            if hz.abs() > g.palm_half_z {
                 return;
             }
-            let h = rt * d;
-            if h.z.abs() > g.palm_half_z || h.y.abs() >= GY || h.x < GX0 || h.x >= GX1 {
+            let hx = d.dot(&ax);
+            if !(GX0..GX1).contains(&hx) {
                 return;
             }
+            let hy = d.dot(&ay);
+            if hy.abs() >= GY {
+                return;
+            }
+            let h = Vector3::new(hx, hy, hz);
             let k = row_of(h.x) as usize * cols + col_of(h.y) as usize;
             palm[k] += 1;
             if h.z.abs() <= g.finger_half_z {
