@@ -19,6 +19,18 @@ pub fn pose_to_parry(x: &Isometry3<f64>) -> Pose {
     )
 }
 
+/// parry pose to nalgebra pose.
+#[inline]
+pub fn pose_from_parry(x: &Pose) -> Isometry3<f64> {
+    let (t, q) = (x.translation, x.rotation);
+    Isometry3::from_parts(
+        nalgebra::Translation3::new(t.x as f64, t.y as f64, t.z as f64),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            q.w as f64, q.x as f64, q.y as f64, q.z as f64,
+        )),
+    )
+}
+
 /// nalgebra vector to parry vector.
 #[inline]
 pub fn vec_to_parry(v: &Vector3<f64>) -> Vector {

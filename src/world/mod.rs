@@ -6,6 +6,7 @@
 pub mod camera;
 pub mod image_io;
 pub mod models;
+pub mod physics;
 mod scene;
 pub mod scenes;
 pub mod segment;
