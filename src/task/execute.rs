@@ -739,10 +739,56 @@ impl Task {
             ];
             let (roll, pitch, yaw) = x_obj_true.rotation.euler_angles();
             o.yaw = yaw;
-            let upright = roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
-            let stable = settle(&mut self.scene, oi);
+            let mut upright = roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
+            // Released just above what it lands on, then physics: it must come to rest
+            // there, upright, and what it touched with it.
+            let t_sim = Instant::now();
+            let mut stable = settle(&mut self.scene, oi);
+            let mut settled_by_physics = false;
+            if self.opts.physics {
+                self.scene.objects[oi].xyz[2] += 0.005;
+                match crate::world::physics::settle_after(
+                    &mut self.scene,
+                    oi,
+                    &crate::world::physics::PhysicsOptions::default(),
+                ) {
+                    Ok((rest, poses)) => {
+                        let tilt: Vec<f64> =
+                            poses.iter().map(crate::world::physics::tilt_of).collect();
+                        // Keep what is tilted, for the final poses.
+                        self.tilted = poses
+                            .iter()
+                            .zip(&tilt)
+                            .map(|(x, t)| (*t > 1e-3).then_some(x.rotation))
+                            .collect();
+                        stable = rest.settled;
+                        // Upright as it rests alone (a banana lies tilted on its side).
+                        let o = &self.scene.objects[oi];
+                        let natural = if tilt[oi] >= 15f64.to_radians() {
+                            crate::world::physics::natural_tilt(
+                                o.category,
+                                o.size,
+                                &crate::world::physics::PhysicsOptions::default(),
+                            )
+                        } else {
+                            0.0
+                        };
+                        // A ball has no up to keep.
+                        upright &=
+                            o.category == Category::Ball || tilt[oi] - natural < 15f64.to_radians();
+                        settled_by_physics = rest.settled;
+                    }
+                    Err(_) => stable = false,
+                }
+            }
+            report.simulate_us += t_sim.elapsed().as_secs_f64() * 1e6;
             report.placement = Some([pl.body.centre.x, pl.body.centre.y, pl.body.centre.z]);
-            let validity = self.scene.validate();
+            // What physics brought to rest is supported, though a scene's upright boxes
+            // cannot show how (a bottle leaning in a bowl "floats" as a box).
+            let validity = match self.scene.validate() {
+                Err(crate::world::SceneError::Floating { .. }) if settled_by_physics => Ok(()),
+                v => v,
+            };
             let valid = validity.is_ok();
             report.placed = valid && stable && upright;
             // The relation on the true geometry.
@@ -757,6 +803,9 @@ impl Task {
                 let support_ok = match (rel, self.scene.support(oi)) {
                     (Relation::Inside, Ok(Support::Inside(k))) => k == ri,
                     (Relation::OnTop, Ok(Support::OnTop(k))) => k == ri,
+                    // At rest by physics where no upright box rests: the relation's own
+                    // test (centre within, bottom below the rim or on the top) decides.
+                    (Relation::Inside | Relation::OnTop, Err(_)) => settled_by_physics,
                     (Relation::Inside | Relation::OnTop, _) => false,
                     _ => true,
                 };
@@ -806,11 +855,13 @@ impl Task {
         let o = &mut self.scene.objects[oi];
         o.xyz = [x.translation.x, x.translation.y, x.translation.z + 0.005];
         settle(&mut self.scene, oi);
+        if let Some(t) = self.tilted.get_mut(oi) {
+            *t = None;
+        }
         set_fingers(self, 0.088);
     }
 }
 
-/// The table's extent as seen: the table-plane points' 1st to 99th percentiles.
 /// How far the hand reaches beyond the held object's box on each side, along the object's
 /// x and y (m, at most 6 cm): the corners of the fingers and the palm (boxes in the tool
 /// frame: +x approach, closing along y) below the object's top plus 2 cm.
@@ -843,6 +894,7 @@ fn hand_protrusion(x_obj_tool: &Isometry3<f64>, size: &Vector3<f64>, width: f64)
     out.map(|v| v.clamp(0.0, 0.06))
 }
 
+/// The table's extent as seen, from the table-plane points.
 fn table_extent(p: &Perception, table_z: f64) -> (Vector2<f64>, Vector2<f64>) {
     let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
     let mut xs = Vec::new();

@@ -117,6 +117,9 @@ pub struct TaskOptions {
     pub place_attempts: usize,
     /// Questions asked at most per expression [4].
     pub max_questions: usize,
+    /// Settle released objects with rigid-body physics ([`crate::world::physics`]) rather
+    /// than only dropping them onto their support [true].
+    pub physics: bool,
 }
 
 impl Default for TaskOptions {
@@ -127,6 +130,7 @@ impl Default for TaskOptions {
             grasp_attempts: 4,
             place_attempts: 4,
             max_questions: 4,
+            physics: true,
         }
     }
 }
@@ -163,10 +167,16 @@ pub struct StepReport {
     pub relation_holds: bool,
     /// Planning time (us).
     pub plan_us: f64,
-    /// Computation time of the step, instruction to last trajectory, rendering excluded (us).
+    /// Computation time of the step, instruction to last trajectory: perceiving the frame,
+    /// grounding, grasping, placing and planning; rendering, simulating and drawing the
+    /// pictures excluded (us).
     pub total_us: f64,
     /// Rendering the simulated camera (us), not part of `total_us`.
     pub render_us: f64,
+    /// Perceiving the frame (segmentation and segment features, us), part of `total_us`.
+    pub perceive_us: f64,
+    /// Simulating the world's physics (us), not part of `total_us`.
+    pub simulate_us: f64,
     /// Grasp attempts executed.
     pub grasp_attempts: usize,
     /// Actions executed (grasp attempts and placements).
@@ -227,6 +237,9 @@ pub struct Task {
     /// Pictures of the last step: (name, PNG bytes).
     pub pictures: Vec<(String, Vec<u8>)>,
     looks: u64,
+    /// Each object's full orientation where physics left it tilted (a scene holds yaw
+    /// only), for [`Task::final_objects`].
+    pub(crate) tilted: Vec<Option<nalgebra::UnitQuaternion<f64>>>,
 }
 
 impl Task {
@@ -248,12 +261,13 @@ impl Task {
             first_frame: None,
             pictures: Vec::new(),
             looks: 0,
+            tilted: Vec::new(),
         })
     }
 
     /// Looks at the table: the real first frame if one was given, else a rendering of the
-    /// world. Returns the perception and the rendering time (us).
-    pub fn look(&mut self) -> (Perception, f64) {
+    /// world. Returns the perception, the rendering time and the perceiving time (us).
+    pub fn look(&mut self) -> (Perception, f64, f64) {
         let t = Instant::now();
         let frame = match self.first_frame.take() {
             Some(f) => f,
@@ -280,7 +294,9 @@ impl Task {
         };
         self.looks += 1;
         let render_us = t.elapsed().as_secs_f64() * 1e6;
-        (perceive_frame(frame, &self.model), render_us)
+        let t = Instant::now();
+        let p = perceive_frame(frame, &self.model);
+        (p, render_us, t.elapsed().as_secs_f64() * 1e6)
     }
 
     /// The scene object a segment view shows (the simulator's reading, for reports).
@@ -380,8 +396,9 @@ impl Task {
                 instruction: step.text.clone(),
                 ..StepReport::default()
             };
-            let (p, render_us) = self.look();
+            let (p, render_us, perceive_us) = self.look();
             report.render_us = render_us;
+            report.perceive_us = perceive_us;
             let t_compute = Instant::now();
             let referent = self.last_view(&p);
             let (target_e, place) = best_reading(&p.views, step, referent);
@@ -390,7 +407,7 @@ impl Task {
                 Ok(k) => k,
                 Err(why) => {
                     report.failure = Some(format!("grounding: {why}"));
-                    report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
+                    report.total_us = report.perceive_us + t_compute.elapsed().as_secs_f64() * 1e6;
                     out.push(report);
                     continue;
                 }
@@ -422,6 +439,7 @@ impl Task {
             } else {
                 Execution::default()
             };
+            let computed = t_compute.elapsed().as_secs_f64() * 1e6;
             if let Ok(png) =
                 draw_camera_view(&p.frame, &p.masks, Some(target), exec.grasp.as_ref(), 0.088)
             {
@@ -432,7 +450,7 @@ impl Task {
             {
                 self.pictures.push(("heatmap".into(), png));
             }
-            report.total_us = t_compute.elapsed().as_secs_f64() * 1e6;
+            report.total_us = report.perceive_us + computed - report.simulate_us;
             if report.grasped {
                 self.last = report.target_id.clone();
             }
@@ -461,9 +479,11 @@ impl Task {
                 relation: Some("inside".into()),
                 ..StepReport::default()
             };
-            let (p, render_us) = self.look();
+            let (p, render_us, perceive_us) = self.look();
             report.render_us = render_us;
+            report.perceive_us = perceive_us;
             let t = Instant::now();
+            let mut pictures_us = 0.0;
             let nearest = |q: &Point3<f64>| {
                 (0..p.views.len()).min_by(|&a, &b| {
                     (p.views[a].centroid - q)
@@ -481,11 +501,13 @@ impl Task {
                         Some((crate::place::Relation::Inside, c)),
                         &mut report,
                     );
+                    let t_pic = Instant::now();
                     if let Some(m) = &exec.map
                         && let Ok(png) = draw_top_view(&self.scene, Some(m))
                     {
                         self.pictures.push(("heatmap".into(), png));
                     }
+                    pictures_us = t_pic.elapsed().as_secs_f64() * 1e6;
                 }
                 _ => {
                     report.failure = Some(
@@ -493,7 +515,10 @@ impl Task {
                     )
                 }
             }
-            report.total_us = t.elapsed().as_secs_f64() * 1e6;
+            // Drawing the picture is no computation of the robot's either.
+            report.total_us = report.perceive_us + t.elapsed().as_secs_f64() * 1e6
+                - report.simulate_us
+                - pictures_us;
             out.push(report);
         }
         out
@@ -504,8 +529,14 @@ impl Task {
         self.scene
             .objects
             .iter()
-            .map(|o| {
-                let q = o.pose().rotation;
+            .enumerate()
+            .map(|(i, o)| {
+                let q = self
+                    .tilted
+                    .get(i)
+                    .copied()
+                    .flatten()
+                    .unwrap_or(o.pose().rotation);
                 (o.id.clone(), o.xyz, [q.i, q.j, q.k, q.w])
             })
             .collect()
@@ -524,7 +555,7 @@ pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point
         .filter(|w| !w.is_empty())
         .map(str::to_owned)
         .collect();
-    let (p, _) = task.look();
+    let (p, _, _) = task.look();
     let views = &p.views;
     // The two containers: "left" and "right" (or the first two containers named).
     let containers: Vec<usize> = (0..views.len())
