@@ -95,7 +95,7 @@ impl Body {
     /// use nalgebra::Vector3;
     /// use pickplace::place::Body;
     /// let b = Body { centre: Vector3::zeros(), size: Vector3::new(0.1, 0.05, 0.1), yaw: 0.0 };
-    /// assert_eq!(b.shrunk(0.02).size, Vector3::new(0.08, 0.03, 0.1));
+    /// assert!((b.shrunk(0.02).size - Vector3::new(0.08, 0.03, 0.1)).norm() < 1e-12);
     /// ```
     pub fn shrunk(&self, by: f64) -> Body {
         Body {

@@ -15,7 +15,7 @@
 //! use pickplace::world::physics::{Physics, PhysicsOptions};
 //! // A block released 3 cm above the table falls, settles and stays.
 //! let mut scene = Scene::from_json(r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
-//!   "objects": [{"id": "b", "category": "block", "color": "red", "size": [0.05, 0.05, 0.05], "xyz": [0.8, 0.0, 0.775]}],
+//!   "objects": [{"id": "b", "category": "block", "color": "red", "size": [0.05, 0.05, 0.05], "xyz": [0.8, 0.0, 0.745]}],
 //!   "state": {}}"#).unwrap();
 //! scene.objects[0].xyz[2] += 0.03;
 //! let mut physics = Physics::new(&scene, &PhysicsOptions::default()).unwrap();
@@ -522,8 +522,9 @@ impl Physics {
 /// use pickplace::world::Scene;
 /// use pickplace::world::physics::{settle_after, tilt_of, PhysicsOptions};
 /// let mut scene = Scene::from_json(r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
-///   "objects": [{"id": "c", "category": "can", "color": "red", "size": [0.07, 0.07, 0.12], "xyz": [0.8, 0.0, 0.79]}],
+///   "objects": [{"id": "c", "category": "can", "color": "red", "size": [0.07, 0.07, 0.12], "xyz": [0.8, 0.0, 0.78]}],
 ///   "state": {}}"#).unwrap();
+/// scene.objects[0].xyz[2] += 0.01; // released 1 cm up
 /// let (rest, poses) = settle_after(&mut scene, 0, &PhysicsOptions::default()).unwrap();
 /// assert!(rest.settled && tilt_of(&poses[0]) < 0.01 && (scene.objects[0].xyz[2] - 0.78).abs() < 0.002);
 /// ```

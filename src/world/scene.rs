@@ -254,16 +254,15 @@ impl SceneObject {
     ///
     /// # Examples
     /// ```
-    /// use pickplace::world::Scene;
-    /// let s = Scene::from_json(r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
-    ///   "objects": [{"id": "bowl", "category": "bowl", "color": "blue", "size": [0.16, 0.16, 0.07], "xyz": [0.8, 0.0, 0.755]},
-    ///               {"id": "ball", "category": "ball", "color": "red", "size": [0.06, 0.06, 0.06], "xyz": [0.8, 0.045, 0.76], "yaw": 0.7},
-    ///               {"id": "block", "category": "block", "color": "red", "size": [0.06, 0.06, 0.06], "xyz": [0.8, 0.3, 0.75], "yaw": 0.7}],
-    ///   "state": {}}"#).unwrap();
-    /// let (bowl, ball) = (&s.objects[0], &s.objects[1]);
-    /// // The disc fits; the ball's yawed box would reach past the bowl's side.
-    /// assert!(ball.within(bowl, 0.0));
-    /// assert!(!s.objects[2].within(bowl, 0.0));
+    /// use pickplace::world::{Category, Color, SceneObject};
+    /// let obj = |category, size: f64, y: f64, yaw: f64| SceneObject {
+    ///     id: String::new(), category, color: Color::Red, size: [size, size, size],
+    ///     xyz: [0.8, y, 0.76], yaw,
+    /// };
+    /// let bowl = obj(Category::Bowl, 0.16, 0.0, 0.0);
+    /// // A ball's disc fits where a block's yawed box of the same size reaches past the side.
+    /// assert!(obj(Category::Ball, 0.06, 0.045, 0.7).within(&bowl, 0.0));
+    /// assert!(!obj(Category::Block, 0.06, 0.045, 0.7).within(&bowl, 0.0));
     /// ```
     pub fn within(&self, other: &SceneObject, margin: f64) -> bool {
         if self.category.is_round() {
