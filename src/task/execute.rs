@@ -517,7 +517,10 @@ impl Task {
             };
             let wall = match cat {
                 Category::Box => 0.006,
-                Category::Bowl => 0.006 + 0.15 * v.extent.x.min(v.extent.y),
+                // A bowl holds what fits within its inner rim (its shell is 6% of its
+                // width thick there, `SceneObject::inside`), with room for the extent's
+                // noise; physics settles it on the shell.
+                Category::Bowl => 0.003 + 0.10 * v.extent.x.min(v.extent.y),
                 _ => 0.0,
             };
             objs.push(PlaceObject {
