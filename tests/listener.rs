@@ -45,6 +45,45 @@ fn tract_reproduces_pytorch_on_fixtures() {
     }
 }
 
+/// ONNX Runtime (the `ort` feature, with `ORT_DYLIB_PATH` naming its library) gives the
+/// PyTorch scores too, and the same as tract.
+#[cfg(feature = "ort")]
+#[test]
+fn onnxruntime_reproduces_pytorch_and_tract_on_fixtures() {
+    let f: Fixtures =
+        serde_json::from_str(include_str!("../models/listener_fixtures.json")).expect("fixtures");
+    let ort = Listener::pr2_ort().expect("ONNX Runtime loads (set ORT_DYLIB_PATH)");
+    assert_eq!(ort.runtime(), "onnxruntime");
+    let tract = Listener::pr2();
+    for fx in &f.fixtures {
+        let (w, c) = ort.encode(&fx.text);
+        let rows: Vec<[f32; OBJECT_FEATURES]> = fx
+            .objects
+            .iter()
+            .map(|r| r.as_slice().try_into().expect("feature width"))
+            .collect();
+        let a = ort.run(&w, &c, &rows).expect("runs");
+        let b = tract.run(&w, &c, &rows).expect("runs");
+        for ((x, y), z) in a.iter().zip(&b).zip(&fx.scores) {
+            assert!(
+                (x - z).abs() < 1e-4,
+                "`{}`: onnxruntime {x} vs PyTorch {z}",
+                fx.text
+            );
+            assert!(
+                (x - y).abs() < 1e-4,
+                "`{}`: onnxruntime {x} vs tract {y}",
+                fx.text
+            );
+        }
+    }
+    // A bad model is a load error, not a panic.
+    assert!(matches!(
+        Listener::from_bytes_ort(b"not onnx", r#"{"words": ["<pad>", "<unk>"]}"#),
+        Err(pickplace::lang::net::NetError::Load(_))
+    ));
+}
+
 /// The listener grounds expressions in rendered, segmented scenes it never saw, in every
 /// phrasing (the held-out synonyms and templates included).
 #[test]

@@ -1,7 +1,7 @@
 //! The learned listener: a compact MAttNet-style comprehension network (Yu et al. 2018)
 //! trained by `training/train_listener.py` on data that `examples/grounding_data.rs`
 //! renders from the world, exported to ONNX (`models/listener.onnx`) and run here with
-//! `tract-onnx`.
+//! `tract-onnx`, or with ONNX Runtime behind the `ort` feature ([`Listener::from_bytes_ort`]).
 //!
 //! The network reads the expression's words (a word embedding plus an embedding of the
 //! word's lexicon class, see [`word_class`], so that a synonym it never saw in training
@@ -176,9 +176,20 @@ pub fn expression_tokens(text: &str) -> Vec<(String, usize)> {
 
 type Plan = std::sync::Arc<TypedRunnableModel>;
 
+/// What runs the network.
+enum Runtime {
+    Tract(Plan),
+    /// ONNX Runtime, with its environment kept alive; `Session::run` takes `&mut`.
+    #[cfg(feature = "ort")]
+    Ort {
+        _env: ort::environment::Environment,
+        session: std::sync::Mutex<ort::session::Session>,
+    },
+}
+
 /// The listener network, ready to run.
 pub struct Listener {
-    plan: Plan,
+    runtime: Runtime,
     vocab: std::collections::HashMap<String, i64>,
 }
 
@@ -200,6 +211,15 @@ struct Vocab {
     words: Vec<String>,
 }
 
+fn parse_vocab(vocab: &str) -> Result<std::collections::HashMap<String, i64>, NetError> {
+    let v: Vocab = serde_json::from_str(vocab).map_err(|e| NetError::Load(e.to_string()))?;
+    Ok(v.words
+        .iter()
+        .enumerate()
+        .map(|(i, w)| (w.clone(), i as i64))
+        .collect())
+}
+
 impl Listener {
     /// Loads a listener from ONNX bytes and its vocabulary JSON.
     ///
@@ -211,13 +231,7 @@ impl Listener {
     /// assert!(matches!(Listener::from_bytes(b"", "{"), Err(NetError::Load(_))));
     /// ```
     pub fn from_bytes(model: &[u8], vocab: &str) -> Result<Listener, NetError> {
-        let v: Vocab = serde_json::from_str(vocab).map_err(|e| NetError::Load(e.to_string()))?;
-        let vocab = v
-            .words
-            .iter()
-            .enumerate()
-            .map(|(i, w)| (w.clone(), i as i64))
-            .collect();
+        let vocab = parse_vocab(vocab)?;
         let load = || -> TractResult<Plan> {
             tract_onnx::onnx()
                 .model_for_read(&mut std::io::Cursor::new(model))?
@@ -228,7 +242,46 @@ impl Listener {
                 .into_runnable()
         };
         let plan = load().map_err(|e| NetError::Load(format!("{e:#}")))?;
-        Ok(Listener { plan, vocab })
+        Ok(Listener {
+            runtime: Runtime::Tract(plan),
+            vocab,
+        })
+    }
+
+    /// Loads a listener to run with ONNX Runtime (the `ort` feature). The library is
+    /// loaded at run time from `ORT_DYLIB_PATH` (for instance the `libonnxruntime.so` of
+    /// the `onnxruntime` Python wheel); a missing library or a bad model is a
+    /// [`NetError::Load`].
+    #[cfg(feature = "ort")]
+    pub fn from_bytes_ort(model: &[u8], vocab: &str) -> Result<Listener, NetError> {
+        let vocab = parse_vocab(vocab)?;
+        let load = |e: ort::Error| NetError::Load(e.to_string());
+        let env = ort::init().build().map_err(load)?;
+        let session = ort::session::Session::builder(&env)
+            .and_then(|mut b| b.commit_from_memory(model))
+            .map_err(load)?;
+        Ok(Listener {
+            runtime: Runtime::Ort {
+                _env: env,
+                session: std::sync::Mutex::new(session),
+            },
+            vocab,
+        })
+    }
+
+    /// The committed PR2 listener under ONNX Runtime (see [`Listener::from_bytes_ort`]).
+    #[cfg(feature = "ort")]
+    pub fn pr2_ort() -> Result<Listener, NetError> {
+        Listener::from_bytes_ort(MODEL, VOCAB)
+    }
+
+    /// Which runtime runs it: `"tract"` or `"onnxruntime"`.
+    pub fn runtime(&self) -> &'static str {
+        match self.runtime {
+            Runtime::Tract(_) => "tract",
+            #[cfg(feature = "ort")]
+            Runtime::Ort { .. } => "onnxruntime",
+        }
     }
 
     /// The committed PR2 listener (loaded once per process).
@@ -278,21 +331,37 @@ impl Listener {
         if rows.len() > MAX_OBJECTS {
             return Err(NetError::TooManyRows(rows.len()));
         }
-        let run = || -> TractResult<Vec<f32>> {
-            let w = Tensor::from_shape(&[1, MAX_TOKENS], words)?;
-            let c = Tensor::from_shape(&[1, MAX_TOKENS], classes)?;
-            let mut obj = vec![0f32; MAX_OBJECTS * OBJECT_FEATURES];
-            for (k, r) in rows.iter().enumerate() {
-                obj[k * OBJECT_FEATURES..(k + 1) * OBJECT_FEATURES].copy_from_slice(r);
+        let mut obj = vec![0f32; MAX_OBJECTS * OBJECT_FEATURES];
+        for (k, r) in rows.iter().enumerate() {
+            obj[k * OBJECT_FEATURES..(k + 1) * OBJECT_FEATURES].copy_from_slice(r);
+        }
+        match &self.runtime {
+            Runtime::Tract(plan) => {
+                let run = || -> TractResult<Vec<f32>> {
+                    let w = Tensor::from_shape(&[1, MAX_TOKENS], words)?;
+                    let c = Tensor::from_shape(&[1, MAX_TOKENS], classes)?;
+                    let o = Tensor::from_shape(&[1, MAX_OBJECTS, OBJECT_FEATURES], &obj)?;
+                    let out = plan.run(tvec!(w.into_tvalue(), c.into_tvalue(), o.into_tvalue()))?;
+                    let s = out[0].try_as_plain_ram()?.as_slice::<f32>()?.to_vec();
+                    Ok(s[..rows.len()].to_vec())
+                };
+                run().map_err(|e| NetError::Run(format!("{e:#}")))
             }
-            let o = Tensor::from_shape(&[1, MAX_OBJECTS, OBJECT_FEATURES], &obj)?;
-            let out = self
-                .plan
-                .run(tvec!(w.into_tvalue(), c.into_tvalue(), o.into_tvalue()))?;
-            let s = out[0].try_as_plain_ram()?.as_slice::<f32>()?.to_vec();
-            Ok(s[..rows.len()].to_vec())
-        };
-        run().map_err(|e| NetError::Run(format!("{e:#}")))
+            #[cfg(feature = "ort")]
+            Runtime::Ort { session, .. } => {
+                use ort::value::Tensor as OrtTensor;
+                let run = || -> ort::Result<Vec<f32>> {
+                    let w = OrtTensor::from_array(([1usize, MAX_TOKENS], words.to_vec()))?;
+                    let c = OrtTensor::from_array(([1usize, MAX_TOKENS], classes.to_vec()))?;
+                    let o = OrtTensor::from_array(([1usize, MAX_OBJECTS, OBJECT_FEATURES], obj))?;
+                    let mut s = session.lock().unwrap_or_else(|p| p.into_inner());
+                    let out = s.run(ort::inputs![w, c, o])?;
+                    let (_, v) = out[0].try_extract_tensor::<f32>()?;
+                    Ok(v[..rows.len()].to_vec())
+                };
+                run().map_err(|e| NetError::Run(e.to_string()))
+            }
+        }
     }
 
     /// The score of every view for the expression `text` (cosine-weighted, in [-1, 1]).
