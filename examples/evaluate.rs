@@ -12,6 +12,12 @@
 //!
 //! `cargo run --release --example evaluate -- [N] [--first SEED] [--noise] [--out DIR] [-v]
 //! [--dump DIR]`: `-v` names each failing episode, `--dump` writes its scene and instruction.
+//!
+//! `-- N --tidy [--first SEED]`: the paper's tidy-up experiment instead: N scenes of two
+//! boxes and four objects (`world::scenes::tidy_scene`, seeds from 8,000,000), the request
+//! "put the coloured objects in the left box and the rest in the right one", asked again
+//! (at most three rounds) until everything is put away; reports the actions (grasp
+//! attempts and placements) per scene and how many objects ended in the right box.
 
 use std::collections::BTreeMap;
 
@@ -114,6 +120,16 @@ fn main() {
         .unwrap_or(3_000_000);
     let noise = args.iter().any(|a| a == "--noise");
     let out = std::path::PathBuf::from(flag("--out").unwrap_or_else(|| "evaluation".into()));
+    if args.iter().any(|a| a == "--tidy") {
+        tidy(
+            n,
+            flag("--first")
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(8_000_000),
+            noise,
+        );
+        return;
+    }
     let robot = Robot::pr2();
     let tallies: Vec<Tally> = (0..n)
         .into_par_iter()
@@ -419,4 +435,90 @@ fn main() {
 
 fn args_verbose() -> bool {
     std::env::args().any(|a| a == "-v")
+}
+
+/// The tidy-up experiment (see the module docs).
+fn tidy(n: u64, first: u64, noise: bool) {
+    use pickplace::world::{Color, Support};
+    let request = "put the coloured objects in the left box and the rest in the right one";
+    let results: Vec<(usize, usize, usize, f64)> = (0..n)
+        .into_par_iter()
+        .map(|k| {
+            let seed = first + k;
+            let scene = pickplace::world::scenes::tidy_scene(seed, 0.04);
+            let mut task = Task::new(
+                scene.clone(),
+                TaskOptions {
+                    noise,
+                    seed,
+                    ..TaskOptions::default()
+                },
+            )
+            .expect("valid scene");
+            let (mut actions, mut us) = (0, 0.0);
+            for _ in 0..3 {
+                let reports = task.run_tidy_up(request);
+                let acted: usize = reports.iter().map(|r| r.actions).sum();
+                actions += acted;
+                us += reports.iter().map(|r| r.total_us).sum::<f64>();
+                if acted == 0 {
+                    break;
+                }
+            }
+            // The boxes: left has the larger y.
+            let boxes: Vec<usize> = (0..scene.objects.len())
+                .filter(|&i| scene.objects[i].category.is_container())
+                .collect();
+            let (left, right) = if scene.objects[boxes[0]].xyz[1] > scene.objects[boxes[1]].xyz[1] {
+                (boxes[0], boxes[1])
+            } else {
+                (boxes[1], boxes[0])
+            };
+            let (mut right_place, mut items) = (0, 0);
+            for i in 0..scene.objects.len() {
+                if boxes.contains(&i) {
+                    continue;
+                }
+                items += 1;
+                let coloured = !matches!(
+                    scene.objects[i].color,
+                    Color::White | Color::Black | Color::Brown
+                );
+                let want = if coloured { left } else { right };
+                if task.scene.support(i) == Ok(Support::Inside(want)) {
+                    right_place += 1;
+                }
+            }
+            if args_verbose() && right_place < items {
+                eprintln!("tidy seed {seed}: {right_place} of {items} put away, {actions} actions");
+            }
+            (actions, right_place, items, us)
+        })
+        .collect();
+    let scenes = results.len().max(1) as f64;
+    let actions: usize = results.iter().map(|r| r.0).sum();
+    let right: usize = results.iter().map(|r| r.1).sum();
+    let items: usize = results.iter().map(|r| r.2).sum();
+    let done = results.iter().filter(|r| r.1 == r.2).count();
+    let per_action = results.iter().map(|r| r.3).sum::<f64>() / actions.max(1) as f64;
+    println!("# Tidy-up: {n} scenes of two boxes and four objects from seed {first}\n");
+    println!("| Measure | pickplace | paper (real PR2) |");
+    println!("|---|---|---|");
+    println!(
+        "| Actions per scene (grasp attempts and placements) | {:.2} | 14.4 |",
+        actions as f64 / scenes
+    );
+    println!(
+        "| Objects in the right box | {:.1}% of {items} | |",
+        100.0 * right as f64 / items.max(1) as f64
+    );
+    println!(
+        "| Scenes finished | {:.1}% | |",
+        100.0 * done as f64 / scenes
+    );
+    println!(
+        "| Computation per action (ms) | {:.0} | |",
+        per_action / 1e3
+    );
+    println!("\nReproduce: `cargo run --release --example evaluate -- {n} --tidy --first {first}`");
 }

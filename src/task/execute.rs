@@ -402,6 +402,7 @@ impl Task {
             } else {
                 "grasp: no grasp is reachable without collision".into()
             });
+            self.back_home();
             return exec;
         };
         report.grasped = true;
@@ -831,6 +832,32 @@ impl Task {
                 .ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place)
                 .unwrap_or(q_pre);
             set_arm_q(self, &chain, &q_up);
+            // And home, out of the camera's view for the next look, around what it
+            // set down.
+            let home: Vec<f64> = chain.variables().iter().map(|&v| self.home[v]).collect();
+            let placed = crate::collision::Obstacle::cuboid(
+                "placed",
+                pl.body.size,
+                Isometry3::from_parts(
+                    Translation3::from(pl.body.centre),
+                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
+                ),
+            );
+            if let Ok(free) = GroupChecker::new(
+                &self.robot,
+                &self.spheres,
+                &g,
+                base,
+                tip,
+                &self.state,
+                std::slice::from_ref(&placed),
+                Some(&others),
+                &[],
+                &copts,
+            ) && self.motion(&free, &q_up, &home, report).is_ok()
+            {
+                set_arm_q(self, &chain, &home);
+            }
             done = true;
             break;
         }
@@ -852,6 +879,21 @@ impl Task {
         exec
     }
 
+    /// The arm back where it started, out of the camera's view, after a step that did not
+    /// finish (like putting the object back, not planned: the simulator's shortcut).
+    fn back_home(&mut self) {
+        let joints = self
+            .robot
+            .group("right_arm_and_torso")
+            .map(|g| g.joints.clone())
+            .unwrap_or_default();
+        for j in joints {
+            if let Some(v) = self.robot.variable_index(j) {
+                self.state[v] = self.home[v];
+            }
+        }
+    }
+
     /// Puts the held object back where it was grasped.
     fn put_down(&mut self, oi: usize, x_grasp: &Isometry3<f64>, x_tool_obj: &Isometry3<f64>) {
         let x = x_grasp * x_tool_obj;
@@ -861,6 +903,7 @@ impl Task {
         if let Some(t) = self.tilted.get_mut(oi) {
             *t = None;
         }
+        self.back_home();
         set_fingers(self, 0.088);
     }
 }

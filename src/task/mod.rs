@@ -240,6 +240,9 @@ pub struct Task {
     /// Each object's full orientation where physics left it tilted (a scene holds yaw
     /// only), for [`Task::final_objects`].
     pub(crate) tilted: Vec<Option<nalgebra::UnitQuaternion<f64>>>,
+    /// The robot's state at the start, out of the camera's view: the arm returns there
+    /// after each placement.
+    pub(crate) home: Vec<f64>,
 }
 
 impl Task {
@@ -255,6 +258,7 @@ impl Task {
             model: CategoryModel::pr2(),
             gripper: GripperModel::pr2(),
             scene,
+            home: state.clone(),
             state,
             last: None,
             opts,
@@ -491,7 +495,22 @@ impl Task {
                         .total_cmp(&(p.views[b].centroid - q).norm())
                 })
             };
-            match (nearest(&obj), nearest(&container)) {
+            // The container: the nearest segment that looks like one (what was put in it
+            // before lies nearer its centre).
+            let container_like = |k: usize| {
+                let c = p.views[k].category;
+                c[crate::world::Category::Bowl as usize] + c[crate::world::Category::Box as usize]
+                    > 0.5
+            };
+            let nearest_container =
+                (0..p.views.len())
+                    .filter(|&k| container_like(k))
+                    .min_by(|&a, &b| {
+                        (p.views[a].centroid - container)
+                            .norm()
+                            .total_cmp(&(p.views[b].centroid - container).norm())
+                    });
+            match (nearest(&obj), nearest_container) {
                 (Some(k), Some(c)) if k != c && (p.views[k].centroid - obj).norm() < 0.05 => {
                     report.target_id = self.object_of(&p.views[k]);
                     report.reference_id = self.object_of(&p.views[c]);
@@ -617,8 +636,15 @@ pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point
         .iter()
         .any(|w| w == "rest" || w == "others" || w == "other");
     let mut moves = Vec::new();
+    // What already stands in a container is put away (asking again finishes the rest).
+    let put_away = |k: usize| {
+        containers.iter().any(|&c| {
+            (views[k].centre - views[c].centre).norm()
+                < 0.5 * views[c].extent.y.min(views[c].extent.x)
+        })
+    };
     let mut items: Vec<usize> = (0..views.len())
-        .filter(|k| !containers.contains(k))
+        .filter(|&k| !containers.contains(&k) && !put_away(k))
         .collect();
     // Nearest first: the arm clears the front before reaching past it.
     items.sort_by(|&a, &b| views[a].centre.x.total_cmp(&views[b].centre.x));

@@ -119,8 +119,61 @@ pub fn reachable_scene(seed: u64, gap: f64) -> Scene {
     scene
 }
 
-/// Adds an object of category `c` scaled by `k` at a random place and yaw in `area`
-/// (x range, y range) when it stays `gap` clear of the others and the scene stays valid.
+/// The tidy-up experiment's scene (the paper's second experiment): two boxes, one on the
+/// left (y 0.12 to 0.25 m) and one on the right (y -0.45 to -0.32 m), and four graspable
+/// objects of random colours between them, all within the right arm's reach and at least
+/// `gap` apart.
+///
+/// # Examples
+/// ```
+/// use pickplace::world::Category;
+/// let s = pickplace::world::scenes::tidy_scene(5, 0.04);
+/// assert!(s.validate().is_ok());
+/// assert_eq!(s.objects.iter().filter(|o| o.category == Category::Box).count(), 2);
+/// assert_eq!(s.objects.len(), 6);
+/// ```
+pub fn tidy_scene(seed: u64, gap: f64) -> Scene {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut scene = Scene {
+        table: Table {
+            size: [0.9, 1.4, 0.04],
+            xyz: [0.95, 0.0, 0.70],
+        },
+        objects: vec![],
+        state: typical_state(),
+    };
+    for (area, tries) in [
+        ((0.6..0.75, 0.12..0.25), 200),
+        ((0.6..0.75, -0.45..-0.32), 200),
+    ] {
+        let n = scene.objects.len();
+        for _ in 0..tries {
+            if scene.objects.len() > n {
+                break;
+            }
+            let k = rng.random_range(0.95..1.15);
+            try_add(&mut scene, Category::Box, k, area.clone(), gap, &mut rng);
+        }
+    }
+    let pool = [
+        Category::Mug,
+        Category::Cup,
+        Category::Ball,
+        Category::Banana,
+        Category::Bottle,
+        Category::Can,
+        Category::Block,
+    ];
+    let mut tries = 0;
+    while scene.objects.len() < 6 && tries < 4000 {
+        tries += 1;
+        let c = pool[rng.random_range(0..pool.len())];
+        let k = rng.random_range(0.85..1.1);
+        try_add(&mut scene, c, k, (0.52..0.84, -0.3..0.12), gap, &mut rng);
+    }
+    scene
+}
+
 /// A scene with one object of category `c` on the table in front of the robot, its
 /// size (0.85 to 1.15 times typical), colour, position and yaw drawn from `seed`: the
 /// grasping evaluation's and benchmark's scenes.
@@ -159,6 +212,8 @@ pub fn single_object_scene(c: Category, seed: u64) -> Scene {
     }
 }
 
+/// Adds an object of category `c` scaled by `k` at a random place and yaw in `area`
+/// (x range, y range) when it stays `gap` clear of the others and the scene stays valid.
 fn try_add(
     scene: &mut Scene,
     c: Category,
