@@ -201,6 +201,16 @@ fn object_shape(category: Category, size: [f64; 3]) -> Option<SharedShape> {
     ));
     let r = 0.25 * (size[0] + size[1]);
     let w = 0.006;
+    // A z-aligned cylinder of radius `r0` times the object's, from height fraction `z0` to
+    // `z1` of its box.
+    let cyl = |r0: f64, z0: f64, z1: f64| {
+        let pose = Isometry3::translation(0.0, 0.0, ((z0 + z1) / 2.0 - 0.5) * size[2])
+            * Isometry3::from_parts(nalgebra::Translation3::identity(), up_q());
+        (
+            pose_to_parry(&pose),
+            SharedShape::cylinder(((z1 - z0) / 2.0 * size[2]) as f32, (r0 * r) as f32),
+        )
+    };
     Some(match category {
         Category::Block => SharedShape::cuboid(
             size[0] as f32 / 2.0,
@@ -214,14 +224,6 @@ fn object_shape(category: Category, size: [f64; 3]) -> Option<SharedShape> {
         )]),
         // Stacked cylinders (a hull of rings would creep on the table).
         Category::Cup => {
-            let cyl = |r0: f64, z0: f64, z1: f64| {
-                let pose = Isometry3::translation(0.0, 0.0, ((z0 + z1) / 2.0 - 0.5) * size[2])
-                    * Isometry3::from_parts(nalgebra::Translation3::identity(), up_q());
-                (
-                    pose_to_parry(&pose),
-                    SharedShape::cylinder(((z1 - z0) / 2.0 * size[2]) as f32, (r0 * r) as f32),
-                )
-            };
             // Radius 0.7 at the base to 1 at the rim, in thirds.
             SharedShape::compound(vec![
                 cyl(0.75, 0.0, 1.0 / 3.0),
@@ -229,22 +231,12 @@ fn object_shape(category: Category, size: [f64; 3]) -> Option<SharedShape> {
                 cyl(0.95, 2.0 / 3.0, 1.0),
             ])
         }
-        Category::Bottle => {
-            let cyl = |r0: f64, z0: f64, z1: f64| {
-                let pose = Isometry3::translation(0.0, 0.0, ((z0 + z1) / 2.0 - 0.5) * size[2])
-                    * Isometry3::from_parts(nalgebra::Translation3::identity(), up_q());
-                (
-                    pose_to_parry(&pose),
-                    SharedShape::cylinder(((z1 - z0) / 2.0 * size[2]) as f32, (r0 * r) as f32),
-                )
-            };
-            SharedShape::compound(vec![
-                cyl(1.0, 0.0, 0.6),
-                cyl(0.75, 0.6, 0.72),
-                cyl(0.5, 0.72, 0.8),
-                cyl(0.34, 0.8, 1.0),
-            ])
-        }
+        Category::Bottle => SharedShape::compound(vec![
+            cyl(1.0, 0.0, 0.6),
+            cyl(0.75, 0.6, 0.72),
+            cyl(0.5, 0.72, 0.8),
+            cyl(0.34, 0.8, 1.0),
+        ]),
         // The body as a cylinder off the box's centre, the handle as a bar on +x, as
         // [`object_mesh`] shapes them (x from -0.04 to 0.067, y within 0.04, 0.1 high).
         Category::Mug => {

@@ -22,6 +22,18 @@ pub fn typical_size(c: Category) -> [f64; 3] {
     }
 }
 
+/// The contract's table with nothing on it, the robot in its typical state.
+fn empty_scene() -> Scene {
+    Scene {
+        table: Table {
+            size: [0.9, 1.4, 0.04],
+            xyz: [0.95, 0.0, 0.70],
+        },
+        objects: vec![],
+        state: typical_state(),
+    }
+}
+
 /// The contract's typical state: torso 0.2, head tilted at the table, arms at the side.
 pub fn typical_state() -> std::collections::BTreeMap<String, f64> {
     [
@@ -86,14 +98,7 @@ pub fn random_scene(seed: u64, gap: f64) -> Scene {
 /// ```
 pub fn reachable_scene(seed: u64, gap: f64) -> Scene {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut scene = Scene {
-        table: Table {
-            size: [0.9, 1.4, 0.04],
-            xyz: [0.95, 0.0, 0.70],
-        },
-        objects: vec![],
-        state: typical_state(),
-    };
+    let mut scene = empty_scene();
     let n = rng.random_range(3..=5);
     let containers = rng.random_range(1..=2);
     let mut tries = 0;
@@ -134,14 +139,7 @@ pub fn reachable_scene(seed: u64, gap: f64) -> Scene {
 /// ```
 pub fn tidy_scene(seed: u64, gap: f64) -> Scene {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut scene = Scene {
-        table: Table {
-            size: [0.9, 1.4, 0.04],
-            xyz: [0.95, 0.0, 0.70],
-        },
-        objects: vec![],
-        state: typical_state(),
-    };
+    let mut scene = empty_scene();
     for (area, tries) in [
         ((0.6..0.75, 0.12..0.25), 200),
         ((0.6..0.75, -0.45..-0.32), 200),
