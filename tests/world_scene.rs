@@ -190,6 +190,41 @@ fn true_shapes_decide_the_table_edge_and_a_bowl_s_hold() {
     let s = scene(vec![bowl.clone(), mug]);
     s.validate().unwrap();
     assert_eq!(s.support(1).unwrap(), Support::Inside(0));
+    // Two balls whose boxes' corners cross but whose discs do not touch stand clear; a
+    // ball and a block likewise, and a ball reaching into the block's side does not.
+    let mut a = obj("a", Category::Ball, [0.06, 0.06, 0.06], 0.7, 0.3, top);
+    let mut b = obj(
+        "b",
+        Category::Ball,
+        [0.06, 0.06, 0.06],
+        0.7 + 0.046,
+        0.3 + 0.046,
+        top,
+    );
+    a.yaw = 0.0;
+    b.yaw = 0.0;
+    scene(vec![a.clone(), b]).validate().unwrap();
+    let block = obj(
+        "k",
+        Category::Block,
+        [0.06, 0.06, 0.06],
+        0.7 + 0.053,
+        0.3 + 0.053,
+        top,
+    );
+    scene(vec![a.clone(), block]).validate().unwrap();
+    let near = obj(
+        "k",
+        Category::Block,
+        [0.06, 0.06, 0.06],
+        0.7 + 0.05,
+        0.3,
+        top,
+    );
+    assert!(matches!(
+        scene(vec![a, near]).validate(),
+        Err(SceneError::Overlap(_, _))
+    ));
     // A box as wide as the bowl is not held by it.
     let wide = obj(
         "wide",

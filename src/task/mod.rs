@@ -243,6 +243,9 @@ pub struct Task {
     /// The robot's state at the start, out of the camera's view: the arm returns there
     /// after each placement.
     pub(crate) home: Vec<f64>,
+    /// Where the tidy-up's two containers stood when last recognised (a filled box may
+    /// no longer look like one).
+    pub(crate) bins: Vec<Point3<f64>>,
 }
 
 impl Task {
@@ -259,6 +262,7 @@ impl Task {
             gripper: GripperModel::pr2(),
             scene,
             home: state.clone(),
+            bins: Vec::new(),
             state,
             last: None,
             opts,
@@ -577,12 +581,25 @@ pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point
     let (p, _, _) = task.look();
     let views = &p.views;
     // The two containers: "left" and "right" (or the first two containers named).
-    let containers: Vec<usize> = (0..views.len())
+    let mut containers: Vec<usize> = (0..views.len())
         .filter(|&k| {
             let c = views[k].category;
             c[crate::world::Category::Bowl as usize] + c[crate::world::Category::Box as usize] > 0.5
         })
         .collect();
+    if containers.len() < 2 && task.bins.len() == 2 {
+        // Filled, they may look like something else: where they stood before.
+        containers = task
+            .bins
+            .iter()
+            .filter_map(|b| {
+                (0..views.len())
+                    .filter(|&k| (views[k].centroid.xy() - b.xy()).norm() < 0.08)
+                    .max_by(|&x, &y| views[x].extent.x.total_cmp(&views[y].extent.x))
+            })
+            .collect();
+        containers.dedup();
+    }
     if containers.len() < 2 {
         return Err(format!(
             "tidy-up needs two containers; I see {}",
@@ -593,6 +610,7 @@ pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point
     let mut cs = containers.clone();
     cs.sort_by(by_y);
     let (left, right) = (cs[0], cs[cs.len() - 1]);
+    task.bins = vec![views[left].centroid, views[right].centroid];
     let first_is_left = {
         let l = words.iter().position(|w| w == "left");
         let r = words.iter().position(|w| w == "right");

@@ -421,6 +421,38 @@ pub enum SceneError {
 /// Height tolerance when deciding what supports an object (m).
 const SUPPORT_TOL: f64 = 0.005;
 
+/// Whether the true footprints of `a` and `b` (discs for round objects, boxes for the
+/// rest) overlap by more than `margin`.
+fn footprints_overlap(a: &SceneObject, b: &SceneObject, margin: f64) -> bool {
+    let disc = |o: &SceneObject| {
+        o.category.is_round().then(|| {
+            (
+                Vector2::new(o.xyz[0], o.xyz[1]),
+                0.5 * o.size[0].min(o.size[1]),
+            )
+        })
+    };
+    match (disc(a), disc(b)) {
+        (Some((ca, ra)), Some((cb, rb))) => (ca - cb).norm() < ra + rb - margin,
+        (Some((c, r)), None) => disc_meets_box(c, r, b, margin),
+        (None, Some((c, r))) => disc_meets_box(c, r, a, margin),
+        (None, None) => polygons_overlap(&a.footprint(), &b.footprint(), margin),
+    }
+}
+
+/// Whether the disc (centre `c`, radius `r`) reaches more than `margin` into `o`'s box.
+fn disc_meets_box(c: Vector2<f64>, r: f64, o: &SceneObject, margin: f64) -> bool {
+    let (s, k) = o.yaw.sin_cos();
+    let d = c - Vector2::new(o.xyz[0], o.xyz[1]);
+    let local = Vector2::new(k * d.x + s * d.y, -s * d.x + k * d.y);
+    let half = Vector2::new(o.size[0] / 2.0, o.size[1] / 2.0);
+    let outside = Vector2::new(
+        (local.x.abs() - half.x).max(0.0),
+        (local.y.abs() - half.y).max(0.0),
+    );
+    outside.norm() < r - margin
+}
+
 fn polygons_overlap(a: &[Vector2<f64>; 4], b: &[Vector2<f64>; 4], margin: f64) -> bool {
     // Separating axis test on the edge normals of both rectangles.
     for poly in [a, b] {
@@ -543,7 +575,7 @@ impl Scene {
                 }
                 let z_overlap =
                     a.bottom() < b.top() - SUPPORT_TOL && b.bottom() < a.top() - SUPPORT_TOL;
-                if z_overlap && polygons_overlap(&a.footprint(), &b.footprint(), 1e-4) {
+                if z_overlap && footprints_overlap(a, b, 1e-4) {
                     return Err(SceneError::Overlap(a.id.clone(), b.id.clone()));
                 }
             }

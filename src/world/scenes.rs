@@ -124,8 +124,9 @@ pub fn reachable_scene(seed: u64, gap: f64) -> Scene {
     scene
 }
 
-/// The tidy-up experiment's scene (the paper's second experiment): two boxes, one on the
-/// left (y 0.12 to 0.25 m) and one on the right (y -0.45 to -0.32 m), and four graspable
+/// The tidy-up experiment's scene (the paper's second experiment): two boxes large enough
+/// for two or three objects each, one on the left (centre y 0.16 to 0.26 m) and one on the
+/// right (y -0.46 to -0.36 m), and four graspable
 /// objects of random colours between them, all within the right arm's reach and at least
 /// `gap` apart.
 ///
@@ -141,15 +142,16 @@ pub fn tidy_scene(seed: u64, gap: f64) -> Scene {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut scene = empty_scene();
     for (area, tries) in [
-        ((0.6..0.75, 0.12..0.25), 200),
-        ((0.6..0.75, -0.45..-0.32), 200),
+        ((0.62..0.74, 0.16..0.26), 200),
+        ((0.62..0.74, -0.46..-0.36), 200),
     ] {
         let n = scene.objects.len();
         for _ in 0..tries {
             if scene.objects.len() > n {
                 break;
             }
-            let k = rng.random_range(0.95..1.15);
+            // Bins that hold two or three objects (21 to 24 cm by 18 to 20 cm).
+            let k = rng.random_range(1.5..1.7);
             try_add(&mut scene, Category::Box, k, area.clone(), gap, &mut rng);
         }
     }
@@ -167,7 +169,7 @@ pub fn tidy_scene(seed: u64, gap: f64) -> Scene {
         tries += 1;
         let c = pool[rng.random_range(0..pool.len())];
         let k = rng.random_range(0.85..1.1);
-        try_add(&mut scene, c, k, (0.52..0.84, -0.3..0.12), gap, &mut rng);
+        try_add(&mut scene, c, k, (0.52..0.84, -0.28..0.08), gap, &mut rng);
     }
     scene
 }
