@@ -2,7 +2,7 @@
 //! simulated time and then moves less than 1 mm; the same scene gives the same poses;
 //! things put into containers stay inside; bad input is a typed error.
 
-use pickplace::world::physics::{Physics, PhysicsError, PhysicsOptions, settle_after, tilt_of};
+use pickplace::world::physics::{Physics, PhysicsError, PhysicsOptions, settle_scene, tilt_of};
 use pickplace::world::scenes::single_object_scene;
 use pickplace::world::{Category, Scene, Support};
 
@@ -41,7 +41,7 @@ fn the_same_scene_settles_the_same_way() {
     scene.objects[0].yaw = 0.4;
     let run = || {
         let mut s = scene.clone();
-        let (rest, poses) = settle_after(&mut s, 0, &PhysicsOptions::default()).unwrap();
+        let (rest, poses) = settle_scene(&mut s, &PhysicsOptions::default()).unwrap();
         (rest.time, poses, s.objects[0].xyz, s.objects[0].yaw)
     };
     assert_eq!(run(), run());
@@ -57,7 +57,7 @@ fn a_block_released_over_a_box_ends_inside_it() {
         "state": {}}"#,
     )
     .unwrap();
-    let (rest, poses) = settle_after(&mut scene, 1, &PhysicsOptions::default()).unwrap();
+    let (rest, poses) = settle_scene(&mut scene, &PhysicsOptions::default()).unwrap();
     assert!(rest.settled, "{rest:?}");
     assert!(tilt_of(&poses[1]) < 0.1, "{poses:?}");
     assert_eq!(scene.support(1).unwrap(), Support::Inside(0));
@@ -72,7 +72,7 @@ fn a_block_released_over_a_box_ends_inside_it() {
         "state": {}}"#,
     )
     .unwrap();
-    let (rest, _) = settle_after(&mut bowl, 1, &PhysicsOptions::default()).unwrap();
+    let (rest, _) = settle_scene(&mut bowl, &PhysicsOptions::default()).unwrap();
     assert!(rest.settled, "{rest:?}");
     let b = &bowl.objects[1];
     assert!((b.xyz[0] - 0.8).hypot(b.xyz[1]) < 0.04, "{:?}", b.xyz);

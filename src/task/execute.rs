@@ -751,9 +751,8 @@ impl Task {
             let mut settled_by_physics = false;
             if self.opts.physics {
                 self.scene.objects[oi].xyz[2] += 0.005;
-                match crate::world::physics::settle_after(
+                match crate::world::physics::settle_scene(
                     &mut self.scene,
-                    oi,
                     &crate::world::physics::PhysicsOptions::default(),
                 ) {
                     Ok((rest, poses)) => {

@@ -308,9 +308,6 @@ fn object_shape(category: Category, size: [f64; 3]) -> Option<SharedShape> {
             };
             let deg = |d: f64| d.to_radians();
             let mut parts = Vec::new();
-            let foot: Vec<(f64, f64)> =
-                vec![(at(deg(15.0), false).0, 0.0), at(deg(15.0), true), (0.0, w)];
-            let _ = foot;
             let foot_r = at(deg(FOOT), false).0 / 0.05 * r;
             let foot_h = (w / 0.05 * size[2]).max(at(deg(FOOT), false).1 / 0.05 * size[2]);
             parts.push((
@@ -503,31 +500,29 @@ impl Physics {
     }
 }
 
-/// Settles `scene` after object `moved` was released and writes every position and yaw
+/// Settles `scene` (after an object was released in it) and writes every position and yaw
 /// back. Returns what settling reached and each object's full pose (with its tilt, which
-/// a scene cannot hold). (The others are simulated too,
+/// a scene cannot hold). (Every body is simulated
 /// awake: rapier's bodies put to sleep before their first contact sink through the table
 /// once woken.)
 ///
 /// # Examples
 /// ```
 /// use pickplace::world::Scene;
-/// use pickplace::world::physics::{settle_after, tilt_of, PhysicsOptions};
+/// use pickplace::world::physics::{settle_scene, tilt_of, PhysicsOptions};
 /// let mut scene = Scene::from_json(r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
 ///   "objects": [{"id": "c", "category": "can", "color": "red", "size": [0.07, 0.07, 0.12], "xyz": [0.8, 0.0, 0.78]}],
 ///   "state": {}}"#).unwrap();
 /// scene.objects[0].xyz[2] += 0.01; // released 1 cm up
-/// let (rest, poses) = settle_after(&mut scene, 0, &PhysicsOptions::default()).unwrap();
+/// let (rest, poses) = settle_scene(&mut scene, &PhysicsOptions::default()).unwrap();
 /// assert!(rest.settled && tilt_of(&poses[0]) < 0.01 && (scene.objects[0].xyz[2] - 0.78).abs() < 0.002);
 /// ```
-pub fn settle_after(
+pub fn settle_scene(
     scene: &mut Scene,
-    moved: usize,
     opts: &PhysicsOptions,
 ) -> Result<(Settle, Vec<Isometry3<f64>>), PhysicsError> {
     let mut p = Physics::new(scene, opts)?;
     let rest = p.settle();
-    let _ = moved;
     p.apply(scene);
     Ok((rest, (0..scene.objects.len()).map(|i| p.pose(i)).collect()))
 }

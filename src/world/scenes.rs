@@ -22,6 +22,18 @@ pub fn typical_size(c: Category) -> [f64; 3] {
     }
 }
 
+/// The categories the generated scenes draw their graspable objects from (no plates, no
+/// containers).
+const GRASPABLE: [Category; 7] = [
+    Category::Mug,
+    Category::Cup,
+    Category::Ball,
+    Category::Banana,
+    Category::Bottle,
+    Category::Can,
+    Category::Block,
+];
+
 /// The contract's table with nothing on it, the robot in its typical state.
 fn empty_scene() -> Scene {
     Scene {
@@ -107,16 +119,7 @@ pub fn reachable_scene(seed: u64, gap: f64) -> Scene {
         let c = if scene.objects.len() < containers {
             [Category::Bowl, Category::Box][rng.random_range(0..2)]
         } else {
-            let pool = [
-                Category::Mug,
-                Category::Cup,
-                Category::Ball,
-                Category::Banana,
-                Category::Bottle,
-                Category::Can,
-                Category::Block,
-            ];
-            pool[rng.random_range(0..pool.len())]
+            GRASPABLE[rng.random_range(0..GRASPABLE.len())]
         };
         let k = rng.random_range(0.85..1.15);
         try_add(&mut scene, c, k, (0.55..0.82, -0.45..0.25), gap, &mut rng);
@@ -155,19 +158,10 @@ pub fn tidy_scene(seed: u64, gap: f64) -> Scene {
             try_add(&mut scene, Category::Box, k, area.clone(), gap, &mut rng);
         }
     }
-    let pool = [
-        Category::Mug,
-        Category::Cup,
-        Category::Ball,
-        Category::Banana,
-        Category::Bottle,
-        Category::Can,
-        Category::Block,
-    ];
     let mut tries = 0;
     while scene.objects.len() < 6 && tries < 4000 {
         tries += 1;
-        let c = pool[rng.random_range(0..pool.len())];
+        let c = GRASPABLE[rng.random_range(0..GRASPABLE.len())];
         let k = rng.random_range(0.85..1.1);
         try_add(&mut scene, c, k, (0.52..0.84, -0.28..0.08), gap, &mut rng);
     }
