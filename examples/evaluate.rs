@@ -25,7 +25,7 @@ use pickplace::kinematics::{IkOptions, IkSolver, Robot};
 use pickplace::lang::features::truth_views;
 use pickplace::lang::grammar::{instruction, referring_expression};
 use pickplace::lang::ground::{GroundOptions, ground};
-use pickplace::lang::parse::parse_expression;
+use pickplace::lang::parse::{parse_expression, parse_instruction};
 use pickplace::place::{Body, Relation, relation_holds};
 use pickplace::task::{Operator, Role, Task, TaskOptions};
 use pickplace::world::Scene;
@@ -55,6 +55,23 @@ impl Operator for Truthful {
             Role::Target => self.target,
             Role::Reference => self.reference,
         };
+        let views = truth_views(&self.scene);
+        if let Some(rest) = question.strip_prefix("Do you mean to put it ") {
+            // Which object the placement is relative to: read the offer as a command.
+            let offer = format!("put it {}", rest.trim_end_matches('?'));
+            let yes = parse_instruction(&offer).ok().and_then(|i| {
+                // The reading that moves "it" itself.
+                let s = i.steps.first()?;
+                let (_, e) = std::iter::once((&s.target, &s.place))
+                    .chain(s.alternatives.iter().map(|(t, p)| (t, p)))
+                    .find(|(t, _)| t.pronoun && t.related.is_none())?
+                    .1
+                    .clone()?;
+                let g = ground(&views, &e, Some(self.target), &GroundOptions::default()).ok()?;
+                Some(g.best == self.reference)
+            });
+            return Some(if yes == Some(true) { "yes" } else { "no" }.into());
+        }
         let desc = question
             .trim_start_matches("Do you mean ")
             .trim_end_matches('?')
@@ -62,7 +79,6 @@ impl Operator for Truthful {
         let Ok(e) = parse_expression(&desc) else {
             return Some("no".into());
         };
-        let views = truth_views(&self.scene);
         let yes =
             ground(&views, &e, None, &GroundOptions::default()).is_ok_and(|g| g.best == meant);
         Some(if yes {

@@ -15,9 +15,7 @@ use std::time::Instant;
 
 use pickplace::kinematics::Robot;
 use pickplace::lang::features::{CategoryModel, view_segments};
-use pickplace::lang::ground::{
-    Comprehension, GroundOptions, best_reading, describe, ground, question,
-};
+use pickplace::lang::ground::{Comprehension, GroundOptions, describe, ground, question, readings};
 use pickplace::lang::parse::{parse_expression, parse_instruction};
 use pickplace::world::Scene;
 use pickplace::world::camera::{Intrinsics, render};
@@ -78,8 +76,22 @@ fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant
                "relation": null, "reference": null, "error": msg, "ground_us": us(t0)})
     };
     // An instruction with a place clause, or a plain referring expression.
+    let mut alternatives = Vec::new();
     let (target, place) = match parse_instruction(expr) {
-        Ok(i) if i.steps[0].place.is_some() => best_reading(views, &i.steps[0], None),
+        Ok(i) if i.steps[0].place.is_some() => {
+            let mut rs = readings(views, &i.steps[0], None);
+            // Every reading the sentence allows, with how well it fits the scene.
+            alternatives = rs
+                .iter()
+                .map(|r| {
+                    json!({"fit": r.fit, "target": r.target.text,
+                           "relation": r.place.as_ref().map(|p| p.0.name()),
+                           "reference": r.place.as_ref().map(|p| p.1.text.clone())})
+                })
+                .collect();
+            let r = rs.swap_remove(0);
+            (r.target, r.place)
+        }
         _ => match parse_expression(expr) {
             Ok(e) => (e, None),
             Err(e) => return error(e.to_string()),
@@ -133,6 +145,7 @@ fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant
         "question": if g.ambiguous { json!(question(views, g.best)) } else { Value::Null },
         "relation": relation,
         "reference": reference,
+        "readings": alternatives,
         "ground_us": us(t0),
         "comprehension": if net { "net" } else { "rules" },
     })

@@ -5,7 +5,7 @@ use pickplace::kinematics::Robot;
 use pickplace::lang::dialogue::{Dialogue, Turn};
 use pickplace::lang::features::{CategoryModel, SegmentView, truth_views, view_segments};
 use pickplace::lang::grammar::referring_expression;
-use pickplace::lang::ground::{GroundError, GroundOptions, best_reading, ground};
+use pickplace::lang::ground::{GroundError, GroundOptions, best_reading, ground, readings, scores};
 use pickplace::lang::parse::{
     Location, ParseError, Reply, parse_expression, parse_instruction, parse_reply,
 };
@@ -240,4 +240,58 @@ fn a_nested_relation_is_read_where_it_names_one_object() {
         "{:?}",
         r.text
     );
+}
+
+#[test]
+fn left_of_is_judged_by_direction() {
+    // The cube is 25 cm to the left of the ball and 11 cm nearer the robot: still left of
+    // it, as people say; 25 cm nearer and 5 cm to the left, it is in front of it instead.
+    let scene = |dx: f64, dy: f64| {
+        Scene::from_json(&format!(
+            r#"{{"table": {{"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]}},
+            "objects": [
+              {{"id": "cube", "category": "block", "color": "yellow", "size": [0.06, 0.06, 0.06], "xyz": [{}, {}, 0.75]}},
+              {{"id": "ball", "category": "ball", "color": "purple", "size": [0.07, 0.07, 0.07], "xyz": [0.85, -0.38, 0.755]}}],
+            "state": {{}}}}"#,
+            0.85 + dx,
+            -0.38 + dy
+        ))
+        .unwrap()
+    };
+    let left = parse_expression("the cube left of the purple ball").unwrap();
+    let front = parse_expression("the cube in front of the purple ball").unwrap();
+    let views = truth_views(&scene(-0.11, 0.25));
+    let s = scores(&views, &left, None)[0];
+    assert!(s > 0.7, "{s}");
+    let s = scores(&views, &front, None)[0];
+    assert!(s < 0.2, "{s}");
+    let views = truth_views(&scene(-0.25, 0.05));
+    let s = scores(&views, &left, None)[0];
+    assert!(s < 0.2, "{s}");
+}
+
+#[test]
+fn a_sentence_that_reads_two_ways_has_tied_readings() {
+    // One bowl, one cube, one ball in a row: each reading adds one needless relation.
+    let scene = Scene::from_json(
+        r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
+        "objects": [
+          {"id": "bowl", "category": "bowl", "color": "orange", "size": [0.13, 0.13, 0.06], "xyz": [0.62, 0.2, 0.75]},
+          {"id": "cube", "category": "block", "color": "yellow", "size": [0.06, 0.06, 0.06], "xyz": [0.65, -0.05, 0.75]},
+          {"id": "ball", "category": "ball", "color": "purple", "size": [0.07, 0.07, 0.07], "xyz": [0.68, -0.3, 0.755]}],
+        "state": {}}"#,
+    )
+    .unwrap();
+    let views = truth_views(&scene);
+    let i =
+        parse_instruction("move the bowl to the left of the cube to the left of the purple ball")
+            .unwrap();
+    let rs = readings(&views, &i.steps[0], None);
+    assert!(rs.len() >= 2);
+    assert!(rs[1].fit >= 0.75 * rs[0].fit, "{} {}", rs[0].fit, rs[1].fit);
+    assert_eq!((rs[0].target_view, rs[1].target_view), (Some(0), Some(0)));
+    let mut refs = [rs[0].reference_view, rs[1].reference_view];
+    refs.sort();
+    assert_eq!(refs, [Some(1), Some(2)]);
+    assert!(!rs[0].same_action(&rs[1]));
 }

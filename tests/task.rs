@@ -55,3 +55,46 @@ fn ambiguity_is_asked_about_and_failures_are_reported_by_stage() {
     assert!(r[0].failure.as_deref().unwrap().starts_with("language"));
     assert_eq!(task.scene, before);
 }
+
+#[test]
+fn a_sentence_that_reads_two_ways_is_asked_about() {
+    // One bowl, one cube, one ball in a row: "move the bowl to the left of the cube to the
+    // left of the purple ball" means either reference, so the robot asks which.
+    let scene = || {
+        Scene::from_json(
+            r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
+            "objects": [
+              {"id": "bowl", "category": "bowl", "color": "orange", "size": [0.13, 0.13, 0.06], "xyz": [0.62, 0.2, 0.75]},
+              {"id": "cube", "category": "block", "color": "yellow", "size": [0.06, 0.06, 0.06], "xyz": [0.65, -0.05, 0.75]},
+              {"id": "ball", "category": "ball", "color": "purple", "size": [0.07, 0.07, 0.07], "xyz": [0.68, -0.3, 0.755]}],
+            "state": {}}"#,
+        )
+        .map(|mut s| {
+            s.state = demo().state;
+            s
+        })
+        .unwrap()
+    };
+    let text = "move the bowl to the left of the cube to the left of the purple ball";
+    let mut refs = Vec::new();
+    for answer in ["yes", "no"] {
+        let mut task = Task::new(scene(), TaskOptions::default()).unwrap();
+        let r = &task.run(text, &mut Scripted::from_list(answer))[0];
+        assert_eq!(r.target_id.as_deref(), Some("bowl"), "{r:?}");
+        assert_eq!(r.questions.len(), 1, "{r:?}");
+        assert!(
+            r.questions[0].starts_with("Do you mean to put it to the left of the"),
+            "{:?}",
+            r.questions
+        );
+        refs.push(r.reference_id.clone().unwrap());
+    }
+    // Yes takes the reading asked about, no the other one.
+    refs.sort();
+    assert_eq!(refs, ["ball", "cube"]);
+    // With no answer the best reading stands and the question is on record.
+    let mut task = Task::new(scene(), TaskOptions::default()).unwrap();
+    let r = &task.run(text, &mut Scripted::default())[0];
+    assert_eq!(r.questions.len(), 1);
+    assert!(r.reference_id.is_some() && r.failure.is_none(), "{r:?}");
+}

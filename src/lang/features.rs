@@ -394,11 +394,19 @@ pub fn view_segments(
                 bbox: s.bbox,
                 albedo,
                 color: colour_probabilities(&albedo),
-                category: model.probabilities(&shape),
+                category: at_border(s.bbox, w, h, model.probabilities(&shape)),
                 shape,
             }
         })
         .collect()
+}
+
+/// A segment cut off by the image's edge shows only part of its object, so its shape says
+/// less: its category probabilities are blended halfway towards uniform, which lets a
+/// colour or a position still pick it out ("the green tin" half out of view).
+fn at_border(bbox: [usize; 4], w: usize, h: usize, p: [f64; 10]) -> [f64; 10] {
+    let cut = bbox[0] == 0 || bbox[1] == 0 || bbox[2] + 1 >= w || bbox[3] + 1 >= h;
+    if cut { p.map(|v| 0.5 * v + 0.05) } else { p }
 }
 
 /// The one view whose centroid lies in `o`'s footprint grown by 1 cm, if exactly one does:
@@ -456,4 +464,26 @@ pub fn truth_views(scene: &crate::world::Scene) -> Vec<SegmentView> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::at_border;
+
+    #[test]
+    fn a_segment_cut_off_by_the_image_edge_is_less_sure_of_its_category() {
+        let mut p = [0.0; 10];
+        p[3] = 1.0;
+        assert_eq!(at_border([10, 10, 100, 100], 640, 480, p), p);
+        for bbox in [
+            [0, 10, 100, 100],
+            [10, 0, 100, 100],
+            [10, 10, 639, 100],
+            [10, 10, 100, 479],
+        ] {
+            let q = at_border(bbox, 640, 480, p);
+            assert!((q.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            assert!(q[3] > 0.5 && q[0] > 0.04, "{q:?}");
+        }
+    }
 }

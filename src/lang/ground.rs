@@ -178,9 +178,13 @@ fn relation_score(a: &SegmentView, b: &SegmentView, rel: Relation) -> f64 {
     let d = a.centre - b.centre;
     let ra = 0.5 * a.extent.x;
     let rb = 0.5 * b.extent.x;
+    // The sideways tolerance grows with the distance along the relation's axis: people
+    // judge "left of" by direction, so an object 25 cm to the left and 10 cm nearer is
+    // still left of it.
     let side = |along: f64, across: f64| {
         let gap = along - 0.5 * (ra + rb);
-        sigmoid(gap / 0.015) * (-(across / (ra + rb + 0.05)).powi(2)).exp()
+        let tolerance = ra + rb + 0.05 + 0.5 * along.max(0.0);
+        sigmoid(gap / 0.015) * (-(across / tolerance).powi(2)).exp()
     };
     match rel {
         Relation::Left => side(d.y, d.x),
@@ -420,17 +424,47 @@ fn cooperative(views: &[SegmentView], e: &Expr, referent: Option<usize>) -> f64 
     f
 }
 
-/// The reading of a step that fits the scene best: the product of the best target score and
-/// the best reference score (a reference that must be a container scores as one), times
-/// how cooperatively each reading's phrases name their objects: "put the bowl left of the
-/// cube left of the ball" is read with "the cube left of the ball" as the reference when
-/// there are several cubes and one bowl.
-pub fn best_reading(
+/// One reading of a step, scored against the scene ([`readings`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reading {
+    /// How well it fits: the best target score times the best reference score, times how
+    /// cooperatively its phrases name their objects.
+    pub fit: f64,
+    /// The pick phrase.
+    pub target: Expr,
+    /// The place phrase and its relation.
+    pub place: Option<(Relation, Expr)>,
+    /// The view the pick phrase fits best.
+    pub target_view: Option<usize>,
+    /// The view the place phrase fits best (a container for `inside`), never the target.
+    pub reference_view: Option<usize>,
+}
+
+impl Reading {
+    /// Whether `other` would move the same object to the same place.
+    pub fn same_action(&self, other: &Reading) -> bool {
+        self.target_view == other.target_view
+            && self.place.as_ref().map(|p| p.0) == other.place.as_ref().map(|p| p.0)
+            && self.reference_view == other.reference_view
+    }
+}
+
+/// Every reading of a step (the parse's main one and its alternatives), best fit first
+/// (ties keep the parse's order).
+///
+/// The fit is the product of the best target score and the best reference score (a
+/// reference that must be a container scores as one), times how cooperatively each
+/// reading's phrases name their objects: "put the bowl left of the cube left of the ball"
+/// is read with "the cube left of the ball" as the reference when there are several cubes
+/// and one bowl. When two readings fit alike but move different objects or to different
+/// places, the sentence itself is ambiguous and a robot should ask.
+pub fn readings(
     views: &[SegmentView],
     step: &super::parse::Step,
     referent: Option<usize>,
-) -> (Expr, Option<(Relation, Expr)>) {
-    let fit = |target: &Expr, place: &Option<(Relation, Expr)>| -> f64 {
+) -> Vec<Reading> {
+    let argmax = |s: &[f64]| (0..s.len()).max_by(|&a, &b| s[a].total_cmp(&s[b]));
+    let read = |target: &Expr, place: &Option<(Relation, Expr)>| -> Reading {
         let best = |e: &Expr, r: Option<usize>| {
             if e.pronoun && r.is_none() {
                 return 0.0;
@@ -438,35 +472,53 @@ pub fn best_reading(
             scores(views, e, r).into_iter().fold(0.0, f64::max)
         };
         let ts = scores(views, target, referent);
-        let t = (0..ts.len()).max_by(|&a, &b| ts[a].total_cmp(&ts[b]));
+        let t = argmax(&ts);
         let mut s = t.map(|k| ts[k]).unwrap_or(0.0);
+        let mut reference_view = None;
         if let Some((rel, r)) = place {
             let rs = scores(views, r, t.or(referent));
             let container = |k: usize| {
                 views[k].category[Category::Bowl as usize]
                     + views[k].category[Category::Box as usize]
             };
-            let rb = (0..rs.len())
+            let weighted: Vec<f64> = (0..rs.len())
                 .map(|k| {
-                    if *rel == Relation::Inside {
+                    if Some(k) == t {
+                        0.0
+                    } else if *rel == Relation::Inside {
                         rs[k] * container(k)
                     } else {
                         rs[k]
                     }
                 })
-                .fold(0.0, f64::max);
+                .collect();
+            reference_view = argmax(&weighted);
+            let rb = weighted.iter().copied().fold(0.0, f64::max);
             s *= rb.max(best(r, referent) * 1e-3) * cooperative(views, r, t.or(referent));
         }
-        s * cooperative(views, target, referent)
-    };
-    let mut best = (step.target.clone(), step.place.clone());
-    let mut top = fit(&best.0, &best.1);
-    for (t, p) in &step.alternatives {
-        let f = fit(t, p);
-        if f > top + 1e-9 {
-            top = f;
-            best = (t.clone(), p.clone());
+        Reading {
+            fit: s * cooperative(views, target, referent),
+            target: target.clone(),
+            place: place.clone(),
+            target_view: t,
+            reference_view,
         }
+    };
+    let mut out = vec![read(&step.target, &step.place)];
+    for (t, p) in &step.alternatives {
+        out.push(read(t, p));
     }
-    best
+    // A stable sort keeps the parse's order among equal fits.
+    out.sort_by(|a, b| b.fit.total_cmp(&a.fit));
+    out
+}
+
+/// The reading of a step that fits the scene best ([`readings`]).
+pub fn best_reading(
+    views: &[SegmentView],
+    step: &super::parse::Step,
+    referent: Option<usize>,
+) -> (Expr, Option<(Relation, Expr)>) {
+    let r = readings(views, step, referent).swap_remove(0);
+    (r.target, r.place)
 }

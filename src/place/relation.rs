@@ -43,6 +43,24 @@ impl Relation {
         }
     }
 
+    /// The words that place something in this relation to an object ("to the left of").
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::place::Relation;
+    /// assert_eq!(Relation::InFront.phrase(), "in front of");
+    /// ```
+    pub fn phrase(self) -> &'static str {
+        match self {
+            Relation::Left => "to the left of",
+            Relation::Right => "to the right of",
+            Relation::Behind => "behind",
+            Relation::InFront => "in front of",
+            Relation::OnTop => "on top of",
+            Relation::Inside => "inside",
+        }
+    }
+
     /// Parses the contract's names (and `in_front`, `front`, `on_top`, `on`, `in`).
     ///
     /// # Examples

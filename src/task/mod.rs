@@ -27,8 +27,8 @@ use crate::grasp::GripperModel;
 use crate::kinematics::Robot;
 use crate::lang::dialogue::{Dialogue, Turn};
 use crate::lang::features::{CategoryModel, SegmentView, view_segments};
-use crate::lang::ground::{GroundOptions, best_reading};
-use crate::lang::parse::{Expr, parse_instruction};
+use crate::lang::ground::{GroundOptions, Reading, describe, question, readings};
+use crate::lang::parse::{Expr, Reply, parse_instruction, parse_reply};
 use crate::world::camera::{Frame, Intrinsics, render};
 use crate::world::segment::{Plane, SegmentOptions, labelled_cloud, segment_frame};
 use crate::world::{Scene, SceneError};
@@ -44,6 +44,10 @@ pub enum Role {
     /// The object the placement is relative to.
     Reference,
 }
+
+/// How close (as a ratio of fits) the second reading of a sentence must come to the best
+/// for the robot to ask which is meant.
+pub const READING_TIE: f64 = 0.75;
 
 /// Answers the robot's questions.
 pub trait Operator {
@@ -384,6 +388,40 @@ impl Task {
         out
     }
 
+    /// Whether the sentence itself is ambiguous: the best two readings of `step`
+    /// ([`readings`]) fit the scene alike (within [`READING_TIE`]) but would move different
+    /// objects or to different places ("move the bowl to the left of the cube to the left
+    /// of the ball": which is the reference?).
+    fn tied(&self, rs: &[Reading]) -> bool {
+        rs.len() >= 2
+            && rs[0].fit > 0.0
+            && rs[1].fit >= READING_TIE * rs[0].fit
+            && !rs[0].same_action(&rs[1])
+            && self.opts.max_questions > 0
+    }
+
+    /// Asks `question` about `role` to choose between the best two readings: true when the
+    /// operator says yes (or gives no answer: the best reading stands), false when no (or a
+    /// correction: the other reading).
+    fn confirm(
+        &self,
+        role: Role,
+        question: String,
+        op: &mut dyn Operator,
+        report: &mut StepReport,
+    ) -> bool {
+        let answer = op.answer_about(role, &question);
+        report.questions.push(question);
+        match answer {
+            Some(a) => {
+                let yes = matches!(parse_reply(&a), Ok(Reply::Yes));
+                report.answers.push(a);
+                yes
+            }
+            None => true,
+        }
+    }
+
     /// Runs an instruction: one report per step (a parse failure gives one failed report).
     pub fn run(&mut self, instruction: &str, op: &mut dyn Operator) -> Vec<StepReport> {
         let t0 = Instant::now();
@@ -409,7 +447,20 @@ impl Task {
             report.perceive_us = perceive_us;
             let t_compute = Instant::now();
             let referent = self.last_view(&p);
-            let (target_e, place) = best_reading(&p.views, step, referent);
+            // When the sentence reads two ways, the robot asks which: about the target
+            // first when the readings move different objects, about the reference after the
+            // target is settled when they put it in different places.
+            let rs = readings(&p.views, step, referent);
+            let tied = self.tied(&rs);
+            let mut pick = 0;
+            if tied
+                && rs[0].target_view != rs[1].target_view
+                && let Some(t) = rs[0].target_view
+                && !self.confirm(Role::Target, question(&p.views, t), op, &mut report)
+            {
+                pick = 1;
+            }
+            let (target_e, mut place) = (rs[pick].target.clone(), rs[pick].place.clone());
             let target = match self.resolve(&p, &target_e, referent, Role::Target, op, &mut report)
             {
                 Ok(k) => k,
@@ -421,6 +472,20 @@ impl Task {
                 }
             };
             report.target_id = self.object_of(&p.views[target]);
+            if tied
+                && rs[0].target_view == rs[1].target_view
+                && rs[0].target_view == Some(target)
+                && let (Some((rel, _)), Some(r)) = (&rs[0].place, rs[0].reference_view)
+            {
+                let q = format!(
+                    "Do you mean to put it {} the {}?",
+                    rel.phrase(),
+                    describe(&p.views, r).0
+                );
+                if !self.confirm(Role::Reference, q, op, &mut report) {
+                    place = rs[1].place.clone();
+                }
+            }
             let place = match place {
                 None => None,
                 Some((rel, rexpr)) => {
