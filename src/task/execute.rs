@@ -656,6 +656,19 @@ impl Task {
         };
         order[..hand_first].sort_by(|a, b| key(b).total_cmp(&key(a)));
         order[hand_first..].sort_by(|a, b| key(b).total_cmp(&key(a)));
+        // A round object (as seen) stands the same at any yaw: the hand may turn about its
+        // axis to find an arm pose clear of the neighbours (first the yaw as held).
+        let seen = &view.category;
+        let round = Category::ALL[(0..10)
+            .max_by(|&a, &b| seen[a].total_cmp(&seen[b]))
+            .unwrap_or(0)]
+        .is_round()
+            && rel != Relation::Inside;
+        let turns: &[f64] = if round {
+            &[0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5]
+        } else {
+            &[0.0]
+        };
         let mut done = false;
         let mut why = [0usize; 4];
         let mut last_plan = String::new();
@@ -669,7 +682,6 @@ impl Task {
                 }),
                 UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
             );
-            let x_place = x_world_obj * x_tool_est.inverse();
             // Setting down, the fingers come close to the support under the object: the
             // support's points under the footprint (3 cm around) do not count there.
             let bottom = pl.body.bottom();
@@ -697,7 +709,20 @@ impl Task {
                 continue;
             };
             let place_validator = MotionValidator::new(&placing, 0.01);
-            let Some(q_place) = self.ik_free(&ik, &placing, &x_place, &q_lift) else {
+            let turned = |d: f64| {
+                let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d);
+                Isometry3::from_parts(x_world_obj.translation, turn * x_world_obj.rotation)
+                    * x_tool_est.inverse()
+            };
+            let mut x_place = turned(0.0);
+            let found = turns.iter().find_map(|&d| {
+                let x = turned(d);
+                self.ik_free(&ik, &placing, &x, &q_lift).map(|q| (q, x))
+            });
+            if let Some((_, x)) = &found {
+                x_place = *x;
+            }
+            let Some(q_place) = found.map(|(q, _)| q) else {
                 why[0] += 1;
                 let o = IkOptions {
                     seed: Seed::Given(q_lift.clone()),
