@@ -230,7 +230,11 @@ fn main() {
                         return false;
                     }
                 }
-                if rel == Relation::OnTop && ro.category.is_container() {
+                if rel == Relation::OnTop
+                    && !ro
+                        .category
+                        .holds_on_top(ro.size[0].min(ro.size[1]), h.size[0].min(h.size[1]))
+                {
                     return false;
                 }
                 let base_z = match rel {

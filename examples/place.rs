@@ -1,13 +1,16 @@
 //! The `place` contract binary (see `../shared/CONTRACTS.md`):
 //! `cargo run --release --example place -- --scene SCENE.json --held ID --relation REL --reference ID --out OUT.json`
 //!
-//! The placement distribution is the geometric prior (the relation network's maps plug in
-//! through the same trait). Extra output fields: `yaw`, `clearance`, `size` (of the held
+//! The placement distribution is the geometric prior, or with `--source net` the relation
+//! network's maps (`models/RELNET.md`), through the same trait. Extra output fields: `yaw`, `clearance`, `size` (of the held
 //! object), `relation_holds`, `detail` (the reason when `ok` is false), `alternatives`.
 
 use std::time::Instant;
 
-use pickplace::place::{GeometricPrior, PlaceOptions, PlaceScene, PlaceStatus, Relation, place};
+use pickplace::place::net::RelationNet;
+use pickplace::place::{
+    GeometricPrior, PlaceOptions, PlaceScene, PlaceStatus, PlacementSource, Relation, place,
+};
 use pickplace::world::Scene;
 use serde_json::{Value, json};
 
@@ -71,12 +74,22 @@ fn run(text: &str, held_id: &str, rel_name: &str, ref_id: &str, t0: Instant) -> 
             t0,
         );
     };
+    // `--source net`: the relation network's maps in place of the geometric prior.
+    let net_source = std::env::args()
+        .collect::<Vec<_>>()
+        .windows(2)
+        .any(|w| w[0] == "--source" && w[1] == "net");
+    let source: Box<dyn PlacementSource> = if net_source {
+        Box::new(RelationNet::pr2())
+    } else {
+        Box::new(GeometricPrior::default())
+    };
     let result = match place(
         &ps,
         held,
         rel,
         reference,
-        &GeometricPrior::default(),
+        source.as_ref(),
         &PlaceOptions::default(),
     ) {
         Ok(r) => r,
@@ -95,6 +108,9 @@ fn run(text: &str, held_id: &str, rel_name: &str, ref_id: &str, t0: Instant) -> 
     let Some(best) = result.placements.first() else {
         let detail = match result.status {
             PlaceStatus::TooLarge => format!("`{held_id}` does not fit inside `{ref_id}`"),
+            PlaceStatus::NoSupport => format!(
+                "nothing stays on top of `{ref_id}`: its top is round, or open and narrower than `{held_id}` would need to span it"
+            ),
             _ => format!(
                 "no room to put `{held_id}` {} `{ref_id}` without collision or leaving the table",
                 rel.name()

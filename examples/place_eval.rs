@@ -6,11 +6,19 @@
 //! its footprint's world box). A refusal counts as right only when a brute-force search
 //! (1 cm grid, four yaws) finds no valid pose either.
 //!
-//! `cargo run --release --example place_eval -- [SCENES] [--first SEED]`
+//! `cargo run --release --example place_eval -- [SCENES] [--first SEED] [--net] [--physics]`
+//!
+//! `--net` takes the relation network's maps in place of the geometric prior; `--physics`
+//! also executes each valid answer in the physics world (released 5 mm up, settled) and
+//! counts the answers whose relation still holds with the object standing.
 
 use std::time::Instant;
 
-use pickplace::place::{GeometricPrior, PlaceOptions, PlaceScene, Relation, place};
+use pickplace::place::net::RelationNet;
+use pickplace::place::{
+    GeometricPrior, PlaceOptions, PlaceScene, PlacementSource, Relation, place,
+};
+use pickplace::world::physics::{Physics, PhysicsOptions, natural_tilt, settle_scene, tilt_of};
 use pickplace::world::scenes::random_scene;
 use pickplace::world::{Category, Scene, SceneObject, Support};
 use rand::{Rng, SeedableRng};
@@ -70,6 +78,53 @@ fn valid(scene: &Scene, held: usize, rel: Relation, reference: usize, p: &SceneO
     support_ok && holds_one(rel, r, p, false) && holds_one(rel, r, p, true)
 }
 
+/// Whether the answer holds up in the world: the held object released 5 mm above its pose,
+/// physics brings everything to rest, and then the relation still holds (both readings of
+/// the extents) and the held object stands as it would alone (a ball has no up).
+fn survives_physics(
+    scene: &Scene,
+    held: usize,
+    rel: Relation,
+    reference: usize,
+    p: &SceneObject,
+) -> bool {
+    let opts = PhysicsOptions::default();
+    // The world at rest first (a generated scene's objects stand as boxes say, not
+    // always as their shapes rest), without the held object.
+    let mut s = scene.clone();
+    s.objects.remove(held);
+    if settle_scene(&mut s, &opts).is_err() {
+        return false;
+    }
+    let mut released = p.clone();
+    released.xyz[2] += 0.005;
+    s.objects.insert(held, released);
+    let Ok(mut world) = Physics::new(&s, &opts) else {
+        return false;
+    };
+    world.settle();
+    world.apply(&mut s);
+    // The held object at rest (another object may rock on its own).
+    let rest_speed = world.speed(held);
+    let o = &s.objects[held];
+    let tilt = tilt_of(&world.pose(held));
+    let upright = o.category == Category::Ball
+        || tilt < 15f64.to_radians()
+        || tilt - natural_tilt(o.category, o.size, &opts) < 15f64.to_radians();
+    let r = &s.objects[reference];
+    let holds = holds_one(rel, r, o, false) && holds_one(rel, r, o, true);
+    let at_rest = rest_speed < 5.0 * opts.rest_speed;
+    if std::env::var("PDEBUG").is_ok() && !(at_rest && upright && holds) {
+        eprintln!(
+            "    speed {rest_speed:.4} tilt {:.1} deg, holds {holds}; moved {:.3?} -> {:.3?}",
+            tilt.to_degrees(),
+            p.xyz,
+            o.xyz
+        );
+    }
+    at_rest && upright && holds
+}
+
 fn z_for(scene: &Scene, rel: Relation, reference: usize, h: f64) -> f64 {
     let r = &scene.objects[reference];
     match rel {
@@ -122,6 +177,15 @@ fn main() {
         (0, 0, 0, 0, 0, 0);
     let (mut large, mut large_right) = (0, 0);
     let mut t_total = 0.0;
+    // `--physics`: each valid answer is also executed in the physics world.
+    let physics = args.iter().any(|a| a == "--physics");
+    let (mut settled_requests, mut settled_ok) = (0usize, 0usize);
+    // `--net`: the relation network's maps in place of the geometric prior.
+    let source: Box<dyn PlacementSource> = if args.iter().any(|a| a == "--net") {
+        Box::new(RelationNet::pr2())
+    } else {
+        Box::new(GeometricPrior::default())
+    };
     for k in 0..n {
         let mut scene = random_scene(first + k, 0.03);
         let mut rng = ChaCha8Rng::seed_from_u64(first + k);
@@ -158,7 +222,7 @@ fn main() {
                 held,
                 rel,
                 reference,
-                &GeometricPrior::default(),
+                source.as_ref(),
                 &PlaceOptions::default(),
             )
             .expect("valid request");
@@ -176,6 +240,20 @@ fn main() {
                         ..scene.objects[held].clone()
                     };
                     let v = valid(&scene, held, rel, reference, &o);
+                    if v && physics {
+                        settled_requests += 1;
+                        if survives_physics(&scene, held, rel, reference, &o) {
+                            settled_ok += 1;
+                        } else {
+                            println!(
+                                "  seed {} {} {} -> {}: the relation or the stance lost when physics settled",
+                                first + k,
+                                scene.objects[held].id,
+                                rel.name(),
+                                scene.objects[reference].id
+                            );
+                        }
+                    }
                     if !v {
                         bad_poses += 1;
                         println!(
@@ -220,4 +298,10 @@ fn main() {
         100.0 * large_right as f64 / large.max(1) as f64,
         1e3 * t_total / requests as f64
     );
+    if physics {
+        println!(
+            "after physics settles: {:.1}% of {settled_requests} valid answers still hold and stand",
+            100.0 * settled_ok as f64 / settled_requests.max(1) as f64
+        );
+    }
 }

@@ -29,6 +29,12 @@ fn every_relation_is_solved_and_holds() {
             &PlaceOptions::default(),
         )
         .unwrap();
+        if rel == Relation::OnTop {
+            // A can does not span the bowl's opening: nothing to rest on.
+            assert_eq!(r.status, PlaceStatus::NoSupport);
+            assert!(r.placements.is_empty());
+            continue;
+        }
         assert_eq!(r.status, PlaceStatus::Solved, "{rel:?}");
         let p = &r.placements[0];
         assert!(
@@ -261,4 +267,38 @@ fn growing_the_boxes_for_safety_never_loosens_a_relation() {
             0.0
         ));
     }
+}
+
+#[test]
+fn on_top_needs_a_top_that_holds_it() {
+    let scene = |held: &str, reference: &str| {
+        Scene::from_json(&format!(
+            r#"{{"table": {{"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]}},
+            "objects": [{held}, {reference}], "state": {{}}}}"#
+        ))
+        .unwrap()
+    };
+    let can = r#"{"id": "p", "category": "can", "color": "red", "size": [0.07, 0.07, 0.12], "xyz": [0.7, 0.3, 0.78]}"#;
+    let tray = r#"{"id": "p", "category": "box", "color": "red", "size": [0.22, 0.22, 0.05], "xyz": [0.7, 0.3, 0.745]}"#;
+    let block = r#"{"id": "r", "category": "block", "color": "blue", "size": [0.08, 0.08, 0.06], "xyz": [0.8, 0.0, 0.75]}"#;
+    let ball = r#"{"id": "r", "category": "ball", "color": "blue", "size": [0.07, 0.07, 0.07], "xyz": [0.8, 0.0, 0.755]}"#;
+    let bowl = r#"{"id": "r", "category": "bowl", "color": "blue", "size": [0.15, 0.15, 0.07], "xyz": [0.8, 0.0, 0.755]}"#;
+    let status = |held: &str, reference: &str| {
+        let ps = PlaceScene::from_scene(&scene(held, reference));
+        place(
+            &ps,
+            0,
+            Relation::OnTop,
+            1,
+            &GeometricPrior::default(),
+            &PlaceOptions::default(),
+        )
+        .unwrap()
+        .status
+    };
+    assert_eq!(status(can, block), PlaceStatus::Solved);
+    assert_eq!(status(can, ball), PlaceStatus::NoSupport);
+    assert_eq!(status(can, bowl), PlaceStatus::NoSupport);
+    // A tray wider than the bowl rests on its rim.
+    assert_eq!(status(tray, bowl), PlaceStatus::Solved);
 }

@@ -12,6 +12,7 @@
 //! Entry points: [`place`], [`PlaceScene`], [`Relation`], [`relation_holds`],
 //! [`GeometricPrior`], [`PlaceOptions`].
 
+pub mod net;
 pub mod optimize;
 mod prior;
 mod relation;
@@ -131,6 +132,9 @@ pub enum PlaceStatus {
     NoRoom,
     /// The held object does not fit inside the container.
     TooLarge,
+    /// Nothing rests on top of the reference (a ball, a banana, a bottle's cap, or an open
+    /// top the held object does not span: [`Category::holds_on_top`]).
+    NoSupport,
 }
 
 impl PlaceStatus {
@@ -140,6 +144,7 @@ impl PlaceStatus {
             PlaceStatus::Solved => "solved",
             PlaceStatus::NoRoom => "no_room",
             PlaceStatus::TooLarge => "too_large",
+            PlaceStatus::NoSupport => "no_support",
         }
     }
 }
@@ -206,7 +211,8 @@ pub struct PlaceResult {
 }
 
 /// Exact check of a placement against the contract's rules: on the table, the relation,
-/// no overlap with any other object, and for `inside` the footprint within the inner walls.
+/// no overlap with any other object, for `inside` the footprint within the inner walls, and
+/// for `on top` a top that can hold it ([`Category::holds_on_top`]).
 pub fn placement_valid(
     scene: &PlaceScene,
     held: usize,
@@ -222,6 +228,12 @@ pub fn placement_valid(
             && c.y <= scene.table_max.y
     });
     if !on_table || !relation_holds(rel, &r.body, p, r.wall) {
+        return false;
+    }
+    if rel == Relation::OnTop
+        && let Some(c) = r.category
+        && !c.holds_on_top(r.body.size.x.min(r.body.size.y), p.size.x.min(p.size.y))
+    {
         return false;
     }
     // The alignment of a side relation on the boxes as seen, not as grown.
@@ -303,6 +315,19 @@ pub fn place(
         });
     }
     let h = &scene.objects[held].body;
+    // Nothing rests on a ball, nor on an open top it does not span.
+    if rel == Relation::OnTop
+        && let Some(c) = r.category
+        && !c.holds_on_top(r.body.size.x.min(r.body.size.y), h.size.x.min(h.size.y))
+    {
+        return Ok(PlaceResult {
+            status: PlaceStatus::NoSupport,
+            placements: Vec::new(),
+            solves: 0,
+            iterations: 0,
+            map: PlacementMap::over_table(scene, 0.01),
+        });
+    }
     let z = match rel {
         Relation::OnTop => r.body.top() + h.size.z / 2.0,
         Relation::Inside => r.body.bottom() + r.wall.min(0.01) + h.size.z / 2.0,

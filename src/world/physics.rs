@@ -432,16 +432,17 @@ impl Physics {
     /// Fastest point speed of any body (m/s): its centre's speed plus its spin times its
     /// farthest corner.
     pub fn max_speed(&self) -> f64 {
-        self.bodies
-            .iter()
-            .zip(&self.reach)
-            .map(|(h, r)| {
-                let b = &self.world.bodies[*h];
-                let v = vec_from_parry(&b.linvel()).norm();
-                let w = vec_from_parry(&b.angvel()).norm();
-                v + w * r
-            })
+        (0..self.bodies.len())
+            .map(|i| self.speed(i))
             .fold(0.0, f64::max)
+    }
+
+    /// Object `i`'s fastest point speed (m/s), as [`Physics::max_speed`] measures it.
+    pub fn speed(&self, i: usize) -> f64 {
+        let b = &self.world.bodies[self.bodies[i]];
+        let v = vec_from_parry(&b.linvel()).norm();
+        let w = vec_from_parry(&b.angvel()).norm();
+        v + w * self.reach[i]
     }
 
     /// Steps until every body has rested for [`PhysicsOptions::rest_time`] (its fastest

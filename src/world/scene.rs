@@ -48,6 +48,30 @@ impl Category {
         Category::Block,
     ];
 
+    /// Whether something with a footprint of least extent `held_min` (m) can rest on top
+    /// of an object of this category whose footprint's least extent is `own_min`: on a
+    /// flat top (blocks, cans, plates) anything can; on an open top (bowls, boxes, cups,
+    /// mugs) only what spans the opening, 1 cm past it; on a ball, a banana or a bottle's
+    /// cap nothing stays.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::world::Category;
+    /// assert!(Category::Block.holds_on_top(0.06, 0.05));
+    /// assert!(!Category::Ball.holds_on_top(0.07, 0.05));
+    /// assert!(!Category::Bowl.holds_on_top(0.15, 0.06));
+    /// assert!(Category::Bowl.holds_on_top(0.15, 0.20));
+    /// ```
+    pub fn holds_on_top(self, own_min: f64, held_min: f64) -> bool {
+        match self {
+            Category::Ball | Category::Banana | Category::Bottle => false,
+            Category::Bowl | Category::Box | Category::Cup | Category::Mug => {
+                held_min >= own_min + 0.01
+            }
+            Category::Block | Category::Can | Category::Plate => true,
+        }
+    }
+
     /// Whether objects can be placed `inside` it.
     pub fn is_container(self) -> bool {
         matches!(self, Category::Bowl | Category::Box)
@@ -584,7 +608,8 @@ impl Scene {
     }
 
     /// What object `i` rests on: a container whose inner footprint holds its footprint and
-    /// whose walls reach above its bottom, else the table top, else another object's top.
+    /// whose walls reach above its bottom, else the table top, else another object's top
+    /// that can hold it ([`Category::holds_on_top`]).
     pub fn support(&self, i: usize) -> Result<Support, SceneError> {
         let o = &self.objects[i];
         for (j, s) in self.objects.iter().enumerate() {
@@ -596,10 +621,12 @@ impl Scene {
         if (o.bottom() - top).abs() <= SUPPORT_TOL {
             return Ok(Support::Table);
         }
+        let least = |o: &SceneObject| o.size[0].min(o.size[1]);
         for (j, s) in self.objects.iter().enumerate() {
             if j != i
                 && s.footprint_contains(o.xyz[0], o.xyz[1], 0.0)
                 && (o.bottom() - s.top()).abs() <= SUPPORT_TOL
+                && s.category.holds_on_top(least(s), least(o))
             {
                 return Ok(Support::OnTop(j));
             }
