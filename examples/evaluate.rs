@@ -11,7 +11,9 @@
 //! stdout and as `evaluation.md` and `evaluation.json` in `--out DIR` (default `evaluation`).
 //!
 //! `cargo run --release --example evaluate -- [N] [--first SEED] [--noise] [--out DIR] [-v]
-//! [--dump DIR]`: `-v` names each failing episode, `--dump` writes its scene and instruction.
+//! [--dump DIR] [--net]`: `-v` names each failing episode, `--dump` writes its scene and
+//! instruction, `--net` takes placement maps from the relation network
+//! (`TaskOptions::relation_net`).
 //!
 //! `-- N --tidy [--first SEED]`: the paper's tidy-up experiment instead: N scenes of two
 //! boxes and four objects (`world::scenes::tidy_scene`, seeds from 8,000,000), the request
@@ -312,6 +314,7 @@ fn main() {
                 TaskOptions {
                     noise,
                     seed,
+                    relation_net: std::env::args().any(|a| a == "--net"),
                     ..TaskOptions::default()
                 },
             )
@@ -471,6 +474,7 @@ fn tidy(n: u64, first: u64, noise: bool) {
                 TaskOptions {
                     noise,
                     seed,
+                    relation_net: std::env::args().any(|a| a == "--net"),
                     ..TaskOptions::default()
                 },
             )

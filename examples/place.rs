@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use pickplace::place::net::RelationNet;
+use pickplace::place::net::NetOrPrior;
 use pickplace::place::{
     GeometricPrior, PlaceOptions, PlaceScene, PlaceStatus, PlacementSource, Relation, place,
 };
@@ -80,7 +80,7 @@ fn run(text: &str, held_id: &str, rel_name: &str, ref_id: &str, t0: Instant) -> 
         .windows(2)
         .any(|w| w[0] == "--source" && w[1] == "net");
     let source: Box<dyn PlacementSource> = if net_source {
-        Box::new(RelationNet::pr2())
+        Box::new(NetOrPrior::pr2())
     } else {
         Box::new(GeometricPrior::default())
     };

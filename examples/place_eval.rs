@@ -14,7 +14,7 @@
 
 use std::time::Instant;
 
-use pickplace::place::net::RelationNet;
+use pickplace::place::net::NetOrPrior;
 use pickplace::place::{
     GeometricPrior, PlaceOptions, PlaceScene, PlacementSource, Relation, place,
 };
@@ -182,7 +182,7 @@ fn main() {
     let (mut settled_requests, mut settled_ok) = (0usize, 0usize);
     // `--net`: the relation network's maps in place of the geometric prior.
     let source: Box<dyn PlacementSource> = if args.iter().any(|a| a == "--net") {
-        Box::new(RelationNet::pr2())
+        Box::new(NetOrPrior::pr2())
     } else {
         Box::new(GeometricPrior::default())
     };

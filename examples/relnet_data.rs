@@ -1,6 +1,7 @@
 //! Writes the relation network's training data (`training/train_relnet.py` reads it):
-//! generated scenes, a held object (a large box in 30% of samples, as in `place_eval`), a
-//! reference, the network's input window ([`relnet_input`]) and the six target maps
+//! generated scenes, a held object (a large box in 30% of samples, as in `place_eval`, 10%
+//! when the reference is a container), a reference (a container in 60% of the scenes that
+//! have one), the network's input window ([`relnet_input`]) and the six target maps
 //! ([`relnet_labels`]).
 //!
 //! `cargo run --release --example relnet_data -- N --first SEED --out DIR`
@@ -38,7 +39,25 @@ fn main() {
             let mut scene = random_scene(seed, 0.03);
             let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7e1);
             let held = rng.random_range(0..scene.objects.len());
-            if rng.random_bool(0.3) {
+            // Containers are references more often (then the held object is seldom a large
+            // box), so that `inside` is learnt too.
+            let others: Vec<usize> = (0..scene.objects.len()).filter(|&i| i != held).collect();
+            let containers: Vec<usize> = others
+                .iter()
+                .copied()
+                .filter(|&i| scene.objects[i].category.is_container())
+                .collect();
+            let reference = if !containers.is_empty() && rng.random_bool(0.6) {
+                containers[rng.random_range(0..containers.len())]
+            } else {
+                others[rng.random_range(0..others.len())]
+            };
+            let large_share = if scene.objects[reference].category.is_container() {
+                0.1
+            } else {
+                0.3
+            };
+            if rng.random_bool(large_share) {
                 let o = &mut scene.objects[held];
                 o.category = Category::Box;
                 o.size = [
@@ -48,18 +67,6 @@ fn main() {
                 ];
                 o.xyz = [2.0, 2.0, 0.0];
             }
-            // Containers are references more often, so `inside` is learnt too.
-            let others: Vec<usize> = (0..scene.objects.len()).filter(|&i| i != held).collect();
-            let containers: Vec<usize> = others
-                .iter()
-                .copied()
-                .filter(|&i| scene.objects[i].category.is_container())
-                .collect();
-            let reference = if !containers.is_empty() && rng.random_bool(0.4) {
-                containers[rng.random_range(0..containers.len())]
-            } else {
-                others[rng.random_range(0..others.len())]
-            };
             let ps = PlaceScene::from_scene(&scene);
             let x = relnet_input(&ps, &ps.objects[held].body, reference);
             let y = relnet_labels(&ps, held, reference);

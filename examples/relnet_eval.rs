@@ -10,7 +10,7 @@
 use std::time::Instant;
 
 use nalgebra::Vector3;
-use pickplace::place::net::RelationNet;
+use pickplace::place::net::{NetOrPrior, RelationNet};
 use pickplace::place::{
     Body, GeometricPrior, PlaceScene, PlacementSource, Relation, placement_valid,
 };
@@ -33,7 +33,8 @@ fn main() {
     let net = RelationNet::pr2();
     let prior = GeometricPrior::default();
     let names = Relation::ALL.map(|r| r.name());
-    let mut tally = [[0usize; 3]; 6]; // cases, net right, prior right
+    let both = NetOrPrior::pr2();
+    let mut tally = [[0usize; 4]; 6]; // cases, net right, prior right, net or prior right
     let (mut t_net, mut maps) = (0.0, 0usize);
     for k in 0..n {
         let seed = first + k;
@@ -102,6 +103,13 @@ fn main() {
             {
                 tally[ri][1] += 1;
             }
+            let mb = both.map(&ps, &base, *rel, reference);
+            if let Some(c) = best(&mb)
+                && mb.max() > 0.0
+                && placement_valid(&ps, held, *rel, reference, &at(c.x, c.y))
+            {
+                tally[ri][3] += 1;
+            }
             let mp = prior.map(&ps, &base, *rel, reference);
             if let Some(c) = best(&mp)
                 && mp.max() > 0.0
@@ -114,23 +122,29 @@ fn main() {
     println!(
         "# Relation network: the map's mode a valid placement ({n} held-out scenes from seed {first})\n"
     );
-    println!("| relation | requests | network | geometric prior |");
-    println!("|---|---|---|---|");
-    let mut all = [0usize; 3];
+    println!("| relation | requests | network | geometric prior | network, prior as fallback |");
+    println!("|---|---|---|---|---|");
+    let mut all = [0usize; 4];
     for (ri, name) in names.iter().enumerate() {
-        let [c, a, b] = tally[ri];
-        for k in 0..3 {
+        let [c, a, b, d] = tally[ri];
+        for k in 0..4 {
             all[k] += tally[ri][k];
         }
         let pct = |v: usize| 100.0 * v as f64 / c.max(1) as f64;
-        println!("| {name} | {c} | {:.1}% | {:.1}% |", pct(a), pct(b));
+        println!(
+            "| {name} | {c} | {:.1}% | {:.1}% | {:.1}% |",
+            pct(a),
+            pct(b),
+            pct(d)
+        );
     }
     let pct = |v: usize| 100.0 * v as f64 / all[0].max(1) as f64;
     println!(
-        "| all | {} | {:.1}% | {:.1}% |",
+        "| all | {} | {:.1}% | {:.1}% | {:.1}% |",
         all[0],
         pct(all[1]),
-        pct(all[2])
+        pct(all[2]),
+        pct(all[3])
     );
     println!(
         "\nnetwork map (input window, tract, resampling onto the table): {:.2} ms per map on one core",

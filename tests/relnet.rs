@@ -95,3 +95,44 @@ fn on_held_out_scenes_the_mode_is_a_valid_placement() {
     assert!(cases >= 100, "{cases}");
     assert!(right * 100 >= cases * 90, "{right} of {cases}");
 }
+
+#[test]
+fn with_the_prior_as_fallback_inside_is_found_too() {
+    use pickplace::place::net::NetOrPrior;
+    let both = NetOrPrior::pr2();
+    let (mut cases, mut right) = (0, 0);
+    for seed in 991_000..991_200u64 {
+        let ps = PlaceScene::from_scene(&random_scene(seed, 0.03));
+        let Some(reference) = (0..ps.objects.len()).find(|&i| ps.objects[i].is_container()) else {
+            continue;
+        };
+        let held = (reference + 1) % ps.objects.len();
+        let h = ps.objects[held].body;
+        let r = ps.objects[reference].body;
+        let base = Body {
+            centre: Vector3::new(h.centre.x, h.centre.y, r.bottom() + 0.01 + h.size.z / 2.0),
+            ..h
+        };
+        let y = relnet_labels(&ps, held, reference);
+        let ri = 5;
+        assert_eq!(Relation::ALL[ri], Relation::Inside);
+        if !y[ri * GRID * GRID..(ri + 1) * GRID * GRID].contains(&1) {
+            continue;
+        }
+        cases += 1;
+        let m = both.map(&ps, &base, Relation::Inside, reference);
+        let k = (0..m.values.len())
+            .max_by(|&a, &b| m.values[a].total_cmp(&m.values[b]))
+            .unwrap();
+        let c = m.centre(k % m.nx, k / m.nx);
+        let b = Body {
+            centre: Vector3::new(c.x, c.y, base.centre.z),
+            ..base
+        };
+        if placement_valid(&ps, held, Relation::Inside, reference, &b) {
+            right += 1;
+        }
+    }
+    assert!(cases >= 10, "{cases}");
+    assert!(right * 100 >= cases * 85, "{right} of {cases}");
+}

@@ -249,3 +249,56 @@ impl PlacementSource for RelationNet {
         m
     }
 }
+
+/// The relation network with the geometric prior as its fallback: the network's map, unless
+/// its best cell is not a valid placement of the held object ([`super::placement_valid`]),
+/// then the prior's.
+#[derive(Debug, Clone)]
+pub struct NetOrPrior {
+    /// The network.
+    pub net: RelationNet,
+    /// The fallback.
+    pub prior: super::GeometricPrior,
+}
+
+impl NetOrPrior {
+    /// The committed network and the default prior.
+    pub fn pr2() -> NetOrPrior {
+        NetOrPrior {
+            net: RelationNet::pr2(),
+            prior: super::GeometricPrior::default(),
+        }
+    }
+}
+
+impl PlacementSource for NetOrPrior {
+    fn map(
+        &self,
+        scene: &PlaceScene,
+        held: &Body,
+        rel: Relation,
+        reference: usize,
+    ) -> PlacementMap {
+        let m = self.net.map(scene, held, rel, reference);
+        let best = (0..m.values.len())
+            .max_by(|&a, &b| m.values[a].total_cmp(&m.values[b]))
+            .filter(|&k| m.values[k] > 0.0);
+        let held_index = (0..scene.objects.len()).find(|&k| is_held(scene, k, held));
+        let valid = match (best, held_index) {
+            (Some(k), Some(h)) => {
+                let c = m.centre(k % m.nx, k / m.nx);
+                let b = Body {
+                    centre: Vector3::new(c.x, c.y, held.centre.z),
+                    ..*held
+                };
+                super::placement_valid(scene, h, rel, reference, &b)
+            }
+            _ => false,
+        };
+        if valid {
+            m
+        } else {
+            self.prior.map(scene, held, rel, reference)
+        }
+    }
+}

@@ -591,7 +591,10 @@ impl Task {
         }
         let prior = GeometricPrior::default();
         let source = crate::place::Masked {
-            inner: &prior,
+            inner: match &self.relnet {
+                Some(n) => n,
+                None => &prior,
+            },
             mask,
         };
         // The hand sticks out of a side-held object's footprint (the palm behind it, the

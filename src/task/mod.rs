@@ -124,6 +124,9 @@ pub struct TaskOptions {
     /// Settle released objects with rigid-body physics ([`crate::world::physics`]) rather
     /// than only dropping them onto their support [true].
     pub physics: bool,
+    /// Placement maps from the relation network ([`crate::place::net::NetOrPrior`], the
+    /// geometric prior as its fallback) rather than from the prior alone [false].
+    pub relation_net: bool,
 }
 
 impl Default for TaskOptions {
@@ -135,6 +138,7 @@ impl Default for TaskOptions {
             place_attempts: 4,
             max_questions: 4,
             physics: true,
+            relation_net: false,
         }
     }
 }
@@ -247,6 +251,8 @@ pub struct Task {
     /// The robot's state at the start, out of the camera's view: the arm returns there
     /// after each placement.
     pub(crate) home: Vec<f64>,
+    /// The relation network, when [`TaskOptions::relation_net`] asks for it.
+    pub(crate) relnet: Option<crate::place::net::NetOrPrior>,
     /// Where the tidy-up's two containers stood when last recognised (a filled box may
     /// no longer look like one).
     pub(crate) bins: Vec<Point3<f64>>,
@@ -259,6 +265,7 @@ impl Task {
         let robot = Robot::pr2();
         let state = scene.check_state(&robot)?;
         let spheres = RobotSpheres::pr2(&robot).expect("the PR2 sphere model loads");
+        let opts_relnet = opts.relation_net;
         Ok(Task {
             robot,
             spheres,
@@ -274,6 +281,7 @@ impl Task {
             pictures: Vec::new(),
             looks: 0,
             tilted: Vec::new(),
+            relnet: opts_relnet.then(crate::place::net::NetOrPrior::pr2),
         })
     }
 
