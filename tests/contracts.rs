@@ -276,7 +276,7 @@ fn grasp_binary_follows_the_contract() {
 
 #[test]
 fn place_binary_follows_the_contract() {
-    for rel in ["left", "right", "behind", "in front", "on top", "inside"] {
+    for rel in ["left", "right", "behind", "in front", "inside"] {
         let v = run(
             "place",
             &[
@@ -301,6 +301,24 @@ fn place_binary_follows_the_contract() {
         assert!(v["solver"]["iterations"].as_u64().unwrap() > 0);
         assert!(v["place_us"].as_f64().unwrap() > 0.0);
     }
+    // On top of a bowl a can does not span: nothing would hold it there.
+    let v = run(
+        "place",
+        &[
+            "--scene",
+            &data("scene.json"),
+            "--held",
+            "can",
+            "--relation",
+            "on top",
+            "--reference",
+            "bowl",
+        ],
+    );
+    assert_eq!(v["ok"], false, "{v}");
+    assert_eq!(v["status"], "no_support");
+    assert!(v["pose"].is_null());
+    assert!(v["detail"].as_str().unwrap().contains("bowl"), "{v}");
     // Inside something that is not a container: refused with the reason.
     let v = run(
         "place",

@@ -53,10 +53,12 @@ fn a_block_released_over_a_box_ends_inside_it() {
         r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
         "objects": [
           {"id": "box", "category": "box", "color": "blue", "size": [0.16, 0.14, 0.09], "xyz": [0.8, 0.0, 0.765]},
-          {"id": "block", "category": "block", "color": "red", "size": [0.05, 0.05, 0.05], "xyz": [0.81, 0.01, 0.84]}],
+          {"id": "block", "category": "block", "color": "red", "size": [0.05, 0.05, 0.05], "xyz": [0.6, 0.3, 0.745]}],
         "state": {}}"#,
     )
     .unwrap();
+    // Released over the open box (a scene file could not say so: it would float).
+    scene.objects[1].xyz = [0.81, 0.01, 0.84];
     let (rest, poses) = settle_scene(&mut scene, &PhysicsOptions::default()).unwrap();
     assert!(rest.settled, "{rest:?}");
     assert!(tilt_of(&poses[1]) < 0.1, "{poses:?}");
