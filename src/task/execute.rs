@@ -642,6 +642,8 @@ impl Task {
                     .is_ok_and(|r| !r.placements.is_empty());
             report.failure = Some(if beyond {
                 "place: out_of_reach: there is room, but beyond the arm's reach from where the robot stands".into()
+            } else if result.status == crate::place::PlaceStatus::NoSupport {
+                "place: no_support: nothing stays on top of that (a round top, or an open one the object does not span)".into()
             } else {
                 format!("place: {}", result.status.as_str())
             });
