@@ -295,3 +295,38 @@ fn a_sentence_that_reads_two_ways_has_tied_readings() {
     assert_eq!(refs, [Some(1), Some(2)]);
     assert!(!rs[0].same_action(&rs[1]));
 }
+
+#[test]
+fn when_every_close_candidate_is_turned_down_the_weaker_matches_are_asked_about() {
+    // Three bottles, one half out of view and so only a weak match for "the bottle".
+    let scene = Scene::from_json(
+        r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
+        "objects": [
+          {"id": "a", "category": "bottle", "color": "green", "size": [0.06, 0.06, 0.19], "xyz": [0.78, 0.1, 0.815]},
+          {"id": "b", "category": "bottle", "color": "pink", "size": [0.06, 0.06, 0.19], "xyz": [0.6, 0.06, 0.815]},
+          {"id": "c", "category": "bottle", "color": "blue", "size": [0.06, 0.06, 0.19], "xyz": [0.57, -0.44, 0.815]}],
+        "state": {}}"#,
+    )
+    .unwrap();
+    let mut views = truth_views(&scene);
+    views[2].category = [0.0; 10];
+    views[2].category[Category::Can as usize] = 0.9;
+    views[2].category[Category::Bottle as usize] = 0.1;
+    let e = parse_expression("the bottle").unwrap();
+    let (mut d, mut t) = Dialogue::start(&views, &e, None, GroundOptions::default());
+    let mut asked = 0;
+    let chosen = loop {
+        match t {
+            Turn::Ask(q) => {
+                asked += 1;
+                assert!(asked <= 3, "{q}");
+                let yes = q.contains("blue");
+                t = d.reply(if yes { "yes" } else { "no" });
+            }
+            Turn::Resolved(k) => break k,
+            Turn::Failed(why) => panic!("{why}"),
+        }
+    };
+    assert_eq!(chosen, 2);
+    assert_eq!(asked, 3);
+}

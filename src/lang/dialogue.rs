@@ -26,6 +26,8 @@ pub struct Dialogue<'a> {
     queue: Vec<usize>,
     asked: Option<usize>,
     rejected: Vec<usize>,
+    /// The last grounding's score of every view (for going on past its candidates).
+    scores: Vec<f64>,
     /// Questions asked so far.
     pub questions: Vec<String>,
     /// Replies received so far.
@@ -48,6 +50,7 @@ impl<'a> Dialogue<'a> {
             queue: Vec::new(),
             asked: None,
             rejected: Vec::new(),
+            scores: Vec::new(),
             questions: Vec::new(),
             answers: Vec::new(),
         };
@@ -71,6 +74,7 @@ impl<'a> Dialogue<'a> {
             queue: Vec::new(),
             asked: None,
             rejected: exclude.to_vec(),
+            scores: Vec::new(),
             questions: Vec::new(),
             answers: Vec::new(),
         };
@@ -85,6 +89,7 @@ impl<'a> Dialogue<'a> {
             }
             Err(e) => Turn::Failed(e.to_string()),
             Ok(g) => {
+                self.scores = g.scores.clone();
                 let mut c: Vec<usize> = g
                     .candidates
                     .into_iter()
@@ -115,6 +120,15 @@ impl<'a> Dialogue<'a> {
     }
 
     fn ask_next(&mut self) -> Turn {
+        if self.queue.is_empty() {
+            // Every close candidate was turned down: the rest that match at all, best
+            // first (a segment half out of view scores low on its shape).
+            let mut rest: Vec<usize> = (0..self.scores.len())
+                .filter(|k| !self.rejected.contains(k) && self.scores[*k] >= self.opts.min_score)
+                .collect();
+            rest.sort_by(|&a, &b| self.scores[b].total_cmp(&self.scores[a]));
+            self.queue = rest;
+        }
         if self.queue.is_empty() {
             return Turn::Failed(
                 "I have no other candidate; please describe it differently.".into(),
