@@ -480,18 +480,35 @@ impl Task {
                 }
             };
             report.target_id = self.object_of(&p.views[target]);
-            if tied
-                && rs[0].target_view == rs[1].target_view
-                && rs[0].target_view == Some(target)
-                && let (Some((rel, _)), Some(r)) = (&rs[0].place, rs[0].reference_view)
-            {
-                let q = format!(
-                    "Do you mean to put it {} the {}?",
-                    rel.phrase(),
-                    describe(&p.views, r).0
-                );
-                if !self.confirm(Role::Reference, q, op, &mut report) {
-                    place = rs[1].place.clone();
+            if tied && rs[0].target_view == rs[1].target_view && rs[0].target_view == Some(target) {
+                // The readings that move this object alike well, each to a place of its
+                // own: asked about in turn until one is confirmed (the last one needs no
+                // question).
+                let mut offers: Vec<usize> = Vec::new();
+                for (i, r) in rs.iter().enumerate() {
+                    if r.target_view == Some(target)
+                        && r.fit >= READING_TIE * rs[0].fit
+                        && r.place.is_some()
+                        && r.reference_view.is_some()
+                        && offers.iter().all(|&j| !rs[j].same_action(r))
+                    {
+                        offers.push(i);
+                    }
+                }
+                for (n, &i) in offers.iter().enumerate() {
+                    let (Some((rel, _)), Some(r)) = (&rs[i].place, rs[i].reference_view) else {
+                        continue;
+                    };
+                    let last = n + 1 == offers.len() || n + 1 >= self.opts.max_questions;
+                    let q = format!(
+                        "Do you mean to put it {} the {}?",
+                        rel.phrase(),
+                        describe(&p.views, r).0
+                    );
+                    if last || self.confirm(Role::Reference, q, op, &mut report) {
+                        place = rs[i].place.clone();
+                        break;
+                    }
                 }
             }
             let place = match place {
