@@ -559,6 +559,15 @@ impl Task {
         };
         // Where the arm can put the object down (IK on a 3 cm grid with the object as held
         // now, at its placement height), as a mask on the distribution.
+        let prior = GeometricPrior::default();
+        let inner: &dyn crate::place::PlacementSource = match &self.relnet {
+            Some(n) => n,
+            None => &prior,
+        };
+        // Only where the distribution has mass (within a mask cell's reach) is IK worth
+        // asking: the mask multiplies the map, and nothing comes of the rest.
+        let dist = inner.map(&ps, &ps.objects[target].body, rel, ref_view);
+        let floor = 1e-6 * dist.max();
         let mut mask = crate::place::PlacementMap::over_table(&ps, 0.03);
         let z_place = match rel {
             Relation::OnTop => ps.objects[ref_view].body.top() + est.size.z / 2.0,
@@ -571,6 +580,14 @@ impl Task {
                 let c = mask.centre(ix, iy);
                 // Beyond the arm's length from the shoulder pan axis no IK can succeed.
                 if (c - SHOULDER).norm() > ARM_REACH {
+                    continue;
+                }
+                let mass = [-0.03, 0.0, 0.03].iter().any(|&dx| {
+                    [-0.03, 0.0, 0.03]
+                        .iter()
+                        .any(|&dy| dist.at(&(c + Vector2::new(dx, dy))) > floor)
+                });
+                if !mass {
                     continue;
                 }
                 let x_world_obj = Isometry3::from_parts(
@@ -589,14 +606,7 @@ impl Task {
                 }
             }
         }
-        let prior = GeometricPrior::default();
-        let source = crate::place::Masked {
-            inner: match &self.relnet {
-                Some(n) => n,
-                None => &prior,
-            },
-            mask,
-        };
+        let source = crate::place::Masked { inner, mask };
         // The hand sticks out of a side-held object's footprint (the palm behind it, the
         // fingers beside it) at the height of its neighbours: first look for room for
         // object and hand together, then for the object alone (IK and collision decide).
