@@ -458,6 +458,26 @@ impl Reading {
 /// is read with "the cube left of the ball" as the reference when there are several cubes
 /// and one bowl. When two readings fit alike but move different objects or to different
 /// places, the sentence itself is ambiguous and a robot should ask.
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::features::truth_views;
+/// use pickplace::lang::ground::readings;
+/// use pickplace::lang::parse::parse_instruction;
+/// use pickplace::world::Scene;
+/// let scene = Scene::from_json(r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
+///   "objects": [
+///     {"id": "bowl", "category": "bowl", "color": "orange", "size": [0.13, 0.13, 0.06], "xyz": [0.62, 0.2, 0.75]},
+///     {"id": "cube", "category": "block", "color": "yellow", "size": [0.06, 0.06, 0.06], "xyz": [0.65, -0.05, 0.75]},
+///     {"id": "ball", "category": "ball", "color": "purple", "size": [0.07, 0.07, 0.07], "xyz": [0.68, -0.3, 0.755]}],
+///   "state": {}}"#).unwrap();
+/// let step = &parse_instruction("move the bowl to the left of the cube to the left of the purple ball")
+///     .unwrap().steps[0];
+/// let rs = readings(&truth_views(&scene), step, None);
+/// // Both readings move the bowl; they differ in the reference (the cube or the ball).
+/// assert_eq!((rs[0].target_view, rs[1].target_view), (Some(0), Some(0)));
+/// assert_ne!(rs[0].reference_view, rs[1].reference_view);
+/// ```
 pub fn readings(
     views: &[SegmentView],
     step: &super::parse::Step,

@@ -253,6 +253,17 @@ impl PlacementSource for RelationNet {
 /// The relation network with the geometric prior as its fallback: the network's map, unless
 /// its best cell is not a valid placement of the held object ([`super::placement_valid`]),
 /// then the prior's.
+///
+/// # Examples
+/// ```
+/// use pickplace::place::net::NetOrPrior;
+/// use pickplace::place::{place, PlaceOptions, PlaceScene, PlaceStatus, Relation};
+/// use pickplace::world::scenes::random_scene;
+/// let ps = PlaceScene::from_scene(&random_scene(5, 0.03));
+/// let r = place(&ps, 0, Relation::Left, 1, &NetOrPrior::pr2(), &PlaceOptions::default()).unwrap();
+/// assert_eq!(r.status, PlaceStatus::Solved);
+/// assert!(pickplace::place::placement_valid(&ps, 0, Relation::Left, 1, &r.placements[0].body));
+/// ```
 #[derive(Debug, Clone)]
 pub struct NetOrPrior {
     /// The network.
