@@ -19,7 +19,7 @@ use pickplace::place::{
     GeometricPrior, PlaceOptions, PlaceScene, PlacementSource, Relation, place,
 };
 use pickplace::world::physics::{Physics, PhysicsOptions, natural_tilt, settle_scene, tilt_of};
-use pickplace::world::scenes::random_scene;
+use pickplace::world::scenes::{as_large_held_box, random_scene};
 use pickplace::world::{Category, Scene, SceneObject, Support};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -114,14 +114,6 @@ fn survives_physics(
     let r = &s.objects[reference];
     let holds = holds_one(rel, r, o, false) && holds_one(rel, r, o, true);
     let at_rest = rest_speed < 5.0 * opts.rest_speed;
-    if std::env::var("PDEBUG").is_ok() && !(at_rest && upright && holds) {
-        eprintln!(
-            "    speed {rest_speed:.4} tilt {:.1} deg, holds {holds}; moved {:.3?} -> {:.3?}",
-            tilt.to_degrees(),
-            p.xyz,
-            o.xyz
-        );
-    }
     at_rest && upright && holds
 }
 
@@ -193,15 +185,8 @@ fn main() {
         let is_large = rng.random_bool(0.4);
         if is_large {
             // A large box in place of the held object (it is in the hand, so its old place
-            // does not matter; keep the scene valid by putting it on the table where it was).
-            let o = &mut scene.objects[held];
-            o.category = Category::Box;
-            o.size = [
-                rng.random_range(0.12..0.24),
-                rng.random_range(0.12..0.24),
-                rng.random_range(0.06..0.15),
-            ];
-            o.xyz = [2.0, 2.0, 0.0]; // out of the way; not validated while held
+            // does not matter).
+            as_large_held_box(&mut scene.objects[held], &mut rng);
         }
         for rel in Relation::ALL {
             let refs: Vec<usize> = (0..scene.objects.len())

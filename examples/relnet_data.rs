@@ -14,8 +14,7 @@
 
 use pickplace::place::PlaceScene;
 use pickplace::place::net::{CHANNELS, GRID, relnet_input, relnet_labels};
-use pickplace::world::Category;
-use pickplace::world::scenes::random_scene;
+use pickplace::world::scenes::{as_large_held_box, random_scene};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -58,14 +57,7 @@ fn main() {
                 0.3
             };
             if rng.random_bool(large_share) {
-                let o = &mut scene.objects[held];
-                o.category = Category::Box;
-                o.size = [
-                    rng.random_range(0.12..0.24),
-                    rng.random_range(0.12..0.24),
-                    rng.random_range(0.06..0.15),
-                ];
-                o.xyz = [2.0, 2.0, 0.0];
+                as_large_held_box(&mut scene.objects[held], &mut rng);
             }
             let ps = PlaceScene::from_scene(&scene);
             let x = relnet_input(&ps, &ps.objects[held].body, reference);

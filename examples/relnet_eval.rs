@@ -14,8 +14,7 @@ use pickplace::place::net::{NetOrPrior, RelationNet};
 use pickplace::place::{
     Body, GeometricPrior, PlaceScene, PlacementSource, Relation, placement_valid,
 };
-use pickplace::world::Category;
-use pickplace::world::scenes::random_scene;
+use pickplace::world::scenes::{as_large_held_box, random_scene};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -42,14 +41,7 @@ fn main() {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7e1);
         let held = rng.random_range(0..scene.objects.len());
         if rng.random_bool(0.3) {
-            let o = &mut scene.objects[held];
-            o.category = Category::Box;
-            o.size = [
-                rng.random_range(0.12..0.24),
-                rng.random_range(0.12..0.24),
-                rng.random_range(0.06..0.15),
-            ];
-            o.xyz = [2.0, 2.0, 0.0];
+            as_large_held_box(&mut scene.objects[held], &mut rng);
         }
         let ps = PlaceScene::from_scene(&scene);
         for (ri, rel) in Relation::ALL.iter().enumerate() {
@@ -92,27 +84,19 @@ fn main() {
             let m = net.map(&ps, &base, *rel, reference);
             t_net += t.elapsed().as_secs_f64();
             maps += 1;
-            let best = |m: &pickplace::place::PlacementMap| {
-                (0..m.values.len())
-                    .max_by(|&a, &b| m.values[a].total_cmp(&m.values[b]))
-                    .map(|i| m.centre(i % m.nx, i / m.nx))
-            };
-            if let Some(c) = best(&m)
-                && m.max() > 0.0
+            if let Some(c) = m.best()
                 && placement_valid(&ps, held, *rel, reference, &at(c.x, c.y))
             {
                 tally[ri][1] += 1;
             }
             let mb = both.map(&ps, &base, *rel, reference);
-            if let Some(c) = best(&mb)
-                && mb.max() > 0.0
+            if let Some(c) = mb.best()
                 && placement_valid(&ps, held, *rel, reference, &at(c.x, c.y))
             {
                 tally[ri][3] += 1;
             }
             let mp = prior.map(&ps, &base, *rel, reference);
-            if let Some(c) = best(&mp)
-                && mp.max() > 0.0
+            if let Some(c) = mp.best()
                 && placement_valid(&ps, held, *rel, reference, &at(c.x, c.y))
             {
                 tally[ri][2] += 1;

@@ -79,15 +79,13 @@ fn on_held_out_scenes_the_mode_is_a_valid_placement() {
             }
             cases += 1;
             let m = net.map(&ps, &base, rel, reference);
-            let k = (0..m.values.len())
-                .max_by(|&a, &b| m.values[a].total_cmp(&m.values[b]))
-                .unwrap();
-            let c = m.centre(k % m.nx, k / m.nx);
+            // An empty map counts as a miss.
+            let Some(c) = m.best() else { continue };
             let b = Body {
                 centre: Vector3::new(c.x, c.y, base.centre.z),
                 ..base
             };
-            if m.max() > 0.0 && placement_valid(&ps, held, rel, reference, &b) {
+            if placement_valid(&ps, held, rel, reference, &b) {
                 right += 1;
             }
         }
@@ -121,10 +119,7 @@ fn with_the_prior_as_fallback_inside_is_found_too() {
         }
         cases += 1;
         let m = both.map(&ps, &base, Relation::Inside, reference);
-        let k = (0..m.values.len())
-            .max_by(|&a, &b| m.values[a].total_cmp(&m.values[b]))
-            .unwrap();
-        let c = m.centre(k % m.nx, k / m.nx);
+        let Some(c) = m.best() else { continue };
         let b = Body {
             centre: Vector3::new(c.x, c.y, base.centre.z),
             ..base

@@ -291,13 +291,9 @@ impl PlacementSource for NetOrPrior {
         reference: usize,
     ) -> PlacementMap {
         let m = self.net.map(scene, held, rel, reference);
-        let best = (0..m.values.len())
-            .max_by(|&a, &b| m.values[a].total_cmp(&m.values[b]))
-            .filter(|&k| m.values[k] > 0.0);
         let held_index = (0..scene.objects.len()).find(|&k| is_held(scene, k, held));
-        let valid = match (best, held_index) {
-            (Some(k), Some(h)) => {
-                let c = m.centre(k % m.nx, k / m.nx);
+        let valid = match (m.best(), held_index) {
+            (Some(c), Some(h)) => {
                 let b = Body {
                     centre: Vector3::new(c.x, c.y, held.centre.z),
                     ..*held

@@ -55,6 +55,24 @@ impl PlacementMap {
             + ty * ((1.0 - tx) * v(ix, iy1) + tx * v(ix1, iy1))
     }
 
+    /// The centre of the cell with the largest value, if any value is positive.
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::Vector2;
+    /// use pickplace::place::PlacementMap;
+    /// let mut m = PlacementMap { origin: Vector2::zeros(), cell: 0.1, nx: 3, ny: 2, values: vec![0.0; 6] };
+    /// assert_eq!(m.best(), None);
+    /// m.values[4] = 1.0; // ix 1, iy 1
+    /// assert!((m.best().unwrap() - Vector2::new(0.1, 0.1)).norm() < 1e-12);
+    /// ```
+    pub fn best(&self) -> Option<Vector2<f64>> {
+        (0..self.values.len())
+            .max_by(|&a, &b| self.values[a].total_cmp(&self.values[b]))
+            .filter(|&k| self.values[k] > 0.0)
+            .map(|k| self.centre(k % self.nx, k / self.nx))
+    }
+
     /// The largest value.
     pub fn max(&self) -> f64 {
         self.values.iter().copied().fold(0.0, f64::max)

@@ -67,6 +67,29 @@ pub fn typical_state() -> std::collections::BTreeMap<String, f64> {
     .collect()
 }
 
+/// Makes `o` the large held box of the placement evaluations and the relation network's
+/// data: a box of 12 to 24 cm by 12 to 24 cm, 6 to 15 cm tall (drawn from `rng` in that
+/// order), moved off the table (it is in the hand, so where it stood does not matter).
+///
+/// # Examples
+/// ```
+/// use pickplace::world::{Category, scenes::{as_large_held_box, random_scene}};
+/// use rand::SeedableRng;
+/// let mut scene = random_scene(1, 0.03);
+/// as_large_held_box(&mut scene.objects[0], &mut rand_chacha::ChaCha8Rng::seed_from_u64(1));
+/// assert_eq!(scene.objects[0].category, Category::Box);
+/// assert!((0.12..0.24).contains(&scene.objects[0].size[0]));
+/// ```
+pub fn as_large_held_box<R: Rng>(o: &mut SceneObject, rng: &mut R) {
+    o.category = Category::Box;
+    o.size = [
+        rng.random_range(0.12..0.24),
+        rng.random_range(0.12..0.24),
+        rng.random_range(0.06..0.15),
+    ];
+    o.xyz = [2.0, 2.0, 0.0];
+}
+
 /// Scene `seed`: 3 to 6 objects on the table, at least `gap` metres apart (between their
 /// bounding circles), sizes varied by up to 20%.
 ///
