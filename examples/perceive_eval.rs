@@ -2,12 +2,16 @@
 //! as exactly one segment (centroid within the object's footprint, 1 cm slack), extra
 //! segments, and time per frame (render, segment), with and without Kinect-like noise.
 //!
-//! `cargo run --release --example perceive_eval -- [N] [--first SEED] [--gap M]`
+//! With `--foreign`, every frame is lit and encoded another way (`Lighting::foreign`: sun
+//! direction, ambient, tint, exposure, highlights, a lamp by the camera, cast shadows,
+//! plain gamma), standing in for frames from another renderer.
+//!
+//! `cargo run --release --example perceive_eval -- [N] [--first SEED] [--gap M] [--foreign]`
 
 use std::time::Instant;
 
 use pickplace::kinematics::Robot;
-use pickplace::world::camera::{Intrinsics, render};
+use pickplace::world::camera::{Intrinsics, Lighting, render_lit};
 use pickplace::world::scenes::random_scene;
 use pickplace::world::segment::{SegmentOptions, score, segment_frame};
 
@@ -23,6 +27,7 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(10_000);
     let gap: f64 = flag("--gap").and_then(|s| s.parse().ok()).unwrap_or(0.03);
+    let foreign = args.iter().any(|a| a == "--foreign");
     let robot = Robot::pr2();
     for noise in [false, true] {
         let (mut objects, mut found, mut extra) = (0usize, 0usize, 0usize);
@@ -30,7 +35,13 @@ fn main() {
         for k in 0..n {
             let scene = random_scene(first + k, gap);
             let t = Instant::now();
-            let mut f = render(&scene, &robot, Intrinsics::default()).expect("render");
+            let lighting = if foreign {
+                Lighting::foreign(first + k)
+            } else {
+                Lighting::default()
+            };
+            let mut f =
+                render_lit(&scene, &robot, Intrinsics::default(), &lighting).expect("render");
             if noise {
                 f.add_kinect_noise(k);
             }
@@ -44,7 +55,7 @@ fn main() {
             extra += sc.extra;
         }
         println!(
-            "noise={noise}: {n} scenes, {objects} objects, found {:.1}%, extra segments {:.1}%, render {:.1} ms, segment {:.1} ms per frame",
+            "noise={noise} foreign-lighting={foreign}: {n} scenes, {objects} objects, found {:.1}%, extra segments {:.1}%, render {:.1} ms, segment {:.1} ms per frame",
             100.0 * found as f64 / objects as f64,
             100.0 * extra as f64 / objects as f64,
             1e3 * t_render / n as f64,

@@ -109,6 +109,100 @@ pub fn camera_pose(robot: &Robot, state: &[f64]) -> Result<Isometry3<f64>, Kinem
 /// assert!(f.labels.iter().any(|&l| l == 1));
 /// ```
 pub fn render(scene: &Scene, robot: &Robot, intr: Intrinsics) -> Result<Frame, KinematicsError> {
+    render_lit(scene, robot, intr, &Lighting::default())
+}
+
+/// How [`render_lit`] lights and encodes the image. The default is [`render`]'s look: a
+/// sun from above and to the left, ambient light, Lambertian shading, sRGB. The other
+/// settings stand in for other renderers and rooms, to check that perception does not
+/// depend on our look ([`Lighting::foreign`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lighting {
+    /// Direction towards the sun (`base_footprint`) [(0.3, 0.2, 1) normalised].
+    pub sun: Vector3<f64>,
+    /// The sun's diffuse strength [0.65].
+    pub sun_strength: f64,
+    /// Ambient light [0.35].
+    pub ambient: f64,
+    /// A point light (position, strength at 1.5 m, falling off with distance squared)
+    /// [none].
+    pub point: Option<(Point3<f64>, f64)>,
+    /// Blinn-Phong highlight strength (white, exponent 40) [0].
+    pub specular: f64,
+    /// Objects cast shadows from the sun onto the table and each other [false].
+    pub shadows: bool,
+    /// The light's colour, per channel [1, 1, 1].
+    pub tint: [f64; 3],
+    /// Exposure [1].
+    pub exposure: f64,
+    /// Output encoding: `None` sRGB, `Some(g)` a plain power law 1/g [None].
+    pub gamma: Option<f64>,
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Lighting {
+            sun: Vector3::new(0.3, 0.2, 1.0).normalize(),
+            sun_strength: 0.65,
+            ambient: 0.35,
+            point: None,
+            specular: 0.0,
+            shadows: false,
+            tint: [1.0; 3],
+            exposure: 1.0,
+            gamma: None,
+        }
+    }
+}
+
+impl Lighting {
+    /// A plausible other look, seeded: the sun anywhere 30 to 80 degrees up, ambient 0.15
+    /// to 0.45, a tinted light, exposure 0.75 to 1.25, highlights, and by turns a lamp by
+    /// the camera, cast shadows and a plain gamma 2.2 encoding.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::world::camera::Lighting;
+    /// assert_ne!(Lighting::foreign(1), Lighting::default());
+    /// assert_eq!(Lighting::foreign(1), Lighting::foreign(1));
+    /// ```
+    pub fn foreign(seed: u64) -> Lighting {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x006c_6967_6874);
+        let el = rng.random_range(30f64..80.0).to_radians();
+        let az = rng.random_range(0.0..std::f64::consts::TAU);
+        let sun = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+        let t = |r: &mut rand_chacha::ChaCha8Rng| r.random_range(0.85..1.15);
+        Lighting {
+            sun,
+            sun_strength: rng.random_range(0.5..0.9),
+            ambient: rng.random_range(0.15..0.45),
+            point: rng
+                .random_bool(0.5)
+                .then(|| (Point3::new(0.1, 0.0, 1.6), rng.random_range(0.2..0.5))),
+            specular: rng.random_range(0.0..0.3),
+            shadows: rng.random_bool(0.5),
+            tint: [t(&mut rng), t(&mut rng), t(&mut rng)],
+            exposure: rng.random_range(0.75..1.25),
+            gamma: rng.random_bool(0.3).then_some(2.2),
+        }
+    }
+
+    fn encode(&self, x: f64) -> u8 {
+        match self.gamma {
+            None => linear_to_srgb(x),
+            Some(g) => (x.clamp(0.0, 1.0).powf(1.0 / g) * 255.0).round() as u8,
+        }
+    }
+}
+
+/// [`render`] under other light ([`Lighting`]).
+pub fn render_lit(
+    scene: &Scene,
+    robot: &Robot,
+    intr: Intrinsics,
+    lighting: &Lighting,
+) -> Result<Frame, KinematicsError> {
     let state = robot.state_from_map(scene.state.iter().map(|(k, v)| (k.as_str(), *v)))?;
     let x_world_cam = camera_pose(robot, &state)?;
     let x_cam_world = x_world_cam.inverse();
@@ -238,7 +332,41 @@ pub fn render(scene: &Scene, robot: &Robot, intr: Intrinsics) -> Result<Frame, K
             }
         }
     }
-    let light = Vector3::new(0.3, 0.2, 1.0).normalize();
+    let light = lighting.sun.normalize();
+    // What casts shadows: the scene's objects (and the table), with bounding spheres.
+    let casters: Vec<(&Item, Point3<f64>, f64)> = items
+        .iter()
+        .filter(|it| it.label != ROBOT_LABEL)
+        .map(|it| {
+            let aabb = it.shape.compute_aabb(&pose_to_parry(&it.pose));
+            let c = aabb.center();
+            let r = aabb.half_extents().length() as f64;
+            (it, Point3::new(c.x as f64, c.y as f64, c.z as f64), r)
+        })
+        .collect();
+    let shadowed = |p: &Point3<f64>, self_label: u16| -> bool {
+        if !lighting.shadows {
+            return false;
+        }
+        let o = p + light * 0.002;
+        let ray = Ray::new(
+            parry3d::math::Vector::new(o.x as f32, o.y as f32, o.z as f32),
+            parry3d::math::Vector::new(light.x as f32, light.y as f32, light.z as f32),
+        );
+        casters.iter().any(|(it, c, r)| {
+            // A ray that passes the bounding sphere by more than its radius misses.
+            let v = c - o;
+            let along = v.dot(&light);
+            if along < -r || (v - light * along).norm() > *r {
+                return false;
+            }
+            it.label != self_label
+                && it
+                    .shape
+                    .cast_ray(&pose_to_parry(&it.pose), &ray, 5.0, true)
+                    .is_some()
+        })
+    };
     let floor_rgb = lin([128, 128, 128]);
     let (w, h) = (intr.width, intr.height);
     let rows: Vec<Vec<([u8; 3], f32, u16)>> = (0..h)
@@ -287,7 +415,25 @@ pub fn render(scene: &Scene, robot: &Robot, intr: Intrinsics) -> Result<Frame, K
                 row.push(match best {
                     Some((tt, n, rgb, label)) => {
                         let n = if n.dot(&d) > 0.0 { -n } else { n };
-                        let shade = 0.35 + 0.65 * n.dot(&light).max(0.0);
+                        let hit = Point3::from(o + d * tt);
+                        let sun = if shadowed(&hit, label) {
+                            0.0
+                        } else {
+                            lighting.sun_strength * n.dot(&light).max(0.0)
+                        };
+                        let mut shade = lighting.ambient + sun;
+                        let mut glint = 0.0;
+                        if let Some((lp, strength)) = lighting.point {
+                            let to = lp - hit;
+                            let r2 = to.norm_squared().max(1e-6);
+                            shade += strength * (2.25 / r2) * n.dot(&(to / r2.sqrt())).max(0.0);
+                        }
+                        if lighting.specular > 0.0 && sun > 0.0 {
+                            let half = (light - d.normalize()).normalize();
+                            glint = lighting.specular * n.dot(&half).max(0.0).powi(40);
+                        }
+                        let e = lighting.exposure;
+                        let tint = lighting.tint;
                         // The ray direction has unit optical z, so its parameter is the depth.
                         let z = tt;
                         let depth = if (0.3..=4.0).contains(&z) {
@@ -296,11 +442,8 @@ pub fn render(scene: &Scene, robot: &Robot, intr: Intrinsics) -> Result<Frame, K
                             0.0
                         };
                         (
-                            [
-                                linear_to_srgb(rgb[0] * shade),
-                                linear_to_srgb(rgb[1] * shade),
-                                linear_to_srgb(rgb[2] * shade),
-                            ],
+                            [0, 1, 2]
+                                .map(|k| lighting.encode(e * tint[k] * (rgb[k] * shade + glint))),
                             depth,
                             label,
                         )
