@@ -330,3 +330,40 @@ fn when_every_close_candidate_is_turned_down_the_weaker_matches_are_asked_about(
     assert_eq!(chosen, 2);
     assert_eq!(asked, 3);
 }
+
+/// Colours and categories are read from what the camera sees under other light too: the
+/// sun elsewhere, tinted light, a lamp by the camera, cast shadows, highlights, another
+/// exposure and encoding (`Lighting::foreign`), standing in for another renderer.
+#[test]
+fn colours_and_categories_hold_under_other_lighting() {
+    use pickplace::lang::features::view_of;
+    use pickplace::world::camera::{Lighting, render_lit};
+    let robot = Robot::pr2();
+    let model = CategoryModel::pr2();
+    let (mut n, mut colour, mut category) = (0, 0, 0);
+    for s in 0..10u64 {
+        let scene = random_scene(710_000 + s, 0.03);
+        let f = render_lit(&scene, &robot, Intrinsics::default(), &Lighting::foreign(s))
+            .expect("render");
+        let (plane, segs) = segment_frame(&f, &SegmentOptions::default());
+        let views = view_segments(&f, plane.as_ref(), &segs, &model);
+        let argmax = |p: &[f64; 10]| (0..10).max_by(|&a, &b| p[a].total_cmp(&p[b])).unwrap();
+        for o in &scene.objects {
+            let Some(v) = view_of(o, &views) else {
+                continue;
+            };
+            n += 1;
+            colour += usize::from(Color::ALL[argmax(&views[v].color)] == o.color);
+            category += usize::from(Category::ALL[argmax(&views[v].category)] == o.category);
+        }
+    }
+    assert!(n >= 35, "{n} objects seen");
+    assert!(
+        colour as f64 >= 0.95 * n as f64,
+        "colour right for {colour} of {n}"
+    );
+    assert!(
+        category as f64 >= 0.9 * n as f64,
+        "category right for {category} of {n}"
+    );
+}

@@ -50,6 +50,190 @@ pub struct SegmentView {
     pub shape: [f64; NUM_FEATURES],
     /// Probability of each category (in [`Category::ALL`] order).
     pub category: [f64; 10],
+    /// The smallest rectangle around the footprint ([`footprint_rect`]): what placement
+    /// plans with, tighter than the principal axes' box when the axes are off (a box
+    /// seen from one side).
+    pub rect: FootprintRect,
+}
+
+/// A rectangle on the table: centre, extents (length >= width) and the length's yaw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootprintRect {
+    /// Centre (m, `base_footprint`).
+    pub centre: Vector2<f64>,
+    /// Length and width (m), length >= width.
+    pub extent: Vector2<f64>,
+    /// Yaw of the length axis (rad).
+    pub yaw: f64,
+}
+
+/// A round object's footprint from the rectangle around what the camera sees of it: the
+/// camera sees the near side, so the rectangle is as wide as the disc across the line of
+/// sight but shallower along it. The disc's diameter is the rectangle's length, its centre
+/// half the difference farther from the camera (at `eye`, x and y) along the short side.
+///
+/// # Examples
+/// ```
+/// use nalgebra::Vector2;
+/// use pickplace::lang::features::{FootprintRect, round_footprint};
+/// // A can 8 cm across, seen from the robot (at the origin) as 8 x 5 cm, its near side at
+/// // x = 0.675.
+/// let seen = FootprintRect {
+///     centre: Vector2::new(0.7, 0.0),
+///     extent: Vector2::new(0.08, 0.05),
+///     yaw: std::f64::consts::FRAC_PI_2,
+/// };
+/// let disc = round_footprint(seen, Vector2::zeros());
+/// assert_eq!(disc.extent, Vector2::new(0.08, 0.08));
+/// assert!((disc.centre - Vector2::new(0.715, 0.0)).norm() < 1e-9);
+/// ```
+pub fn round_footprint(r: FootprintRect, eye: Vector2<f64>) -> FootprintRect {
+    let (d, w) = (r.extent.x, r.extent.y);
+    let short = Vector2::new(-r.yaw.sin(), r.yaw.cos());
+    let away = if short.dot(&(r.centre - eye)) >= 0.0 {
+        short
+    } else {
+        -short
+    };
+    FootprintRect {
+        centre: r.centre + away * (d - w) / 2.0,
+        extent: Vector2::new(d, d),
+        yaw: r.yaw,
+    }
+}
+
+/// The footprint's centroid and principal axes (the major first) of `points`, in x and y.
+fn principal_axes(points: &[Point3<f64>]) -> (Vector2<f64>, Vector2<f64>, Vector2<f64>) {
+    let n = points.len().max(1) as f64;
+    let m = points.iter().map(|p| p.coords.xy()).sum::<Vector2<f64>>() / n;
+    let mut c = nalgebra::Matrix2::zeros();
+    for p in points {
+        let d = p.coords.xy() - m;
+        c += d * d.transpose();
+    }
+    let e = nalgebra::SymmetricEigen::new(c);
+    let (imax, imin) = if e.eigenvalues[0] >= e.eigenvalues[1] {
+        (0, 1)
+    } else {
+        (1, 0)
+    };
+    (
+        m,
+        e.eigenvectors.column(imax).into(),
+        e.eigenvectors.column(imin).into(),
+    )
+}
+
+/// The minimum-area rectangle around the footprint of `points`: the points outside the
+/// 1 %..99 % band along either principal axis are dropped as strays, then rotating
+/// calipers over the convex hull of the rest.
+///
+/// # Examples
+/// ```
+/// use nalgebra::Point3;
+/// use pickplace::lang::features::footprint_rect;
+/// // A 10 x 4 cm rectangle turned by 0.5 rad, sampled on a grid.
+/// let (s, c) = 0.5f64.sin_cos();
+/// let mut pts = Vec::new();
+/// for i in 0..=50 {
+///     for j in 0..=20 {
+///         let (a, b) = (-0.05 + 0.002 * i as f64, -0.02 + 0.002 * j as f64);
+///         pts.push(Point3::new(0.7 + c * a - s * b, 0.1 + s * a + c * b, 0.75));
+///     }
+/// }
+/// let r = footprint_rect(&pts).unwrap();
+/// assert!((r.extent.x - 0.1).abs() < 0.004 && (r.extent.y - 0.04).abs() < 0.004);
+/// assert!((r.yaw.rem_euclid(std::f64::consts::PI) - 0.5).abs() < 0.02);
+/// assert!((r.centre - nalgebra::Vector2::new(0.7, 0.1)).norm() < 0.003);
+/// ```
+pub fn footprint_rect(points: &[Point3<f64>]) -> Option<FootprintRect> {
+    if points.len() < 3 {
+        return None;
+    }
+    let (m, u, w) = principal_axes(points);
+    let band = |dir: &Vector2<f64>| {
+        let mut v: Vec<f64> = points
+            .iter()
+            .map(|p| (p.coords.xy() - m).dot(dir))
+            .collect();
+        let k0 = ((v.len() - 1) as f64 * 0.01).round() as usize;
+        let k1 = ((v.len() - 1) as f64 * 0.99).round() as usize;
+        let lo = *v.select_nth_unstable_by(k0, f64::total_cmp).1;
+        let hi = *v.select_nth_unstable_by(k1, f64::total_cmp).1;
+        (lo, hi)
+    };
+    let (bu, bw) = (band(&u), band(&w));
+    let mut kept: Vec<Vector2<f64>> = points
+        .iter()
+        .map(|p| p.coords.xy())
+        .filter(|q| {
+            let (a, b) = ((q - m).dot(&u), (q - m).dot(&w));
+            a >= bu.0 && a <= bu.1 && b >= bw.0 && b <= bw.1
+        })
+        .collect();
+    if kept.len() < 3 {
+        return None;
+    }
+    // Convex hull (monotone chain).
+    kept.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let cross = |o: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>| {
+        (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+    };
+    let mut hull: Vec<Vector2<f64>> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let it: Box<dyn Iterator<Item = &Vector2<f64>>> = if pass == 0 {
+            Box::new(kept.iter())
+        } else {
+            Box::new(kept.iter().rev())
+        };
+        for q in it {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*q);
+        }
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        return None;
+    }
+    let mut best: Option<(f64, FootprintRect)> = None;
+    for i in 0..hull.len() {
+        let d = hull[(i + 1) % hull.len()] - hull[i];
+        if d.norm() < 1e-9 {
+            continue;
+        }
+        let a = d / d.norm();
+        let b = Vector2::new(-a.y, a.x);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for q in &hull {
+            let (x, y) = (q.dot(&a), q.dot(&b));
+            lo = [lo[0].min(x), lo[1].min(y)];
+            hi = [hi[0].max(x), hi[1].max(y)];
+        }
+        let (la, lb) = (hi[0] - lo[0], hi[1] - lo[1]);
+        let area = la * lb;
+        if best.as_ref().is_none_or(|(ar, _)| area < *ar) {
+            let centre = a * (lo[0] + hi[0]) / 2.0 + b * (lo[1] + hi[1]) / 2.0;
+            let (extent, dir) = if la >= lb {
+                (Vector2::new(la, lb), a)
+            } else {
+                (Vector2::new(lb, la), b)
+            };
+            best = Some((
+                area,
+                FootprintRect {
+                    centre,
+                    extent: extent.map(|v| v.max(0.005)),
+                    yaw: dir.y.atan2(dir.x),
+                },
+            ));
+        }
+    }
+    best.map(|(_, r)| r)
 }
 
 fn lin(c: f64) -> f64 {
@@ -63,18 +247,42 @@ fn lin(c: f64) -> f64 {
 
 /// The lit colour of a set of pixels: the mean of the brighter half (linear RGB).
 fn lit_colour(rgb: &[[u8; 3]], pixels: &[usize]) -> [f64; 3] {
-    let mut v: Vec<[f64; 3]> = pixels
+    // sRGB to linear for every byte value, once.
+    static LIN: std::sync::OnceLock<[f64; 256]> = std::sync::OnceLock::new();
+    let lut = LIN.get_or_init(|| std::array::from_fn(|b| lin(b as f64)));
+    // Clipped pixels say nothing of the hue (a bright light or a highlight saturates a
+    // channel): they are left out while there are others.
+    let unclipped: Vec<usize> = pixels
+        .iter()
+        .copied()
+        .filter(|&i| rgb[i].iter().all(|&c| c < 250))
+        .collect();
+    let chosen = if unclipped.len() * 4 >= pixels.len() {
+        &unclipped[..]
+    } else {
+        pixels
+    };
+    let mut v: Vec<[f64; 3]> = chosen
         .iter()
         .map(|&i| {
             let c = rgb[i];
-            [lin(c[0] as f64), lin(c[1] as f64), lin(c[2] as f64)]
+            [lut[c[0] as usize], lut[c[1] as usize], lut[c[2] as usize]]
         })
         .collect();
     if v.is_empty() {
         return [0.0; 3];
     }
-    v.sort_by(|a, b| (a[0] + a[1] + a[2]).total_cmp(&(b[0] + b[1] + b[2])));
-    let half = &v[v.len() / 2..];
+    // The brighter half but its brightest tenth (highlights wash the colour out), by
+    // selection rather than a sort.
+    let lum = |a: &[f64; 3]| a[0] + a[1] + a[2];
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, |a, b| lum(a).total_cmp(&lum(b)));
+    let top = &mut v[mid..];
+    let keep = (top.len() * 4).div_ceil(5).max(1);
+    if keep < top.len() {
+        top.select_nth_unstable_by(keep, |a, b| lum(a).total_cmp(&lum(b)));
+    }
+    let half = &top[..keep];
     let n = half.len() as f64;
     let mut s = [0.0; 3];
     for c in half {
@@ -119,36 +327,24 @@ pub fn shape_features(
 ) -> ([f64; NUM_FEATURES], Vector2<f64>, Vector2<f64>, f64, f64) {
     let n = points.len().max(1) as f64;
     let mut zs: Vec<f64> = points.iter().map(|p| p.z - table_z).collect();
-    zs.sort_by(f64::total_cmp);
-    let pct = |v: &[f64], q: f64| -> f64 {
+    // The q-quantile (the element a full sort would put at round((n - 1) q)), by selection
+    // in linear time: the shape features take a dozen quantiles of thousands of points.
+    let pct = |v: &mut [f64], q: f64| -> f64 {
         if v.is_empty() {
             0.0
         } else {
-            v[((v.len() - 1) as f64 * q).round() as usize]
+            let k = ((v.len() - 1) as f64 * q).round() as usize;
+            *v.select_nth_unstable_by(k, f64::total_cmp).1
         }
     };
-    let height = pct(&zs, 0.98).max(0.005);
-    let m = points.iter().map(|p| p.coords.xy()).sum::<Vector2<f64>>() / n;
-    let mut c = nalgebra::Matrix2::zeros();
-    for p in points {
-        let d = p.coords.xy() - m;
-        c += d * d.transpose();
-    }
-    let e = nalgebra::SymmetricEigen::new(c);
-    let (imax, imin) = if e.eigenvalues[0] >= e.eigenvalues[1] {
-        (0, 1)
-    } else {
-        (1, 0)
-    };
-    let u: Vector2<f64> = e.eigenvectors.column(imax).into();
-    let w: Vector2<f64> = e.eigenvectors.column(imin).into();
+    let height = pct(&mut zs, 0.98).max(0.005);
+    let (m, u, w) = principal_axes(points);
     let along = |dir: &Vector2<f64>| {
         let mut v: Vec<f64> = points
             .iter()
             .map(|p| (p.coords.xy() - m).dot(dir))
             .collect();
-        v.sort_by(f64::total_cmp);
-        (pct(&v, 0.01), pct(&v, 0.99))
+        (pct(&mut v, 0.01), pct(&mut v, 0.99))
     };
     let (a0, a1) = along(&u);
     let (b0, b1) = along(&w);
@@ -175,8 +371,7 @@ pub fn shape_features(
     let (hollow, out) = match circle_fit(&rim) {
         Some((rc, _)) => {
             let mut d: Vec<f64> = rim.iter().map(|p| (p - rc).norm()).collect();
-            d.sort_by(f64::total_cmp);
-            let rr = pct(&d, 0.95).max(0.005);
+            let rr = pct(&mut d, 0.95).max(0.005);
             // Hollowness: of the points inside the rim, the share well below it (the inside
             // of a container).
             let inside: Vec<&Point3<f64>> = points
@@ -362,14 +557,14 @@ pub fn view_segments(
             zs.push(p.z);
         }
     }
-    zs.sort_by(f64::total_cmp);
     let table_z = if zs.is_empty() {
         segments
             .iter()
             .flat_map(|s| s.points.iter().map(|p| p.z))
             .fold(f64::INFINITY, f64::min)
     } else {
-        zs[zs.len() / 2]
+        let mid = zs.len() / 2;
+        *zs.select_nth_unstable_by(mid, f64::total_cmp).1
     };
     let t_lit = lit_colour(&frame.rgb, &table_px);
     let t_alb = TABLE_RGB.map(|v| lin(v as f64));
@@ -396,6 +591,20 @@ pub fn view_segments(
                 color: colour_probabilities(&albedo),
                 category: at_border(s.bbox, w, h, model.probabilities(&shape)),
                 shape,
+                rect: {
+                    let r = footprint_rect(&s.points).unwrap_or(FootprintRect {
+                        centre,
+                        extent,
+                        yaw,
+                    });
+                    let p = model.probabilities(&shape);
+                    let k = (0..10).max_by(|&a, &b| p[a].total_cmp(&p[b])).unwrap_or(0);
+                    if Category::ALL[k].is_round() {
+                        round_footprint(r, frame.pose.translation.vector.xy())
+                    } else {
+                        r
+                    }
+                },
             }
         })
         .collect()
@@ -449,12 +658,23 @@ pub fn truth_views(scene: &crate::world::Scene) -> Vec<SegmentView> {
             color[o.color as usize] = 1.0;
             let mut category = [0.0; 10];
             category[o.category as usize] = 1.0;
+            let extent = Vector2::new(o.size[0].max(o.size[1]), o.size[0].min(o.size[1]));
+            let yaw = if o.size[1] > o.size[0] {
+                o.yaw + std::f64::consts::FRAC_PI_2
+            } else {
+                o.yaw
+            };
             SegmentView {
                 label: k as u32 + 1,
                 centroid: Point3::from(o.xyz),
                 centre: Vector2::new(o.xyz[0], o.xyz[1]),
-                extent: Vector2::new(o.size[0].max(o.size[1]), o.size[0].min(o.size[1])),
+                extent,
                 yaw: o.yaw,
+                rect: FootprintRect {
+                    centre: Vector2::new(o.xyz[0], o.xyz[1]),
+                    extent,
+                    yaw,
+                },
                 height: o.size[2],
                 bbox: [0; 4],
                 albedo: [0.0; 3],
