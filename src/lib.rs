@@ -6,6 +6,7 @@ pub mod collision;
 pub mod grasp;
 pub mod kinematics;
 pub mod lang;
+mod onnx;
 pub mod place;
 pub mod plan;
 pub mod robots;

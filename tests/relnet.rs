@@ -19,6 +19,24 @@ fn tract_reproduces_the_pytorch_outputs() {
     assert_eq!(f.input.len(), CHANNELS * GRID * GRID);
     let out = RelationNet::pr2().run(&f.input).unwrap();
     assert_eq!(out.len(), 6 * GRID * GRID);
+    assert_matches_fixture(&f, &out);
+}
+
+/// ONNX Runtime (the `ort` feature, with `ORT_DYLIB_PATH` naming its library) gives the
+/// PyTorch maps too.
+#[cfg(feature = "ort")]
+#[test]
+fn onnxruntime_reproduces_the_pytorch_outputs() {
+    let f: Fixture = serde_json::from_str(include_str!("../models/relnet_fixtures.json")).unwrap();
+    let net = RelationNet::pr2_ort().expect("ONNX Runtime loads (set ORT_DYLIB_PATH)");
+    assert_eq!(net.runtime(), "onnxruntime");
+    let out = net.run(&f.input).unwrap();
+    assert_matches_fixture(&f, &out);
+    assert!(RelationNet::from_bytes_ort(b"not onnx").is_err());
+}
+
+/// The network's maps against PyTorch's sampled outputs, to 1e-4.
+fn assert_matches_fixture(f: &Fixture, out: &[f32]) {
     let worst = f
         .output
         .iter()

@@ -17,8 +17,8 @@
 
 use std::sync::OnceLock;
 
+use crate::onnx::{Input, Model};
 use thiserror::Error;
-use tract_onnx::prelude::*;
 
 use super::features::{NUM_FEATURES, SegmentView};
 use super::parse::{tokenize, word_class};
@@ -174,22 +174,9 @@ pub fn expression_tokens(text: &str) -> Vec<(String, usize)> {
     t[a..b.max(a)].iter().take(MAX_TOKENS).cloned().collect()
 }
 
-type Plan = std::sync::Arc<TypedRunnableModel>;
-
-/// What runs the network.
-enum Runtime {
-    Tract(Plan),
-    /// ONNX Runtime, with its environment kept alive; `Session::run` takes `&mut`.
-    #[cfg(feature = "ort")]
-    Ort {
-        _env: ort::environment::Environment,
-        session: std::sync::Mutex<ort::session::Session>,
-    },
-}
-
 /// The listener network, ready to run.
 pub struct Listener {
-    runtime: Runtime,
+    model: Model,
     vocab: std::collections::HashMap<String, i64>,
 }
 
@@ -206,17 +193,22 @@ const MODEL: &[u8] = include_bytes!("../../models/listener.onnx");
 /// Its vocabulary: `{"words": [...]}`, id = index (0 padding, 1 unknown).
 const VOCAB: &str = include_str!("../../models/listener_vocab.json");
 
-#[derive(serde::Deserialize)]
-struct Vocab {
-    words: Vec<String>,
+/// The words of a vocabulary file (`{"words": [...]}`), id = index; the speaker reads the
+/// same file.
+pub(crate) fn vocab_words(vocab: &str) -> Result<Vec<String>, NetError> {
+    #[derive(serde::Deserialize)]
+    struct Vocab {
+        words: Vec<String>,
+    }
+    let v: Vocab = serde_json::from_str(vocab).map_err(|e| NetError::Load(e.to_string()))?;
+    Ok(v.words)
 }
 
 fn parse_vocab(vocab: &str) -> Result<std::collections::HashMap<String, i64>, NetError> {
-    let v: Vocab = serde_json::from_str(vocab).map_err(|e| NetError::Load(e.to_string()))?;
-    Ok(v.words
-        .iter()
+    Ok(vocab_words(vocab)?
+        .into_iter()
         .enumerate()
-        .map(|(i, w)| (w.clone(), i as i64))
+        .map(|(i, w)| (w, i as i64))
         .collect())
 }
 
@@ -232,20 +224,16 @@ impl Listener {
     /// ```
     pub fn from_bytes(model: &[u8], vocab: &str) -> Result<Listener, NetError> {
         let vocab = parse_vocab(vocab)?;
-        let load = || -> TractResult<Plan> {
-            tract_onnx::onnx()
-                .model_for_read(&mut std::io::Cursor::new(model))?
-                .with_input_fact(0, i64::fact([1, MAX_TOKENS]).into())?
-                .with_input_fact(1, i64::fact([1, MAX_TOKENS]).into())?
-                .with_input_fact(2, f32::fact([1, MAX_OBJECTS, OBJECT_FEATURES]).into())?
-                .into_optimized()?
-                .into_runnable()
-        };
-        let plan = load().map_err(|e| NetError::Load(format!("{e:#}")))?;
-        Ok(Listener {
-            runtime: Runtime::Tract(plan),
-            vocab,
-        })
+        let model = Model::tract(
+            model,
+            &[
+                Input::I64(&[1, MAX_TOKENS], &[]),
+                Input::I64(&[1, MAX_TOKENS], &[]),
+                Input::F32(&[1, MAX_OBJECTS, OBJECT_FEATURES], &[]),
+            ],
+        )
+        .map_err(NetError::Load)?;
+        Ok(Listener { model, vocab })
     }
 
     /// Loads a listener to run with ONNX Runtime (the `ort` feature). The library is
@@ -255,18 +243,8 @@ impl Listener {
     #[cfg(feature = "ort")]
     pub fn from_bytes_ort(model: &[u8], vocab: &str) -> Result<Listener, NetError> {
         let vocab = parse_vocab(vocab)?;
-        let load = |e: ort::Error| NetError::Load(e.to_string());
-        let env = ort::init().build().map_err(load)?;
-        let session = ort::session::Session::builder(&env)
-            .and_then(|mut b| b.commit_from_memory(model))
-            .map_err(load)?;
-        Ok(Listener {
-            runtime: Runtime::Ort {
-                _env: env,
-                session: std::sync::Mutex::new(session),
-            },
-            vocab,
-        })
+        let model = Model::ort(model).map_err(NetError::Load)?;
+        Ok(Listener { model, vocab })
     }
 
     /// The committed PR2 listener under ONNX Runtime (see [`Listener::from_bytes_ort`]).
@@ -277,11 +255,7 @@ impl Listener {
 
     /// Which runtime runs it: `"tract"` or `"onnxruntime"`.
     pub fn runtime(&self) -> &'static str {
-        match self.runtime {
-            Runtime::Tract(_) => "tract",
-            #[cfg(feature = "ort")]
-            Runtime::Ort { .. } => "onnxruntime",
-        }
+        self.model.runtime()
     }
 
     /// The committed PR2 listener (loaded once per process).
@@ -335,33 +309,15 @@ impl Listener {
         for (k, r) in rows.iter().enumerate() {
             obj[k * OBJECT_FEATURES..(k + 1) * OBJECT_FEATURES].copy_from_slice(r);
         }
-        match &self.runtime {
-            Runtime::Tract(plan) => {
-                let run = || -> TractResult<Vec<f32>> {
-                    let w = Tensor::from_shape(&[1, MAX_TOKENS], words)?;
-                    let c = Tensor::from_shape(&[1, MAX_TOKENS], classes)?;
-                    let o = Tensor::from_shape(&[1, MAX_OBJECTS, OBJECT_FEATURES], &obj)?;
-                    let out = plan.run(tvec!(w.into_tvalue(), c.into_tvalue(), o.into_tvalue()))?;
-                    let s = out[0].try_as_plain_ram()?.as_slice::<f32>()?.to_vec();
-                    Ok(s[..rows.len()].to_vec())
-                };
-                run().map_err(|e| NetError::Run(format!("{e:#}")))
-            }
-            #[cfg(feature = "ort")]
-            Runtime::Ort { session, .. } => {
-                use ort::value::Tensor as OrtTensor;
-                let run = || -> ort::Result<Vec<f32>> {
-                    let w = OrtTensor::from_array(([1usize, MAX_TOKENS], words.to_vec()))?;
-                    let c = OrtTensor::from_array(([1usize, MAX_TOKENS], classes.to_vec()))?;
-                    let o = OrtTensor::from_array(([1usize, MAX_OBJECTS, OBJECT_FEATURES], obj))?;
-                    let mut s = session.lock().unwrap_or_else(|p| p.into_inner());
-                    let out = s.run(ort::inputs![w, c, o])?;
-                    let (_, v) = out[0].try_extract_tensor::<f32>()?;
-                    Ok(v[..rows.len()].to_vec())
-                };
-                run().map_err(|e| NetError::Run(e.to_string()))
-            }
-        }
+        let out = self
+            .model
+            .run(&[
+                Input::I64(&[1, MAX_TOKENS], words),
+                Input::I64(&[1, MAX_TOKENS], classes),
+                Input::F32(&[1, MAX_OBJECTS, OBJECT_FEATURES], &obj),
+            ])
+            .map_err(NetError::Run)?;
+        Ok(out[0][..rows.len()].to_vec())
     }
 
     /// The score of every view for the expression `text` (cosine-weighted, in [-1, 1]).

@@ -13,8 +13,8 @@
 //! the relation holds, on the table and clear of everything else ([`relnet_labels`]).
 //! `models/RELNET.md` is its model card.
 
+use crate::onnx::{Input, Model};
 use nalgebra::{Vector2, Vector3};
-use tract_onnx::prelude::*;
 
 use super::{PlaceScene, PlacementMap, PlacementSource, Relation, relation::Body};
 use crate::lang::net::NetError;
@@ -136,12 +136,11 @@ pub fn relnet_labels(scene: &PlaceScene, held_index: usize, reference: usize) ->
     y
 }
 
-type Plan = std::sync::Arc<TypedRunnableModel>;
-
-/// The relation network, ready to run with `tract-onnx`.
+/// The relation network, ready to run with `tract-onnx` (or ONNX Runtime, the `ort`
+/// feature).
 #[derive(Clone)]
 pub struct RelationNet {
-    plan: Plan,
+    model: std::sync::Arc<Model>,
 }
 
 impl std::fmt::Debug for RelationNet {
@@ -163,16 +162,32 @@ impl RelationNet {
     /// assert!(RelationNet::from_bytes(b"not onnx").is_err());
     /// ```
     pub fn from_bytes(model: &[u8]) -> Result<RelationNet, NetError> {
-        let load = || -> TractResult<Plan> {
-            tract_onnx::onnx()
-                .model_for_read(&mut std::io::Cursor::new(model))?
-                .with_input_fact(0, f32::fact([1, CHANNELS, GRID, GRID]).into())?
-                .into_optimized()?
-                .into_runnable()
-        };
+        let model = Model::tract(model, &[Input::F32(&[1, CHANNELS, GRID, GRID], &[])])
+            .map_err(NetError::Load)?;
         Ok(RelationNet {
-            plan: load().map_err(|e| NetError::Load(format!("{e:#}")))?,
+            model: std::sync::Arc::new(model),
         })
+    }
+
+    /// Loads a network to run with ONNX Runtime (the `ort` feature; the library is loaded
+    /// at run time from `ORT_DYLIB_PATH`).
+    #[cfg(feature = "ort")]
+    pub fn from_bytes_ort(model: &[u8]) -> Result<RelationNet, NetError> {
+        let model = Model::ort(model).map_err(NetError::Load)?;
+        Ok(RelationNet {
+            model: std::sync::Arc::new(model),
+        })
+    }
+
+    /// The committed network under ONNX Runtime (see [`RelationNet::from_bytes_ort`]).
+    #[cfg(feature = "ort")]
+    pub fn pr2_ort() -> Result<RelationNet, NetError> {
+        RelationNet::from_bytes_ort(MODEL)
+    }
+
+    /// Which runtime runs it: `"tract"` or `"onnxruntime"`.
+    pub fn runtime(&self) -> &'static str {
+        self.model.runtime()
     }
 
     /// The committed network (`models/relnet.onnx`).
@@ -189,12 +204,12 @@ impl RelationNet {
                 CHANNELS * GRID * GRID
             )));
         }
-        let run = || -> TractResult<Vec<f32>> {
-            let x = Tensor::from_shape(&[1, CHANNELS, GRID, GRID], input)?;
-            let out = self.plan.run(tvec!(x.into_tvalue()))?;
-            Ok(out[0].try_as_plain_ram()?.as_slice::<f32>()?.to_vec())
-        };
-        run().map_err(|e| NetError::Run(format!("{e:#}")))
+        let mut out = self
+            .model
+            .run(&[Input::F32(&[1, CHANNELS, GRID, GRID], input)])
+            .map_err(NetError::Run)?;
+        out.pop()
+            .ok_or_else(|| NetError::Run("the network gave no output".to_owned()))
     }
 
     /// The map for one relation over its window (`[i][j]`).
