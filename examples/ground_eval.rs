@@ -10,18 +10,29 @@
 //! modules; the unique expressions are also counted apart when they use a synonym or
 //! template held out of the listener's training (`grammar::HELD_OUT`).
 //!
-//! `cargo run --release --example ground_eval -- [SCENES] [--first SEED] [--net] [--net-confident S]`
+//! Every segment is also described by the speaker network (beams re-ranked by
+//! comprehension) and by the templates; a description counts as resolved when the
+//! comprehension in use picks that segment without a question, and as right by the truth
+//! when grounding it on the scene's true objects picks the segment's object.
+//!
+//! With `--foreign`, every frame is lit and encoded another way (`Lighting::foreign`),
+//! standing in for frames from another renderer.
+//!
+//! `cargo run --release --example ground_eval -- [SCENES] [--first SEED] [--net] [--net-confident S] [--foreign]`
 
 use pickplace::kinematics::Robot;
 use pickplace::lang::dialogue::{Dialogue, Turn};
-use pickplace::lang::features::{CategoryModel, view_of, view_segments};
+use pickplace::lang::features::{CategoryModel, truth_views, view_of, view_segments};
 use pickplace::lang::grammar::HELD_OUT;
 use pickplace::lang::grammar::{instruction, referring_expression};
-use pickplace::lang::ground::{Comprehension, GroundOptions, best_reading, describe, ground};
+use pickplace::lang::ground::{
+    Comprehension, Generation, GroundOptions, best_reading, describe_with, ground,
+};
 use pickplace::lang::parse::parse_instruction;
+use pickplace::lang::speaker::generate;
 use pickplace::place::Relation;
 use pickplace::world::Scene;
-use pickplace::world::camera::{Intrinsics, render};
+use pickplace::world::camera::{Intrinsics, Lighting, render_lit};
 use pickplace::world::scenes::random_scene;
 use pickplace::world::segment::{SegmentOptions, segment_frame};
 use rand::{Rng, SeedableRng};
@@ -39,6 +50,7 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(2_000_000);
     let verbose = args.iter().any(|a| a == "-v");
+    let foreign = args.iter().any(|a| a == "--foreign");
     let opts = GroundOptions {
         comprehension: if args.iter().any(|a| a == "--net") {
             Comprehension::Net
@@ -58,12 +70,19 @@ fn main() {
     let (mut refs, mut refs_right) = (0, 0);
     let (mut uniq, mut uniq_right, mut amb, mut amb_flagged) = (0, 0, 0, 0);
     let (mut t_ground, mut n_ground, mut t_views) = (0.0, 0, 0.0);
-    let (mut own, mut own_right) = (0, 0);
+    let (mut own, mut own_right, mut own_truth, mut own_truth_right) =
+        ([0usize; 2], [0usize; 2], [0usize; 2], [0usize; 2]);
+    let (mut t_gen, mut fallbacks) = ([0.0f64; 2], 0usize);
     for k in 0..n {
         let seed = first + k;
         let scene = random_scene(seed, 0.03);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut f = render(&scene, &robot, Intrinsics::default()).expect("render");
+        let lighting = if foreign {
+            Lighting::foreign(seed)
+        } else {
+            Lighting::default()
+        };
+        let mut f = render_lit(&scene, &robot, Intrinsics::default(), &lighting).expect("render");
         if seed % 2 == 1 {
             f.add_kinect_noise(seed);
         }
@@ -71,12 +90,32 @@ fn main() {
         let tv0 = std::time::Instant::now();
         let views = view_segments(&f, plane.as_ref(), &segs, &model);
         t_views += tv0.elapsed().as_secs_f64();
-        // The listener resolves its own generated expressions.
+        // The listener resolves its own generated expressions (as the only match, no
+        // question), and they name the right object of the scene's truth.
+        let tviews = truth_views(&scene);
         for i in 0..views.len() {
-            let (_, e, _) = describe(&views, i);
-            own += 1;
-            if ground(&views, &e, None, &opts).is_ok_and(|g| g.best == i) {
-                own_right += 1;
+            let obj =
+                (0..scene.objects.len()).find(|&o| view_of(&scene.objects[o], &views) == Some(i));
+            for (h, how) in [Generation::Net, Generation::Templates]
+                .into_iter()
+                .enumerate()
+            {
+                let tg = std::time::Instant::now();
+                if how == Generation::Net && generate(&views, i).is_none() {
+                    fallbacks += 1;
+                }
+                let (_, e, _) = describe_with(&views, i, how);
+                t_gen[h] += tg.elapsed().as_secs_f64();
+                own[h] += 1;
+                if ground(&views, &e, None, &opts).is_ok_and(|g| g.best == i && !g.ambiguous) {
+                    own_right[h] += 1;
+                }
+                if let Some(o) = obj {
+                    own_truth[h] += 1;
+                    if ground(&tviews, &e, None, &opts).is_ok_and(|g| g.best == o && !g.ambiguous) {
+                        own_truth_right[h] += 1;
+                    }
+                }
             }
         }
         for _ in 0..3 {
@@ -210,11 +249,24 @@ fn main() {
             }
         }
     }
+    for (h, name) in ["speaker network", "templates"].into_iter().enumerate() {
+        println!(
+            "own generated expressions ({name}): {:.1}% of {} resolved to the described segment without a question, {:.1}% of {} name the right object by the scene's truth; {:.2} ms per description",
+            100.0 * own_right[h] as f64 / own[h].max(1) as f64,
+            own[h],
+            100.0 * own_truth_right[h] as f64 / own_truth[h].max(1) as f64,
+            own_truth[h],
+            1e3 * t_gen[h] / own[h].max(1) as f64,
+        );
+    }
     println!(
-        "unique expressions: {:.1}% correct of {uniq}; ambiguous expressions flagged: {:.1}% of {amb}; own generated expressions resolved: {:.1}% of {own}; {:.3} ms per grounding (scoring), {:.2} ms per frame for segment features",
+        "speaker network: no beam singled the segment out (templates used) for {fallbacks} of {}",
+        own[0]
+    );
+    println!(
+        "unique expressions: {:.1}% correct of {uniq}; ambiguous expressions flagged: {:.1}% of {amb}; {:.3} ms per grounding (scoring), {:.2} ms per frame for segment features",
         100.0 * uniq_right as f64 / uniq.max(1) as f64,
         100.0 * amb_flagged as f64 / amb.max(1) as f64,
-        100.0 * own_right as f64 / own.max(1) as f64,
         1e3 * t_ground / n_ground.max(1) as f64,
         1e3 * t_views / n as f64
     );

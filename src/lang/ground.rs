@@ -290,12 +290,52 @@ fn argmax(p: &[f64; 10]) -> usize {
     (0..10).max_by(|&a, &b| p[a].total_cmp(&p[b])).expect("ten")
 }
 
-/// A generated expression for view `i`: candidate phrases (colour and category; with a
-/// location word; with a relation to a neighbour) scored by comprehension, the one that
-/// singles `i` out by the widest margin chosen (shorter ones preferred on ties).
+/// How a description is generated ([`describe_with`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Generation {
+    /// The speaker network's beams re-ranked by comprehension
+    /// ([`super::speaker::generate`]), the templates where no beam singles the segment out.
+    Net,
+    /// Template phrases scored by comprehension ([`describe_by_templates`]).
+    Templates,
+}
+
+/// A generated expression for view `i`, as [`describe_with`] with [`Generation::Net`]:
+/// the phrase (without "the"), its parse and its margin over the next best view under the
+/// hand-built comprehension.
+pub fn describe(views: &[SegmentView], i: usize) -> (String, Expr, f64) {
+    describe_with(views, i, Generation::Net)
+}
+
+/// A generated expression for view `i` by `how`.
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::features::truth_views;
+/// use pickplace::lang::ground::{Generation, describe_with};
+/// let scene = pickplace::world::scenes::random_scene(3, 0.03);
+/// let views = truth_views(&scene);
+/// for how in [Generation::Net, Generation::Templates] {
+///     let (text, _, margin) = describe_with(&views, 1, how);
+///     assert!(!text.is_empty() && margin > 0.0, "{text}");
+/// }
+/// ```
+pub fn describe_with(views: &[SegmentView], i: usize, how: Generation) -> (String, Expr, f64) {
+    if how == Generation::Net
+        && let Some(g) = super::speaker::generate(views, i)
+    {
+        return (g.text, g.expr, g.margin);
+    }
+    describe_by_templates(views, i)
+}
+
+/// A generated expression for view `i` from templates: candidate phrases (colour and
+/// category; with a location word; with a relation to a neighbour) scored by
+/// comprehension, the one that singles `i` out by the widest margin chosen (shorter ones
+/// preferred on ties).
 ///
 /// Returns the phrase (without "the") and its margin over the next best view.
-pub fn describe(views: &[SegmentView], i: usize) -> (String, Expr, f64) {
+pub fn describe_by_templates(views: &[SegmentView], i: usize) -> (String, Expr, f64) {
     let v = &views[i];
     let color = Color::ALL[argmax(&v.color)];
     let cat = Category::ALL[argmax(&v.category)];

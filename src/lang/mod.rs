@@ -6,6 +6,8 @@
 //!   shape features and a trained category model).
 //! - [`ground`]: MAttNet-style modular comprehension (subject, location, relationship),
 //!   generation re-ranked by comprehension, the questions.
+//! - [`net`]: the learned listener (ONNX); [`speaker`]: the learned speaker (ONNX) whose
+//!   beams, re-ranked by comprehension, word the questions.
 //! - [`dialogue`]: "Do you mean ...?" with yes / no / corrections.
 //!
 //! Entry points: [`parse::parse_instruction`], [`features::view_segments`],
@@ -17,3 +19,4 @@ pub mod grammar;
 pub mod ground;
 pub mod net;
 pub mod parse;
+pub mod speaker;
