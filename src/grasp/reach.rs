@@ -178,33 +178,38 @@ impl Reachability {
             for s in 0..self.opts.ik_seeds.max(1) {
                 let seed = if s == 0 { Seed::Midpoint } else { Seed::Random };
                 // The closed form answers in microseconds or not at all: a short budget
-                // keeps unreachable grasps cheap.
+                // (of sweep samples) keeps unreachable grasps cheap.
                 let o = IkOptions {
                     mode: IkMode::Pose,
                     seed,
                     rng_seed: s as u64,
-                    timeout: std::time::Duration::from_micros(800),
+                    // Bounded by samples, not time, so that the machine's load does
+                    // not change which grasps are reachable.
+                    max_samples: 1000,
+                    timeout: std::time::Duration::from_millis(20),
                     max_attempts: 8,
                     numeric_fallback: false,
                     ..IkOptions::default()
                 };
-                let Ok(qg) = self.ik.solve(&pose, &o) else {
+                // Collision-free solutions only: the sweep goes on through the arm's
+                // redundancy past colliding ones.
+                let Ok(qg) = self
+                    .ik
+                    .solve_accepting(&pose, &o, &mut |q| self.free.is_free(q))
+                else {
                     continue;
                 };
-                if !self.free.is_free(&qg.q) {
-                    continue;
-                }
                 // The pre-grasp near the grasp's solution: seed it there.
                 let op = IkOptions {
                     seed: Seed::Given(qg.q.clone()),
                     ..o.clone()
                 };
-                let Ok(qp) = self.ik.solve(&pre, &op) else {
+                let Ok(qp) = self
+                    .ik
+                    .solve_accepting(&pre, &op, &mut |q| self.full.is_free(q))
+                else {
                     continue;
                 };
-                if !self.full.is_free(&qp.q) {
-                    continue;
-                }
                 // The approach: joint-space interpolation must stay close to the straight
                 // line (same IK branch) and collision-free.
                 let far =

@@ -192,14 +192,17 @@ impl Task {
                     Seed::Random
                 },
                 rng_seed: self.opts.seed.wrapping_add(s),
-                timeout: Duration::from_millis(1),
+                // A budget of samples, not of time, so that the answer does not depend on
+                // the machine's load; the timeout is a safety net.
+                max_samples: 600,
+                timeout: Duration::from_millis(20),
                 max_attempts: 8,
                 numeric_fallback: false,
                 ..IkOptions::default()
             };
-            if let Ok(sol) = ik.solve(pose, &o)
-                && checker.is_free(&sol.q)
-            {
+            // Collision-free solutions only: the closed form sweeps on through the arm's
+            // redundancy past colliding ones.
+            if let Ok(sol) = ik.solve_accepting(pose, &o, &mut |q| checker.is_free(q)) {
                 return Some(sol.q);
             }
         }
@@ -307,6 +310,17 @@ impl Task {
             size: Vector3::new(view.extent.x, view.extent.y, view.height),
             yaw: view.yaw,
         };
+        // The same object by the smallest rectangle around its footprint (tighter where
+        // the principal axes are off), for a second look when nothing seems to fit.
+        let est_rect = Body {
+            centre: Vector3::new(
+                view.rect.centre.x,
+                view.rect.centre.y,
+                table_z + view.height / 2.0,
+            ),
+            size: Vector3::new(view.rect.extent.x, view.rect.extent.y, view.height),
+            yaw: view.rect.yaw,
+        };
         let x_world_est = Isometry3::from_parts(
             Translation3::from(est.centre),
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
@@ -327,15 +341,15 @@ impl Task {
                         .any(|dyaw| {
                             let goal = Isometry3::from_parts(
                                 Translation3::from(*c),
-                                UnitQuaternion::from_axis_angle(
-                                    &Vector3::z_axis(),
-                                    view.yaw + dyaw,
-                                ),
+                                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw + dyaw),
                             ) * x_obj_tool;
                             let o = IkOptions {
                                 seed: Seed::Given(seed_q.clone()),
                                 max_attempts: 1,
-                                timeout: Duration::from_micros(200),
+                                // The whole sweep (5,720 samples, about 0.2 ms), bounded
+                                // by samples so that the load does not change the answer.
+                                max_samples: 6000,
+                                timeout: Duration::from_millis(20),
                                 numeric_fallback: false,
                                 ..IkOptions::default()
                             };
@@ -504,146 +518,177 @@ impl Task {
             self.put_down(oi, &x_grasp, &x_tool_obj);
             return exec;
         };
-        // The placement problem as perceived.
-        let mut objs: Vec<PlaceObject> = Vec::new();
-        let argmax = |v: &[f64; 10]| (0..10).max_by(|&a, &b| v[a].total_cmp(&v[b])).expect("ten");
-        for (k, v) in p.views.iter().enumerate() {
-            let cat = Category::ALL[argmax(&v.category)];
-            // A little larger than seen: the far side is hidden and depth is noisy.
-            let grown = if k == target { 0.01 } else { 0.02 };
-            let size = if k == target {
-                est.size + Vector3::new(grown, grown, 0.0)
-            } else {
-                Vector3::new(v.extent.x + grown, v.extent.y + grown, v.height)
-            };
-            let wall = match cat {
-                Category::Box => 0.006,
-                // A bowl holds what fits within its inner rim (its shell is 6% of its
-                // width thick there, `SceneObject::inside`), with room for the extent's
-                // noise; physics settles it on the shell.
-                Category::Bowl => 0.003 + 0.10 * v.extent.x.min(v.extent.y),
-                _ => 0.0,
-            };
-            objs.push(PlaceObject {
-                id: format!("segment{}", v.label),
-                body: Body {
-                    centre: Vector3::new(v.centre.x, v.centre.y, table_z + v.height / 2.0),
-                    size,
-                    yaw: v.yaw,
-                },
-                category: Some(cat),
-                wall,
-                grown,
-            });
-        }
-        // The held object's box stays on the table at the placement's yaw; a round
-        // object's true footprint (a disc inside that box) then does at any true yaw. A
-        // mug's box (its handle) turns with a yaw that is poorly seen: keep its corners on
-        // the table at any yaw.
-        let (mut tmin, mut tmax) = table_extent(p, table_z);
-        if Category::ALL[argmax(&p.views[target].category)] == Category::Mug {
-            let r = 0.5 * est.size.x.max(est.size.y);
-            let extra = (std::f64::consts::SQRT_2 - 1.0) * r;
-            tmin += Vector2::repeat(extra);
-            tmax -= Vector2::repeat(extra);
-        }
-        let ps = PlaceScene {
-            table_min: tmin,
-            table_max: tmax,
-            table_top: table_z,
-            objects: objs,
-        };
+        // The placement problem as perceived: each object as the box along its footprint's
+        // principal axes, a little larger than seen; when that leaves no room, a second
+        // look with the smallest rectangles around the footprints (tighter where the axes
+        // are off, as for a box seen from one side) before saying so.
+        let x_tool_est_rect = x_grasp.inverse()
+            * Isometry3::from_parts(
+                Translation3::from(est_rect.centre),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est_rect.yaw),
+            );
+        let looks = [(false, est, x_tool_est), (true, est_rect, x_tool_est_rect)];
         let popts = PlaceOptions {
             modes: 10,
             ..PlaceOptions::default()
         };
-        // Where the arm can put the object down (IK on a 3 cm grid with the object as held
-        // now, at its placement height), as a mask on the distribution.
         let prior = GeometricPrior::default();
-        let inner: &dyn crate::place::PlacementSource = match &self.relnet {
-            Some(n) => n,
-            None => &prior,
-        };
-        // Only where the distribution has mass (within a mask cell's reach) is IK worth
-        // asking: the mask multiplies the map, and nothing comes of the rest.
-        let dist = inner.map(&ps, &ps.objects[target].body, rel, ref_view);
-        let floor = 1e-6 * dist.max();
-        let mut mask = crate::place::PlacementMap::over_table(&ps, 0.03);
-        let z_place = match rel {
-            Relation::OnTop => ps.objects[ref_view].body.top() + est.size.z / 2.0,
-            // Into a container: released just above its rim (the fingers stay out of it).
-            Relation::Inside => ps.objects[ref_view].body.top() + 0.01 + est.size.z / 2.0,
-            _ => table_z + est.size.z / 2.0,
-        };
-        for iy in 0..mask.ny {
-            for ix in 0..mask.nx {
-                let c = mask.centre(ix, iy);
-                // Beyond the arm's length from the shoulder pan axis no IK can succeed.
-                if (c - SHOULDER).norm() > ARM_REACH {
-                    continue;
-                }
-                let mass = [-0.03, 0.0, 0.03].iter().any(|&dx| {
-                    [-0.03, 0.0, 0.03]
-                        .iter()
-                        .any(|&dy| dist.at(&(c + Vector2::new(dx, dy))) > floor)
-                });
-                if !mass {
-                    continue;
-                }
-                let x_world_obj = Isometry3::from_parts(
-                    Translation3::new(c.x, c.y, z_place + 0.01),
-                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
-                );
-                let o = IkOptions {
-                    seed: Seed::Given(q_lift.clone()),
-                    max_attempts: 1,
-                    timeout: Duration::from_micros(300),
-                    numeric_fallback: false,
-                    ..IkOptions::default()
+        let mut chosen = None;
+        for (tight, est, x_tool_est) in looks {
+            // The placement problem as perceived.
+            let mut objs: Vec<PlaceObject> = Vec::new();
+            let argmax =
+                |v: &[f64; 10]| (0..10).max_by(|&a, &b| v[a].total_cmp(&v[b])).expect("ten");
+            for (k, v) in p.views.iter().enumerate() {
+                let cat = Category::ALL[argmax(&v.category)];
+                // A little larger than seen: the far side is hidden and depth is noisy.
+                let grown = if k == target { 0.01 } else { 0.02 };
+                let size = if k == target {
+                    est.size + Vector3::new(grown, grown, 0.0)
+                } else {
+                    let e = if tight { v.rect.extent } else { v.extent };
+                    Vector3::new(e.x + grown, e.y + grown, v.height)
                 };
-                if ik.solve(&(x_world_obj * x_tool_est.inverse()), &o).is_ok() {
-                    mask.values[iy * mask.nx + ix] = 1.0;
-                }
+                let wall = match cat {
+                    Category::Box => 0.006,
+                    // A bowl holds what fits within its inner rim (its shell is 6% of its
+                    // width thick there, `SceneObject::inside`), with room for the extent's
+                    // noise; physics settles it on the shell.
+                    Category::Bowl => 0.003 + 0.10 * v.extent.x.min(v.extent.y),
+                    _ => 0.0,
+                };
+                objs.push(PlaceObject {
+                    id: format!("segment{}", v.label),
+                    body: Body {
+                        centre: if tight {
+                            Vector3::new(v.rect.centre.x, v.rect.centre.y, table_z + v.height / 2.0)
+                        } else {
+                            Vector3::new(v.centre.x, v.centre.y, table_z + v.height / 2.0)
+                        },
+                        size,
+                        yaw: if tight { v.rect.yaw } else { v.yaw },
+                    },
+                    category: Some(cat),
+                    wall,
+                    grown,
+                });
             }
-        }
-        let source = crate::place::Masked { inner, mask };
-        // The hand sticks out of a side-held object's footprint (the palm behind it, the
-        // fingers beside it) at the height of its neighbours: first look for room for
-        // object and hand together, then for the object alone (IK and collision decide).
-        let hand = hand_protrusion(&x_tool_est.inverse(), &est.size, width);
-        let with_hand = if hand.norm() > 0.005 && rel != Relation::Inside {
-            let mut ph = ps.clone();
-            ph.objects[target].body.size += Vector3::new(2.0 * hand.x, 2.0 * hand.y, 0.0);
-            ph.objects[target].grown += 2.0 * hand.x.max(hand.y);
-            place(&ph, target, rel, ref_view, &source, &popts)
-                .ok()
-                .map(|mut r| {
-                    r.placements.retain_mut(|pl| {
-                        pl.body.size = ps.objects[target].body.size;
-                        crate::place::placement_valid(&ps, target, rel, ref_view, &pl.body)
+            // The held object's box stays on the table at the placement's yaw; a round
+            // object's true footprint (a disc inside that box) then does at any true yaw. A
+            // mug's box (its handle) turns with a yaw that is poorly seen: keep its corners on
+            // the table at any yaw.
+            let (mut tmin, mut tmax) = table_extent(p, table_z);
+            if Category::ALL[argmax(&p.views[target].category)] == Category::Mug {
+                let r = 0.5 * est.size.x.max(est.size.y);
+                let extra = (std::f64::consts::SQRT_2 - 1.0) * r;
+                tmin += Vector2::repeat(extra);
+                tmax -= Vector2::repeat(extra);
+            }
+            let ps = PlaceScene {
+                table_min: tmin,
+                table_max: tmax,
+                table_top: table_z,
+                objects: objs,
+            };
+            // Where the arm can put the object down (IK on a 3 cm grid with the object as held
+            // now, at its placement height), as a mask on the distribution.
+            let inner: &dyn crate::place::PlacementSource = match &self.relnet {
+                Some(n) => n,
+                None => &prior,
+            };
+            // Only where the distribution has mass (within a mask cell's reach) is IK worth
+            // asking: the mask multiplies the map, and nothing comes of the rest.
+            let dist = inner.map(&ps, &ps.objects[target].body, rel, ref_view);
+            let floor = 1e-6 * dist.max();
+            let mut mask = crate::place::PlacementMap::over_table(&ps, 0.03);
+            let z_place = match rel {
+                Relation::OnTop => ps.objects[ref_view].body.top() + est.size.z / 2.0,
+                // Into a container: released just above its rim (the fingers stay out of it).
+                Relation::Inside => ps.objects[ref_view].body.top() + 0.01 + est.size.z / 2.0,
+                _ => table_z + est.size.z / 2.0,
+            };
+            for iy in 0..mask.ny {
+                for ix in 0..mask.nx {
+                    let c = mask.centre(ix, iy);
+                    // Beyond the arm's length from the shoulder pan axis no IK can succeed.
+                    if (c - SHOULDER).norm() > ARM_REACH {
+                        continue;
+                    }
+                    let mass = [-0.03, 0.0, 0.03].iter().any(|&dx| {
+                        [-0.03, 0.0, 0.03]
+                            .iter()
+                            .any(|&dy| dist.at(&(c + Vector2::new(dx, dy))) > floor)
                     });
-                    r
-                })
-                .filter(|r| !r.placements.is_empty())
-        } else {
-            None
-        };
-        let result = match place(&ps, target, rel, ref_view, &source, &popts) {
-            Ok(mut r) => {
-                if let Some(h) = &with_hand {
-                    // Room for the hand too first, then the rest.
-                    let mut first = h.placements.clone();
-                    first.extend(r.placements);
-                    r.placements = first;
+                    if !mass {
+                        continue;
+                    }
+                    let x_world_obj = Isometry3::from_parts(
+                        Translation3::new(c.x, c.y, z_place + 0.01),
+                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
+                    );
+                    let o = IkOptions {
+                        seed: Seed::Given(q_lift.clone()),
+                        max_attempts: 1,
+                        // The whole sweep (about 0.2 ms), bounded by samples, not time.
+                        max_samples: 6000,
+                        timeout: Duration::from_millis(20),
+                        numeric_fallback: false,
+                        ..IkOptions::default()
+                    };
+                    if ik.solve(&(x_world_obj * x_tool_est.inverse()), &o).is_ok() {
+                        mask.values[iy * mask.nx + ix] = 1.0;
+                    }
                 }
-                r
             }
-            Err(e) => {
-                report.failure = Some(format!("place: {e}"));
-                self.put_down(oi, &x_grasp, &x_tool_obj);
-                return exec;
+            let source = crate::place::Masked { inner, mask };
+            // The hand sticks out of a side-held object's footprint (the palm behind it, the
+            // fingers beside it) at the height of its neighbours: first look for room for
+            // object and hand together, then for the object alone (IK and collision decide).
+            let hand = hand_protrusion(&x_tool_est.inverse(), &est.size, width);
+            let with_hand = if hand.norm() > 0.005 && rel != Relation::Inside {
+                let mut ph = ps.clone();
+                ph.objects[target].body.size += Vector3::new(2.0 * hand.x, 2.0 * hand.y, 0.0);
+                ph.objects[target].grown += 2.0 * hand.x.max(hand.y);
+                place(&ph, target, rel, ref_view, &source, &popts)
+                    .ok()
+                    .map(|mut r| {
+                        r.placements.retain_mut(|pl| {
+                            pl.body.size = ps.objects[target].body.size;
+                            crate::place::placement_valid(&ps, target, rel, ref_view, &pl.body)
+                        });
+                        r
+                    })
+                    .filter(|r| !r.placements.is_empty())
+            } else {
+                None
+            };
+            let result = match place(&ps, target, rel, ref_view, &source, &popts) {
+                Ok(mut r) => {
+                    if let Some(h) = &with_hand {
+                        // Room for the hand too first, then the rest.
+                        let mut first = h.placements.clone();
+                        first.extend(r.placements);
+                        r.placements = first;
+                    }
+                    r
+                }
+                Err(e) => {
+                    report.failure = Some(format!("place: {e}"));
+                    self.put_down(oi, &x_grasp, &x_tool_obj);
+                    return exec;
+                }
+            };
+            let again = !tight
+                && result.placements.is_empty()
+                && result.status == crate::place::PlaceStatus::NoRoom;
+            let done = (ps, result, with_hand, z_place, est, x_tool_est);
+            if !again {
+                chosen = Some(done);
+                break;
             }
-        };
+            chosen = Some(done);
+        }
+        let (ps, result, with_hand, z_place, _, x_tool_est) = chosen.expect("at least one look");
         exec.map = Some(result.map.clone());
         if result.placements.is_empty() {
             // Room on the table but none within the arm's reach is a different failure.

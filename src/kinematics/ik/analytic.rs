@@ -221,8 +221,36 @@ impl Pr2ArmAnalytic {
         start: Instant,
         timeout: Duration,
     ) -> Option<(Vec<f64>, usize)> {
+        let (q, n) = self.solve_accepting(
+            chain,
+            target,
+            seed,
+            free_rotation,
+            start,
+            timeout,
+            usize::MAX,
+            &mut |_| true,
+        );
+        q.map(|q| (q, n))
+    }
+
+    /// As [`Pr2ArmAnalytic::solve`], but only joint vectors that `accept` takes count (a
+    /// collision check): the sweep goes on through the redundancy past those it refuses.
+    /// Returns the solution, if any, and the samples used either way.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_accepting(
+        &self,
+        chain: &Chain,
+        target: &Isometry3<f64>,
+        seed: &[f64],
+        free_rotation: bool,
+        start: Instant,
+        timeout: Duration,
+        max_samples: usize,
+        accept: &mut dyn FnMut(&[f64]) -> bool,
+    ) -> (Option<Vec<f64>>, usize) {
         if free_rotation && !self.tool_on_roll_axis {
-            return None;
+            return (None, 0);
         }
         let p = self.prefix;
         let lo = chain.lower();
@@ -272,11 +300,14 @@ impl Pr2ArmAnalytic {
                     if q2 < rlo || q2 > rhi {
                         continue;
                     }
+                    if samples >= max_samples {
+                        return (None, samples);
+                    }
                     samples += 1;
                     if samples.is_multiple_of(64) && start.elapsed() > timeout {
-                        return None;
+                        return (None, samples);
                     }
-                    let mut best: Option<([f64; 7], f64)> = None;
+                    let mut found: Vec<([f64; 7], f64)> = Vec::new();
                     self.solve_roll(&wrist, &rot, q2, &lim, |q| {
                         let mut q = *q;
                         if free_rotation {
@@ -295,18 +326,21 @@ impl Pr2ArmAnalytic {
                                 dist += (q[i] - seed[j]).powi(2);
                             }
                         }
-                        if best.is_none_or(|(_, d)| dist < d) {
-                            best = Some((q, dist));
-                        }
+                        found.push((q, dist));
                     });
-                    if let Some((q, _)) = best {
-                        let mut out = qp.clone();
-                        out.extend_from_slice(&q);
-                        return Some((out, samples));
+                    // Nearest the seed first, the first that is accepted.
+                    found.sort_by(|a, b| a.1.total_cmp(&b.1));
+                    let mut out = qp.clone();
+                    for (q, _) in &found {
+                        out.truncate(p);
+                        out.extend_from_slice(q);
+                        if accept(&out) {
+                            return (Some(out), samples);
+                        }
                     }
                 }
             }
         }
-        None
+        (None, samples)
     }
 }

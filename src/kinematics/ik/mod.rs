@@ -69,6 +69,10 @@ pub struct IkOptions {
     /// numeric solver [true]. Off, an unreachable pose costs the sweep only (hot loops over
     /// many candidate poses).
     pub numeric_fallback: bool,
+    /// Closed-form free-parameter samples at most [unlimited]: a budget that, unlike
+    /// `timeout`, does not depend on how loaded the machine is, so that the same seed
+    /// gives the same answer (hot loops set this and keep `timeout` as a safety net).
+    pub max_samples: usize,
 }
 
 impl Default for IkOptions {
@@ -82,6 +86,7 @@ impl Default for IkOptions {
             rot_tolerance: 1e-4,
             rng_seed: 0,
             numeric_fallback: true,
+            max_samples: usize::MAX,
         }
     }
 }
@@ -249,6 +254,39 @@ impl IkSolver {
         target: &Isometry3<f64>,
         opts: &IkOptions,
     ) -> Result<IkSolution, KinematicsError> {
+        self.solve_accepting(target, opts, &mut |_| true)
+    }
+
+    /// As [`IkSolver::solve`], but a solution must also pass `accept` (typically a
+    /// collision check, as MoveIt's IK validity callback): the closed form sweeps on through
+    /// the arm's redundancy (torso, upper arm roll) past refused solutions, and the numeric
+    /// solver restarts after one. A refused pose ends as [`KinematicsError::Unreachable`].
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::{Isometry3, Vector3};
+    /// use pickplace::kinematics::{IkOptions, IkSolver, Robot};
+    /// let robot = Robot::pr2();
+    /// let group = robot.require_group("right_arm_and_torso").unwrap();
+    /// let base = robot.require_link("base_footprint").unwrap();
+    /// let tip = robot.require_link("r_gripper_tool_frame").unwrap();
+    /// let ik = IkSolver::new(&robot, &group.joints, base, tip, &robot.default_state()).unwrap();
+    /// let target = Isometry3::new(Vector3::new(0.6, -0.2, 0.9), Vector3::zeros());
+    /// let any = ik.solve(&target, &IkOptions::default()).unwrap();
+    /// // Refuse any solution with the upper arm roll below zero: another one is found.
+    /// let roll = 3; // torso, shoulder pan, shoulder lift, upper arm roll, ...
+    /// let picky = ik
+    ///     .solve_accepting(&target, &IkOptions::default(), &mut |q| q[roll] >= 0.0)
+    ///     .unwrap();
+    /// assert!(picky.q[roll] >= 0.0);
+    /// assert!(any.q.len() == picky.q.len());
+    /// ```
+    pub fn solve_accepting(
+        &self,
+        target: &Isometry3<f64>,
+        opts: &IkOptions,
+        accept: &mut dyn FnMut(&[f64]) -> bool,
+    ) -> Result<IkSolution, KinematicsError> {
         let start = Instant::now();
         check_target(target)?;
         let mut rng = ChaCha8Rng::seed_from_u64(opts.rng_seed);
@@ -259,8 +297,17 @@ impl IkSolver {
             && opts.mode != IkMode::Position
         {
             let free_rot = opts.mode == IkMode::FreeApproachRotation;
-            if let Some((q, n)) = a.solve(&self.chain, target, &seed, free_rot, start, opts.timeout)
-            {
+            let (found, n) = a.solve_accepting(
+                &self.chain,
+                target,
+                &seed,
+                free_rot,
+                start,
+                opts.timeout,
+                opts.max_samples,
+                accept,
+            );
+            if let Some(q) = found {
                 let (pe, re) = self.residual(&q, target, opts.mode);
                 if pe <= opts.pos_tolerance && re <= opts.rot_tolerance {
                     return Ok(IkSolution {
@@ -272,13 +319,13 @@ impl IkSolver {
                     });
                 }
                 best = (pe, re);
-                attempts = n;
             }
             if !opts.numeric_fallback {
+                // The sweep's samples.
                 return Err(KinematicsError::Unreachable {
                     pos_err: best.0,
                     rot_err: best.1,
-                    attempts,
+                    attempts: n,
                 });
             }
         }
@@ -288,7 +335,10 @@ impl IkSolver {
             attempts += 1;
             let q = numeric::solve(&self.chain, target, &q0, opts, &mut ws, start);
             let (pe, re) = self.residual(&q, target, opts.mode);
-            if pe <= opts.pos_tolerance && re <= opts.rot_tolerance && self.chain.within_limits(&q)
+            if pe <= opts.pos_tolerance
+                && re <= opts.rot_tolerance
+                && self.chain.within_limits(&q)
+                && accept(&q)
             {
                 return Ok(IkSolution {
                     q,
