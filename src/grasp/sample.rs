@@ -33,6 +33,8 @@ const SOLID_VOXEL: f64 = 0.003;
 const MARGIN_CELLS: i64 = 2;
 /// Approach depths searched past the sampled surface point (m).
 const MAX_DEPTH: f64 = 0.08;
+/// How far past the pads the contact test looks for the surface's shape (m).
+const CONTACT_EXT: f64 = 0.012;
 
 /// Voxel-averages points (and the matching normals), keeping voxel order deterministic.
 fn voxelize(
@@ -125,6 +127,9 @@ struct Scene<'a> {
 /// One hand placement that passed the fit and collision tests.
 struct Placement {
     pose: Isometry3<f64>,
+    /// The hand's offset from the sampled point in the hand frame: depth along x and the
+    /// centre across y (the pose is the point moved by these).
+    shift: (f64, f64),
     width: f64,
     opening: f64,
     /// Free room around the fingers (m, up to `MARGIN_CELLS` cells).
@@ -135,7 +140,9 @@ enum Outcome {
     TooWide,
     Collides,
     TooFew,
-    Found(Vec<Placement>),
+    /// The placements, and the target's points near the pads' slab in the hand frame
+    /// about the sampled point (what the contact test looks at, for any placement).
+    Found(Vec<Placement>, Vec<Vector3<f64>>),
 }
 
 impl Scene<'_> {
@@ -159,6 +166,14 @@ impl Scene<'_> {
             m.column(1).into_owned(),
             m.column(2).into_owned(),
         );
+        // The contact test's region about any placement: the pads' slab widened by its
+        // margin, over every depth searched.
+        let (cx0, cx1) = (
+            g.pad_x[0] - CONTACT_EXT,
+            g.pad_x[1] + CONTACT_EXT + MAX_DEPTH,
+        );
+        let cz = g.pad_half_z + CONTACT_EXT;
+        let mut slab: Vec<Vector3<f64>> = Vec::new();
         let mut bin = |q: &Point3<f64>, solid: bool| {
             let d = q - p;
             let hz = d.dot(&az);
@@ -170,6 +185,9 @@ impl Scene<'_> {
                 return;
             }
             let hy = d.dot(&ay);
+            if solid && hz.abs() < cz && (cx0..cx1).contains(&hx) {
+                slab.push(Vector3::new(hx, hy, hz));
+            }
             if hy.abs() >= GY {
                 return;
             }
@@ -327,6 +345,7 @@ impl Scene<'_> {
                     * CELL;
                 found.push(Placement {
                     pose,
+                    shift: (s, cy),
                     width,
                     opening,
                     margin,
@@ -338,7 +357,7 @@ impl Scene<'_> {
             }
         }
         if !all.is_empty() {
-            return Outcome::Found(all);
+            return Outcome::Found(all, slab);
         }
         if !any_points {
             Outcome::TooFew
@@ -358,11 +377,14 @@ impl Scene<'_> {
     /// reach towards the finger, in 4 mm bins along the approach and across the pad height,
     /// in a region a little larger than the pad) must be flat across the extreme, to within
     /// the friction cone's slope, in both directions.
-    fn antipodal(&self, pl: &Placement) -> (f64, usize) {
+    ///
+    /// `slab` holds the target's points in the hand frame about the sampled point, as
+    /// [`Scene::search`] gathered them: a placement's frame is that one shifted by
+    /// [`Placement::shift`].
+    fn antipodal(&self, pl: &Placement, slab: &[Vector3<f64>]) -> (f64, usize) {
         let g = self.gripper;
-        let inv = pl.pose.inverse();
         const BIN: f64 = 0.004;
-        const EXT: f64 = 0.012;
+        const EXT: f64 = CONTACT_EXT;
         let (x0, x1) = (g.pad_x[0] - EXT, g.pad_x[1] + EXT);
         let (z0, z1) = (-g.pad_half_z - EXT, g.pad_half_z + EXT);
         let nr = ((x1 - x0) / BIN).ceil() as usize;
@@ -370,8 +392,9 @@ impl Scene<'_> {
         let mut hi = vec![f64::NEG_INFINITY; nr * nz];
         let mut lo = vec![f64::INFINITY; nr * nz];
         let mut n = 0;
-        for q in &self.solid {
-            let h = inv * q;
+        let shift = Vector3::new(pl.shift.0, pl.shift.1, 0.0);
+        for q in slab {
+            let h = q - shift;
             if h.x < x0 || h.x >= x1 || h.z < z0 || h.z >= z1 || h.y.abs() > pl.opening / 2.0 {
                 continue;
             }
@@ -1218,7 +1241,9 @@ pub fn sample_grasps(
         .map(|(p, r)| {
             let oc = scene.search(p, r);
             let tests = match &oc {
-                Outcome::Found(pls) => pls.iter().map(|pl| scene.antipodal(pl)).collect(),
+                Outcome::Found(pls, slab) => {
+                    pls.iter().map(|pl| scene.antipodal(pl, slab)).collect()
+                }
                 _ => Vec::new(),
             };
             (oc, tests)
@@ -1230,7 +1255,7 @@ pub fn sample_grasps(
             Outcome::TooWide => stats.too_wide += 1,
             Outcome::Collides => stats.collisions += 1,
             Outcome::TooFew => stats.too_few_points += 1,
-            Outcome::Found(pls) => {
+            Outcome::Found(pls, _) => {
                 for (pl, (angle, npts)) in pls.into_iter().zip(tests) {
                     candidates += 1;
                     if npts < opts.min_points || angle > 1.75 * friction {
