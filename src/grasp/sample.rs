@@ -17,6 +17,7 @@ use crate::collision::{PointCloud, PointGrid};
 
 /// Grid cell of the hand-slab occupancy grids (m).
 const CELL: f64 = 0.005;
+const INV_CELL: f64 = 1.0 / CELL;
 /// Hand-frame x range of the grids (m).
 const GX0: f64 = -0.22;
 const GX1: f64 = 0.11;
@@ -192,7 +193,11 @@ impl Scene<'_> {
                 return;
             }
             let h = Vector3::new(hx, hy, hz);
-            let k = row_of(h.x) as usize * cols + col_of(h.y) as usize;
+            // Both offsets are positive here: truncation is the floor, and a product
+            // spares the division (this runs for every point of every hand orientation).
+            let row = (((h.x - GX0) * INV_CELL) as usize).min(rows - 1);
+            let col = (((h.y + GY) * INV_CELL) as usize).min(cols - 1);
+            let k = row * cols + col;
             palm[k] += 1;
             if h.z.abs() <= g.finger_half_z {
                 if solid {
