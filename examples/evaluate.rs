@@ -110,6 +110,8 @@ struct Tally {
     overall: usize,
     questions: usize,
     total_us: f64,
+    /// Of total_us: perceiving, grasp candidates, reaching a grasp, placing.
+    stage_us: [f64; 4],
     actions: usize,
     failures: BTreeMap<String, usize>,
     /// Scenes where no reference had a feasible relation (not counted as episodes).
@@ -343,6 +345,12 @@ fn main() {
                     (target_ok && reference_ok && rep.grasped && rep.relation_holds) as usize;
                 tally.questions += rep.questions.len();
                 tally.total_us += rep.total_us;
+                for (k, v) in [rep.perceive_us, rep.grasp_us, rep.reach_us, rep.place_us]
+                    .into_iter()
+                    .enumerate()
+                {
+                    tally.stage_us[k] += v;
+                }
                 tally.actions += rep.actions.max(1);
                 let failed = !(target_ok && reference_ok && rep.grasped && rep.relation_holds);
                 if let (true, Some(dir)) = (failed, flag("--dump")) {
@@ -390,6 +398,9 @@ fn main() {
         s.overall += t.overall;
         s.questions += t.questions;
         s.total_us += t.total_us;
+        for k in 0..4 {
+            s.stage_us[k] += t.stage_us[k];
+        }
         s.actions += t.actions;
         for (k, v) in &t.failures {
             *s.failures.entry(k.clone()).or_default() += v;
@@ -428,9 +439,14 @@ fn main() {
         md.push_str(&format!("| {name} | {v:.1}% | {paper:.1}% |\n"));
     }
     md.push_str(&format!(
-        "| Questions per instruction | {:.2} | |\n| Computation per instruction (ms, rendering excluded) | {:.0} | ~20000 |\n\nFailures by stage: {:?}\n\nScenes skipped because no reference had a feasible relation (by the brute-force check from the true scene): {}\n\nReproduce: `cargo run --release --example evaluate -- {n} --first {first}{}`\n",
+        "| Questions per instruction | {:.2} | |\n| Computation per instruction (ms, rendering excluded) | {:.0} | ~20000 |\n\nOf which (ms per instruction): perceiving {:.0}, grasp candidates {:.0}, reaching a grasp {:.0}, placing {:.0}, grounding and the rest {:.0}\n\nFailures by stage: {:?}\n\nScenes skipped because no reference had a feasible relation (by the brute-force check from the true scene): {}\n\nReproduce: `cargo run --release --example evaluate -- {n} --first {first}{}`\n",
         s.questions as f64 / s.episodes as f64,
         s.total_us / 1e3 / s.episodes as f64,
+        s.stage_us[0] / 1e3 / s.episodes as f64,
+        s.stage_us[1] / 1e3 / s.episodes as f64,
+        s.stage_us[2] / 1e3 / s.episodes as f64,
+        s.stage_us[3] / 1e3 / s.episodes as f64,
+        (s.total_us - s.stage_us.iter().sum::<f64>()) / 1e3 / s.episodes as f64,
         s.failures,
         s.infeasible,
         if noise { " --noise" } else { "" }
@@ -447,6 +463,12 @@ fn main() {
         "overall": pct(s.overall, s.episodes) / 100.0,
         "questions_per_instruction": s.questions as f64 / s.episodes as f64,
         "computation_ms_per_instruction": s.total_us / 1e3 / s.episodes as f64,
+        "stage_ms_per_instruction": {
+            "perceiving": s.stage_us[0] / 1e3 / s.episodes as f64,
+            "grasp_candidates": s.stage_us[1] / 1e3 / s.episodes as f64,
+            "reaching_a_grasp": s.stage_us[2] / 1e3 / s.episodes as f64,
+            "placing": s.stage_us[3] / 1e3 / s.episodes as f64,
+        },
         "failures": s.failures,
     });
     std::fs::write(

@@ -232,7 +232,31 @@ impl Task {
     }
 
     /// Executes one pick (and place, when `place` is given) of view `target`.
+    /// [`Task::execute_inner`], with the time after the grasp's (or, when nothing was
+    /// grasped, after the candidates') booked to the stage it went to.
     pub(crate) fn execute(
+        &mut self,
+        p: &Perception,
+        target: usize,
+        place_req: Option<(Relation, usize)>,
+        report: &mut StepReport,
+    ) -> Execution {
+        let t = Instant::now();
+        let (g0, r0, s0) = (report.grasp_us, report.reach_us, report.simulate_us);
+        let exec = self.execute_inner(p, target, place_req, report);
+        let rest = t.elapsed().as_secs_f64() * 1e6
+            - (report.grasp_us - g0)
+            - (report.reach_us - r0)
+            - (report.simulate_us - s0);
+        if report.grasped {
+            report.place_us += rest;
+        } else {
+            report.reach_us += rest;
+        }
+        exec
+    }
+
+    fn execute_inner(
         &mut self,
         p: &Perception,
         target: usize,
@@ -258,7 +282,11 @@ impl Task {
             max_grasps: 3 * GraspOptions::default().max_grasps,
             ..GraspOptions::default()
         };
-        let grasps = match sample_grasps(&p.cloud, label, &self.gripper, &gopts, &HeuristicScorer) {
+        let t_grasp = Instant::now();
+        let sampled = sample_grasps(&p.cloud, label, &self.gripper, &gopts, &HeuristicScorer);
+        report.grasp_us += t_grasp.elapsed().as_secs_f64() * 1e6;
+        let t_reach = Instant::now();
+        let grasps = match sampled {
             Ok(r) if !r.grasps.is_empty() => {
                 let mut g: Vec<Grasp> = r
                     .grasps
@@ -420,6 +448,7 @@ impl Task {
             return exec;
         };
         report.grasped = true;
+        report.reach_us += t_reach.elapsed().as_secs_f64() * 1e6;
         set_fingers(self, width);
         // The object as perceived, in the hand.
         let x_tool_est = x_grasp.inverse() * x_world_est;

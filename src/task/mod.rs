@@ -185,6 +185,14 @@ pub struct StepReport {
     pub perceive_us: f64,
     /// Simulating the world's physics (us), not part of `total_us`.
     pub simulate_us: f64,
+    /// Of `total_us`: sampling and ranking grasp candidates (us).
+    pub grasp_us: f64,
+    /// Of `total_us`: choosing a reachable grasp and the motion to it (IK, collision
+    /// checks, planning; us).
+    pub reach_us: f64,
+    /// Of `total_us`: lifting, the placement (distribution, optimisation, the arm's
+    /// reach) and the motions with the object in hand (us).
+    pub place_us: f64,
     /// Grasp attempts executed.
     pub grasp_attempts: usize,
     /// Actions executed (grasp attempts and placements).
