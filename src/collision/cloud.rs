@@ -433,6 +433,40 @@ pub fn voxel_filter(points: &[Point3<f64>], voxel: f64) -> Vec<Point3<f64>> {
         .collect()
 }
 
+/// The first point of each `voxel`-sized cube per label (all one label when the cloud
+/// has none), with its normal, colour and label: a labelled cloud reduced for collision
+/// checks, from which any label's points, or all but one label's, are the same reduction
+/// as filtering first would give, a point or two more where labels share a voxel.
+pub fn voxel_filter_labelled(cloud: &PointCloud, voxel: f64) -> PointCloud {
+    let inv = 1.0 / voxel.max(1e-6);
+    let floor = |x: f64| {
+        let t = x as i64;
+        t - ((t as f64) > x) as i64
+    };
+    let labels = cloud.labels.as_deref();
+    let mut seen: std::collections::HashSet<(i64, i64, i64, u32), FastHash> =
+        std::collections::HashSet::with_capacity_and_hasher(cloud.points.len() / 4, FastHash);
+    let keep: Vec<usize> = (0..cloud.points.len())
+        .filter(|&i| {
+            let p = &cloud.points[i];
+            let l = labels.map_or(0, |l| l[i]);
+            seen.insert((floor(p.x * inv), floor(p.y * inv), floor(p.z * inv), l))
+        })
+        .collect();
+    PointCloud {
+        points: keep.iter().map(|&i| cloud.points[i]).collect(),
+        normals: cloud
+            .normals
+            .as_ref()
+            .map(|n| keep.iter().map(|&i| n[i]).collect()),
+        colors: cloud
+            .colors
+            .as_ref()
+            .map(|c| keep.iter().map(|&i| c[i]).collect()),
+        labels: labels.map(|l| keep.iter().map(|&i| l[i]).collect()),
+    }
+}
+
 /// A multiplicative (Fx-style) hasher for integer keys: not DoS-resistant, for the
 /// crate's own voxel keys only.
 #[derive(Debug, Clone, Copy, Default)]
@@ -462,6 +496,9 @@ impl std::hash::Hasher for FastHasher {
         self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
     }
     fn write_i64(&mut self, x: i64) {
+        self.write_u64(x as u64);
+    }
+    fn write_u32(&mut self, x: u32) {
         self.write_u64(x as u64);
     }
 }

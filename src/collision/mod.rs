@@ -17,7 +17,7 @@ mod stl;
 use thiserror::Error;
 
 pub use checker::{AttachedObject, Body, CheckerOptions, Contact, GroupChecker};
-pub use cloud::{PointCloud, PointGrid, voxel_filter};
+pub use cloud::{PointCloud, PointGrid, voxel_filter, voxel_filter_labelled};
 pub use robot::RobotGeometry;
 pub use shapes::{Obstacle, ObstacleShape};
 pub use spheres::{LinkSpheres, RobotSpheres};

@@ -316,7 +316,7 @@ impl Task {
             &self.robot,
             &self.spheres,
             &self.state,
-            &p.cloud,
+            &p.coarse,
             label,
             &ReachabilityOptions::default(),
         ) {
@@ -453,9 +453,9 @@ impl Task {
         // The object as perceived, in the hand.
         let x_tool_est = x_grasp.inverse() * x_world_est;
         // Motions with the object attached: against the cloud without the object.
-        let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
+        let labels = p.coarse.labels.as_deref().unwrap_or(&[]);
         let others: Vec<Point3<f64>> = p
-            .cloud
+            .coarse
             .points
             .iter()
             .enumerate()
@@ -1067,16 +1067,14 @@ fn table_extent(p: &Perception, table_z: f64) -> (Vector2<f64>, Vector2<f64>) {
     if xs.len() < 100 {
         return (Vector2::new(0.5, -0.7), Vector2::new(1.4, 0.7));
     }
-    xs.sort_by(f64::total_cmp);
-    ys.sort_by(f64::total_cmp);
     // The table's edges: the extreme points, less a few stray ones (a quantile of the
     // points would move the edges inward, most where the far corners are seen sparsely).
     let k = (xs.len() / 5000).max(20);
     let n = xs.len() - 1;
-    (
-        Vector2::new(xs[k], ys[k]),
-        Vector2::new(xs[n - k], ys[n - k]),
-    )
+    let nth = |v: &mut Vec<f64>, i: usize| *v.select_nth_unstable_by(i, f64::total_cmp).1;
+    let (x0, y0) = (nth(&mut xs, k), nth(&mut ys, k));
+    let (x1, y1) = (nth(&mut xs, n - k), nth(&mut ys, n - k));
+    (Vector2::new(x0, y0), Vector2::new(x1, y1))
 }
 
 #[cfg(test)]

@@ -205,6 +205,9 @@ pub struct StepReport {
     pub waypoints: usize,
 }
 
+/// Voxel of [`Perception::coarse`] (m): the reachability checks' resolution.
+const COARSE_VOXEL: f64 = 0.01;
+
 /// What was seen in one look.
 #[derive(Debug, Clone)]
 pub struct Perception {
@@ -216,6 +219,10 @@ pub struct Perception {
     pub views: Vec<SegmentView>,
     /// The labelled cloud.
     pub cloud: PointCloud,
+    /// The labelled cloud reduced to one point per 1 cm voxel and label
+    /// ([`crate::collision::voxel_filter_labelled`]): what the robot's collision checks
+    /// see, reduced once per look.
+    pub coarse: PointCloud,
     /// The segments' pixel masks (per view).
     pub masks: Vec<Vec<usize>>,
 }
@@ -225,7 +232,9 @@ pub fn perceive_frame(frame: Frame, model: &CategoryModel) -> Perception {
     let (plane, segs) = segment_frame(&frame, &SegmentOptions::default());
     let views = view_segments(&frame, plane.as_ref(), &segs, model);
     let cloud = labelled_cloud(&frame, &segs);
+    let coarse = crate::collision::voxel_filter_labelled(&cloud, COARSE_VOXEL);
     Perception {
+        coarse,
         masks: segs.iter().map(|s| s.pixels.clone()).collect(),
         frame,
         plane,
