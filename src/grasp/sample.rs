@@ -65,36 +65,63 @@ fn voxelize(
         .unzip()
 }
 
-/// Summed-area table over a `rows x cols` count grid.
+/// The four occupancy grids of a search, one cell's counts together: pad, finger, obstacle
+/// and palm slabs.
+const PAD: usize = 0;
+const FINGER: usize = 1;
+const OBSTACLE: usize = 2;
+const PALM: usize = 3;
+
+/// Summed-area tables over a `rows x cols` grid of four counts per cell, built in one pass.
 struct Sat {
     cols: usize,
-    sums: Vec<u32>,
+    sums: Vec<[u32; 4]>,
 }
 
 impl Sat {
-    fn new(counts: &[u32], rows: usize, cols: usize) -> Sat {
+    fn new(counts: &[[u32; 4]], rows: usize, cols: usize) -> Sat {
         let w = cols + 1;
-        let mut sums = vec![0u32; (rows + 1) * w];
+        let mut sums = vec![[0u32; 4]; (rows + 1) * w];
         for r in 0..rows {
-            let mut run = 0;
+            let mut run = [0u32; 4];
             for c in 0..cols {
-                run += counts[r * cols + c];
-                sums[(r + 1) * w + c + 1] = sums[r * w + c + 1] + run;
+                let above = sums[r * w + c + 1];
+                let cell = counts[r * cols + c];
+                let mut out = [0u32; 4];
+                for l in 0..4 {
+                    run[l] += cell[l];
+                    out[l] = above[l] + run[l];
+                }
+                sums[(r + 1) * w + c + 1] = out;
             }
         }
         Sat { cols, sums }
     }
 
+    /// One grid's table.
+    fn lane(&self, lane: usize) -> Lane<'_> {
+        Lane { sat: self, lane }
+    }
+}
+
+/// One of a [`Sat`]'s four tables.
+struct Lane<'a> {
+    sat: &'a Sat,
+    lane: usize,
+}
+
+impl Lane<'_> {
     /// Count in rows `r0..r1`, cols `c0..c1` (half open, clamped).
     fn rect(&self, r0: i64, r1: i64, c0: i64, c1: i64) -> u32 {
-        let rows = (self.sums.len() / (self.cols + 1) - 1) as i64;
+        let s = self.sat;
+        let rows = (s.sums.len() / (s.cols + 1) - 1) as i64;
         let (r0, r1) = (r0.clamp(0, rows), r1.clamp(0, rows));
-        let (c0, c1) = (c0.clamp(0, self.cols as i64), c1.clamp(0, self.cols as i64));
+        let (c0, c1) = (c0.clamp(0, s.cols as i64), c1.clamp(0, s.cols as i64));
         if r1 <= r0 || c1 <= c0 {
             return 0;
         }
-        let w = self.cols + 1;
-        let at = |r: i64, c: i64| self.sums[r as usize * w + c as usize];
+        let w = s.cols + 1;
+        let at = |r: i64, c: i64| s.sums[r as usize * w + c as usize][self.lane];
         at(r1, c1) + at(r0, c0) - at(r0, c1) - at(r1, c0)
     }
 }
@@ -111,6 +138,31 @@ fn row_of(x: f64) -> i64 {
 }
 fn col_of(y: f64) -> i64 {
     floor_i64((y + GY) / CELL)
+}
+
+/// The occupancy grids of one search, kept per thread between searches.
+#[derive(Default)]
+struct Scratch {
+    /// Points per cell in the pad, finger, obstacle and palm slabs.
+    counts: Vec<[u32; 4]>,
+    /// The pad points' exact extent across each cell, for widths finer than a cell.
+    ymin: Vec<f64>,
+    ymax: Vec<f64>,
+}
+
+impl Scratch {
+    fn reset(&mut self, n: usize) {
+        self.counts.clear();
+        self.counts.resize(n, [0; 4]);
+        self.ymin.clear();
+        self.ymin.resize(n, f64::INFINITY);
+        self.ymax.clear();
+        self.ymax.resize(n, f64::NEG_INFINITY);
+    }
+}
+
+thread_local! {
+    static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
 }
 
 struct Scene<'a> {
@@ -152,20 +204,17 @@ impl Scene<'_> {
         let g = self.gripper;
         let rows = ((GX1 - GX0) / CELL).ceil() as usize;
         let cols = (2.0 * GY / CELL).ceil() as usize;
-        let mut pad = vec![0u32; rows * cols];
-        let mut fing = vec![0u32; rows * cols];
-        let mut obst = vec![0u32; rows * cols];
-        let mut palm = vec![0u32; rows * cols];
-        // The pad points' exact extent across each cell, for widths finer than a cell.
-        let mut ymin = vec![f64::INFINITY; rows * cols];
-        let mut ymax = vec![f64::NEG_INFINITY; rows * cols];
+        // The grids, reused from the thread's last search (hundreds run per object).
+        let mut scratch = SCRATCH.with(|s| s.take());
+        scratch.reset(rows * cols);
+        let Scratch { counts, ymin, ymax } = &mut scratch;
         // Hand-frame coordinates one axis at a time: the slab's thickness (z) rules out
         // most points after one dot product.
         let m = r.matrix();
         let (ax, ay, az) = (
-            m.column(0).into_owned(),
-            m.column(1).into_owned(),
-            m.column(2).into_owned(),
+            [m[(0, 0)], m[(1, 0)], m[(2, 0)]],
+            [m[(0, 1)], m[(1, 1)], m[(2, 1)]],
+            [m[(0, 2)], m[(1, 2)], m[(2, 2)]],
         );
         // The contact test's region about any placement: the pads' slab widened by its
         // margin, over every depth searched.
@@ -176,16 +225,16 @@ impl Scene<'_> {
         let cz = g.pad_half_z + CONTACT_EXT;
         let mut slab: Vec<Vector3<f64>> = Vec::new();
         let mut bin = |q: &Point3<f64>, solid: bool| {
-            let d = q - p;
-            let hz = d.dot(&az);
+            let d = [q.x - p.x, q.y - p.y, q.z - p.z];
+            let hz = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
             if hz.abs() > g.palm_half_z {
                 return;
             }
-            let hx = d.dot(&ax);
+            let hx = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
             if !(GX0..GX1).contains(&hx) {
                 return;
             }
-            let hy = d.dot(&ay);
+            let hy = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
             if solid && hz.abs() < cz && (cx0..cx1).contains(&hx) {
                 slab.push(Vector3::new(hx, hy, hz));
             }
@@ -198,17 +247,18 @@ impl Scene<'_> {
             let row = (((h.x - GX0) * INV_CELL) as usize).min(rows - 1);
             let col = (((h.y + GY) * INV_CELL) as usize).min(cols - 1);
             let k = row * cols + col;
-            palm[k] += 1;
+            let cell = &mut counts[k];
+            cell[PALM] += 1;
             if h.z.abs() <= g.finger_half_z {
                 if solid {
-                    fing[k] += 1;
+                    cell[FINGER] += 1;
                     if h.z.abs() <= g.pad_half_z {
-                        pad[k] += 1;
+                        cell[PAD] += 1;
                         ymin[k] = ymin[k].min(h.y);
                         ymax[k] = ymax[k].max(h.y);
                     }
                 } else {
-                    obst[k] += 1;
+                    cell[OBSTACLE] += 1;
                 }
             }
         };
@@ -218,10 +268,13 @@ impl Scene<'_> {
         for q in &self.obstacles {
             bin(q, false);
         }
-        let pad_s = Sat::new(&pad, rows, cols);
-        let fing_s = Sat::new(&fing, rows, cols);
-        let obst_s = Sat::new(&obst, rows, cols);
-        let palm_s = Sat::new(&palm, rows, cols);
+        let sat = Sat::new(counts, rows, cols);
+        let (pad_s, fing_s, obst_s, palm_s) = (
+            sat.lane(PAD),
+            sat.lane(FINGER),
+            sat.lane(OBSTACLE),
+            sat.lane(PALM),
+        );
         let max_w = g.max_opening - 2.0 * MIN_CLEARANCE;
         let (mut any_fit, mut any_points) = (false, false);
         let steps = (MAX_DEPTH / CELL).round() as i64;
@@ -306,7 +359,7 @@ impl Scene<'_> {
                     col_of(cy - opening / 2.0) + 1,
                 );
                 let hits =
-                    |sat: &Sat| sat.rect(fr0, fr1, fl.0, fl.1) + sat.rect(fr0, fr1, fr.0, fr.1);
+                    |sat: &Lane| sat.rect(fr0, fr1, fl.0, fl.1) + sat.rect(fr0, fr1, fr.0, fr.1);
                 if hits(&fing_s) > 0 || hits(&obst_s) > 0 {
                     continue;
                 }
@@ -341,7 +394,7 @@ impl Scene<'_> {
                         let (a, b) = (fl.0, fl.1 + j);
                         let (c, d) = (fr.0 - j, fr.1);
                         let rows = (fr0, fr1 + j);
-                        let n = |sat: &Sat| {
+                        let n = |sat: &Lane| {
                             sat.rect(rows.0, rows.1, a, b) + sat.rect(rows.0, rows.1, c, d)
                         };
                         n(&fing_s) + n(&obst_s) == 0
@@ -361,6 +414,7 @@ impl Scene<'_> {
                 all.extend(found);
             }
         }
+        SCRATCH.with(|s| s.replace(scratch));
         if !all.is_empty() {
             return Outcome::Found(all, slab);
         }
