@@ -392,3 +392,69 @@ fn point_grid_agrees_with_brute_force() {
     }
     assert!(!PointGrid::new(&[], 0.04).any_within(&Vector3::zeros(), 1.0));
 }
+
+/// The labelled reduction keeps one point per voxel and label, so that the points of all
+/// labels but one cover every voxel that filtering first and reducing then would cover.
+#[test]
+fn labelled_voxel_filter_keeps_each_label_per_voxel() {
+    use nalgebra::Point3;
+    use pickplace::collision::{PointCloud, voxel_filter, voxel_filter_labelled};
+    let mut points = Vec::new();
+    let mut labels = Vec::new();
+    // Two labels interleaved on a 4 mm lattice, off the voxel faces: each 1 cm voxel
+    // holds both.
+    for i in 0..10 {
+        for j in 0..10 {
+            points.push(Point3::new(
+                0.001 + 0.004 * i as f64,
+                0.001 + 0.004 * j as f64,
+                0.755,
+            ));
+            labels.push(((i + j) % 2) as u32 + 1);
+        }
+    }
+    let cloud = PointCloud {
+        points: points.clone(),
+        normals: None,
+        colors: None,
+        labels: Some(labels.clone()),
+    };
+    let coarse = voxel_filter_labelled(&cloud, 0.01);
+    let cl = coarse.labels.as_ref().expect("labels kept");
+    assert_eq!(coarse.points.len(), cl.len());
+    let key = |p: &Point3<f64>| {
+        (
+            (p.x / 0.01).floor() as i64,
+            (p.y / 0.01).floor() as i64,
+            (p.z / 0.01).floor() as i64,
+        )
+    };
+    for target in [1u32, 2] {
+        let filtered_first: Vec<Point3<f64>> = points
+            .iter()
+            .zip(&labels)
+            .filter(|(_, l)| **l != target)
+            .map(|(p, _)| *p)
+            .collect();
+        let want: std::collections::BTreeSet<_> = voxel_filter(&filtered_first, 0.01)
+            .iter()
+            .map(key)
+            .collect();
+        let got: std::collections::BTreeSet<_> = coarse
+            .points
+            .iter()
+            .zip(cl)
+            .filter(|(_, l)| **l != target)
+            .map(|(p, _)| key(p))
+            .collect();
+        assert_eq!(got, want, "voxels of all labels but {target}");
+    }
+    // One point per (voxel, label), and every kept point is one of the cloud's.
+    let mut seen = std::collections::BTreeSet::new();
+    for (p, l) in coarse.points.iter().zip(cl) {
+        assert!(seen.insert((key(p), *l)), "a voxel and label kept twice");
+        assert!(points.contains(p));
+    }
+    // 4 x 4 voxels (the lattice spans 0.001 to 0.037), each with both labels.
+    assert_eq!(seen.len(), 2 * 16);
+}
