@@ -186,7 +186,7 @@ impl Reachability {
                     // Bounded by samples, not time, so that the machine's load does
                     // not change which grasps are reachable.
                     max_samples: 1000,
-                    timeout: std::time::Duration::from_millis(20),
+                    timeout: std::time::Duration::from_secs(1),
                     max_attempts: 8,
                     numeric_fallback: false,
                     ..IkOptions::default()

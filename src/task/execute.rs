@@ -193,9 +193,11 @@ impl Task {
                 },
                 rng_seed: self.opts.seed.wrapping_add(s),
                 // A budget of samples, not of time, so that the answer does not depend on
-                // the machine's load; the timeout is a safety net.
+                // the machine's load; the timeout is a safety net far beyond the budget
+                // (20 ms was reached when collision checks filled the sweep on a loaded
+                // machine, and episodes came out differently run alone and in a batch).
                 max_samples: 600,
-                timeout: Duration::from_millis(20),
+                timeout: Duration::from_secs(1),
                 max_attempts: 8,
                 numeric_fallback: false,
                 ..IkOptions::default()
@@ -387,7 +389,7 @@ impl Task {
                                 // The whole sweep (5,720 samples, about 0.2 ms), bounded
                                 // by samples so that the load does not change the answer.
                                 max_samples: 6000,
-                                timeout: Duration::from_millis(20),
+                                timeout: Duration::from_secs(1),
                                 numeric_fallback: false,
                                 ..IkOptions::default()
                             };
@@ -670,7 +672,7 @@ impl Task {
                         max_attempts: 1,
                         // The whole sweep (about 0.2 ms), bounded by samples, not time.
                         max_samples: 6000,
-                        timeout: Duration::from_millis(20),
+                        timeout: Duration::from_secs(1),
                         numeric_fallback: false,
                         ..IkOptions::default()
                     };
