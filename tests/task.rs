@@ -20,6 +20,14 @@ fn a_pick_and_place_moves_the_object_where_the_relation_holds() {
     assert_eq!(r.reference_id.as_deref(), Some("bowl_left"));
     assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
     assert!(r.plan_us > 0.0 && r.total_us >= r.plan_us);
+    // The computation is booked to its stages, which together stay within the total.
+    assert!(r.perceive_us > 0.0 && r.grasp_us > 0.0 && r.reach_us > 0.0 && r.place_us > 0.0);
+    let stages = r.perceive_us + r.grasp_us + r.reach_us + r.place_us;
+    assert!(
+        stages <= r.total_us * 1.001 + 1.0,
+        "{stages} of {}",
+        r.total_us
+    );
     // The world is consistent afterwards and the cup stands in front of the left bowl.
     assert!(task.scene.validate().is_ok());
     let cup = task.scene.objects.iter().find(|o| o.id == "cup").unwrap();
