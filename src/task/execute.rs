@@ -335,18 +335,8 @@ impl Task {
             .plane
             .map(|pl| pl.d / pl.normal.z)
             .unwrap_or(self.scene.table.top());
-        // The held object as perceived: centred on its footprint's rectangle (a disc for
-        // a round one), which the far side's absence moves less than the visible points'
-        // centroid (on 100 episodes of the tuning seeds the centroid fell 0.9 to 1.6 cm
-        // short towards the camera for balls and bottles, the rectangle 0.2 to 0.4 cm, with
-        // or without noise), and sized and turned by its principal axes (the rectangle's
-        // tighter box placed worse).
         let est = Body {
-            centre: Vector3::new(
-                view.rect.centre.x,
-                view.rect.centre.y,
-                table_z + view.height / 2.0,
-            ),
+            centre: Vector3::new(view.centre.x, view.centre.y, table_z + view.height / 2.0),
             size: Vector3::new(view.extent.x, view.extent.y, view.height),
             yaw: view.yaw,
         };
