@@ -437,6 +437,26 @@ pub fn voxel_filter(points: &[Point3<f64>], voxel: f64) -> Vec<Point3<f64>> {
 /// has none), with its normal, colour and label: a labelled cloud reduced for collision
 /// checks, from which any label's points, or all but one label's, are the same reduction
 /// as filtering first would give, a point or two more where labels share a voxel.
+///
+/// # Examples
+/// ```
+/// use nalgebra::Point3;
+/// use pickplace::collision::{PointCloud, voxel_filter_labelled};
+/// // Two labels in one 1 cm voxel, and a second point of label 1 there.
+/// let cloud = PointCloud {
+///     points: vec![
+///         Point3::new(0.001, 0.001, 0.751),
+///         Point3::new(0.002, 0.001, 0.751),
+///         Point3::new(0.003, 0.002, 0.752),
+///     ],
+///     normals: None,
+///     colors: None,
+///     labels: Some(vec![1, 2, 1]),
+/// };
+/// let coarse = voxel_filter_labelled(&cloud, 0.01);
+/// assert_eq!(coarse.labels, Some(vec![1, 2]));
+/// assert_eq!(coarse.points, cloud.points[..2].to_vec());
+/// ```
 pub fn voxel_filter_labelled(cloud: &PointCloud, voxel: f64) -> PointCloud {
     let inv = 1.0 / voxel.max(1e-6);
     let floor = |x: f64| {

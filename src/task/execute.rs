@@ -233,9 +233,9 @@ impl Task {
         }
     }
 
-    /// Executes one pick (and place, when `place` is given) of view `target`.
-    /// [`Task::execute_inner`], with the time after the grasp's (or, when nothing was
-    /// grasped, after the candidates') booked to the stage it went to.
+    /// Executes one pick (and place, when `place_req` is given) of view `target`, booking
+    /// the computation after the grasp candidates to `reach_us` (up to the grasp, or all of
+    /// it when nothing was grasped) and `place_us` (after the grasp).
     pub(crate) fn execute(
         &mut self,
         p: &Perception,
@@ -258,6 +258,7 @@ impl Task {
         exec
     }
 
+    /// The pick and place of [`Task::execute`], which times it.
     fn execute_inner(
         &mut self,
         p: &Perception,
