@@ -4,7 +4,7 @@
 //! (collision-free, antipodal within the friction cone); time per object for candidates and
 //! ranking, and separately with reachability.
 //!
-//! `cargo run --release --example grasp_eval -- [PER_CATEGORY] [--first SEED] [--reachable] [--clean]`
+//! `cargo run --release --example grasp_eval -- [PER_CATEGORY] [--first SEED] [--reachable] [--clean] [--only CATEGORY]`
 
 use std::time::Instant;
 
@@ -41,7 +41,11 @@ fn main() {
     let (mut n, mut top1, mut top5_ok, mut top5_n, mut none) = (0, 0, 0, 0, 0);
     let (mut t_grasp, mut t_reach, mut n_reach) = (0.0, 0.0, 0);
     println!("category  objects  top1_ok  top5_ok  empty");
+    let only = flag("--only");
     for c in Category::ALL {
+        if only.as_deref().is_some_and(|n| n != c.name()) {
+            continue;
+        }
         let (mut cn, mut c1, mut c5, mut c5n, mut cnone) = (0, 0, 0, 0, 0);
         for k in 0..per {
             let seed = first + k * 17 + c as u64 * 1000;
@@ -101,6 +105,7 @@ fn main() {
             }
             let j1 = judge(&r.grasps[0]);
             if std::env::var("GDEBUG").is_ok() {
+                println!("    stats {:?}", r.stats);
                 for g in r.grasps.iter().take(3) {
                     let x = g.pose.rotation * nalgebra::Vector3::x();
                     let y = g.pose.rotation * nalgebra::Vector3::y();

@@ -10,7 +10,7 @@ use pickplace::grasp::{
 use pickplace::kinematics::Robot;
 use pickplace::world::camera::{Intrinsics, render};
 use pickplace::world::models::object_mesh;
-use pickplace::world::scenes::{typical_size, typical_state};
+use pickplace::world::scenes::{single_object_scene, typical_size, typical_state};
 use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment_frame};
 use pickplace::world::{Category, Color, Scene, SceneObject, Table};
 
@@ -73,6 +73,101 @@ fn grasps_on_cans_cups_and_blocks_hold_on_the_true_shape() {
     }
     // The top three of five objects: most hold on the true shape.
     assert!(good * 10 >= total * 7, "{good} of {total} held");
+}
+
+#[test]
+fn open_containers_are_pinched_across_the_rim_closing_level() {
+    let gripper = GripperModel::pr2();
+    let opts = GraspOptions::default();
+    let friction = opts.friction_deg.to_radians();
+    for (c, xy, yaw) in [
+        (Category::Bowl, [0.72, -0.05], 0.0),
+        (Category::Bowl, [0.66, 0.15], 0.0),
+        (Category::Mug, [0.68, -0.12], 0.7),
+    ] {
+        let scene = one_object(c, xy, yaw);
+        let (cloud, label) = seen(&scene, true);
+        let r = sample_grasps(&cloud, label, &gripper, &opts, &HeuristicScorer).unwrap();
+        let o = &scene.objects[0];
+        let mesh = object_mesh(o.category, o.size);
+        let top = o.xyz[2] + o.size[2] / 2.0;
+        // Thin pinches near the top (across the wall) that close within 15 degrees of level
+        // and hold on the true shape: the rim grasps.
+        let rim: Vec<_> = r
+            .grasps
+            .iter()
+            .filter(|g| g.width < 0.03 && g.pose.translation.z > top - 0.03)
+            .collect();
+        assert!(
+            !rim.is_empty(),
+            "{c:?}: no rim pinch among {}",
+            r.grasps.len()
+        );
+        // Some lean (an arm reaches far rims only so) and still close level, and hold.
+        let leaning_level_held = rim
+            .iter()
+            .filter(|g| {
+                let down = -(g.pose.rotation * Vector3::x()).z;
+                (0.4..0.97).contains(&down)
+                    && (g.pose.rotation * Vector3::y()).z.abs() < 5f64.to_radians().sin()
+                    && check_on_shape(&gripper, &g.pose, g.opening, &mesh, &o.pose(), friction).ok
+            })
+            .count();
+        assert!(
+            c != Category::Bowl || leaning_level_held >= 1,
+            "{c:?}: no leaning rim pinch closes level and holds"
+        );
+        // The top three hold (a mug's handle leaves fewer good ones: its top one).
+        let n = if c == Category::Bowl { 3 } else { 1 };
+        for (k, g) in r.grasps.iter().take(n).enumerate() {
+            assert!(
+                check_on_shape(&gripper, &g.pose, g.opening, &mesh, &o.pose(), friction).ok,
+                "{c:?}: grasp {k} does not hold"
+            );
+        }
+    }
+}
+
+#[test]
+fn round_open_bodies_are_held_across_their_middle_or_their_rim() {
+    // Cups, mugs and bowls as the grasp evaluation places them, with noise: the top grasp
+    // holds on the true shape for nearly all (a grasp across a chord off the body's axis,
+    // or a rim pinch closing at a tilt, does not).
+    let gripper = GripperModel::pr2();
+    let opts = GraspOptions::default();
+    let friction = opts.friction_deg.to_radians();
+    let (mut held, mut n) = (0, 0);
+    let mut missed = Vec::new();
+    for c in [Category::Cup, Category::Mug, Category::Bowl] {
+        for k in 0..8u64 {
+            let seed = 420_000 + k * 17 + c as u64 * 1000;
+            let scene = single_object_scene(c, seed);
+            let mut f = render(&scene, &Robot::pr2(), Intrinsics::default()).unwrap();
+            f.add_kinect_noise(seed);
+            let (_, segs) = segment_frame(&f, &SegmentOptions::default());
+            let o = &scene.objects[0];
+            let Some(seg) = segs
+                .iter()
+                .find(|s| o.footprint_contains(s.centroid.x, s.centroid.y, 0.0))
+            else {
+                continue;
+            };
+            let cloud = labelled_cloud(&f, &segs);
+            let r = sample_grasps(&cloud, seg.label, &gripper, &opts, &HeuristicScorer).unwrap();
+            n += 1;
+            let mesh = object_mesh(o.category, o.size);
+            if r.grasps.first().is_some_and(|g| {
+                check_on_shape(&gripper, &g.pose, g.opening, &mesh, &o.pose(), friction).ok
+            }) {
+                held += 1;
+            } else {
+                missed.push(seed);
+            }
+        }
+    }
+    eprintln!("{held} of {n} held; missed {missed:?}");
+    assert!(n >= 22, "only {n} segmented");
+    assert!(held * 8 >= n * 7, "{held} of {n} held; missed {missed:?}");
 }
 
 #[test]

@@ -144,6 +144,8 @@ pub struct GraspFeatures {
     pub approach_forward: f64,
     /// Height of the grasp centre above the table (m).
     pub height: f64,
+    /// `|closing.z|`: the sine of the closing axis's tilt from level (0 = level).
+    pub closing_tilt: f64,
 }
 
 /// Ranks candidates; higher is better. A learned scorer can replace [`HeuristicScorer`].
@@ -151,6 +153,12 @@ pub trait GraspScorer {
     /// The score of a candidate that passed the geometric tests.
     fn score(&self, f: &GraspFeatures, friction: f64) -> f64;
 }
+
+/// How much a tilted closing axis costs: tabletop things stand with upright walls, whose
+/// normals are level, and a hand closing on a thin wall at a tilt meets it outside the
+/// friction cone (a bowl's rim pinched with the approach leaning towards its centre), which
+/// one view's estimate of the contact normals does not show.
+const W_TILT: f64 = 0.8;
 
 /// The default scorer: antipodal quality first, then support, clearance, centring and the
 /// approach (top-down and forward approaches preferred, as the PR2 reaches them best).
@@ -170,6 +178,7 @@ impl GraspScorer for HeuristicScorer {
             + 0.4 * (f.margin / 0.01).clamp(0.0, 1.0)
             + 0.35 * f.approach_down.max(0.0)
             + 0.15 * f.approach_forward.max(0.0)
+            - W_TILT * f.closing_tilt
     }
 }
 

@@ -671,7 +671,8 @@ fn faceted(angles: &[f64]) -> bool {
 /// Points for the side the camera does not see, by the symmetry most tabletop objects
 /// have ("mind the gap" completion, Bohg et al. 2011): a surface of revolution about a
 /// fitted vertical axis when the footprint is round, otherwise the point reflection
-/// through the centre of the footprint's principal-axes rectangle.
+/// through the centre of the footprint's principal-axes rectangle. Returns the points, the
+/// axis and radius of a round body, and the spine of an elongated one.
 fn complete_by_symmetry(
     vis: &[Point3<f64>],
     sides: &[Point3<f64>],
@@ -680,7 +681,7 @@ fn complete_by_symmetry(
     viewpoint: Option<Point3<f64>>,
 ) -> (
     Vec<Point3<f64>>,
-    Option<nalgebra::Vector2<f64>>,
+    Option<(nalgebra::Vector2<f64>, f64)>,
     Option<Spine>,
 ) {
     if vis.len() < 10 {
@@ -737,7 +738,7 @@ fn complete_by_symmetry(
             && r < 0.15
             && on * 10 >= sides.len() * 6
             && outside * 10 < vis.len())
-        .then_some((cx, cy))
+        .then_some((cx, cy, r))
     });
     // The side points of a container are its near outer wall and its far inner wall, two
     // radii: fitted together they pull the centre towards the camera. The outline on the
@@ -782,13 +783,13 @@ fn complete_by_symmetry(
                 pts = keep;
                 c2 = fit(&pts);
             }
-            outline_centre = c2.map(|(x, y, _)| (x, y));
+            outline_centre = c2;
         }
     }
     let round = round.map(|c| outline_centre.unwrap_or(c));
     let mut out = Vec::with_capacity(vis.len() * 3);
     let mut spine = None;
-    if let Some((cx, cy)) = round {
+    if let Some((cx, cy, _)) = round {
         for p in vis {
             let (dx, dy) = (p.x - cx, p.y - cy);
             for k in 1..8 {
@@ -886,7 +887,11 @@ fn complete_by_symmetry(
         }
     }
     out.retain(|p| p.z > table_z);
-    (out, round.map(|(x, y)| nalgebra::Vector2::new(x, y)), spine)
+    (
+        out,
+        round.map(|(x, y, r)| (nalgebra::Vector2::new(x, y), r)),
+        spine,
+    )
 }
 
 /// The PCA normal and curvature axis at each point: normal = least-variance direction of
@@ -965,6 +970,12 @@ fn local_frames(
         })
         .collect()
 }
+
+/// How deep an open container's wall may reach behind its visible surface (m).
+const OPEN_WALL: f64 = 0.015;
+
+/// Positions around an open container's rim that get level radial pinches.
+const RIM_POSITIONS: usize = 16;
 
 fn frame(x: Vector3<f64>, y: Vector3<f64>) -> Option<Rotation3<f64>> {
     let x = x.try_normalize(1e-9)?;
@@ -1098,6 +1109,45 @@ pub fn sample_grasps(
         let (a, b) = (d.dot(u), d.dot(w));
         a > lo[0] + 0.003 && a < hi[0] - 0.003 && b > lo[1] + 0.003 && b < hi[1] - 0.003
     };
+    // The side surfaces (normals near horizontal) carry the outline for the completion.
+    let sides: Vec<Point3<f64>> = (0..vis.len())
+        .filter(|&i| frames[i].0.z.abs() < 0.5)
+        .map(|i| vis[i])
+        .collect();
+    let side_normals: Vec<f64> = (0..vis.len())
+        .filter(|&i| frames[i].0.z.abs() < 0.5)
+        .map(|i| frames[i].0.y.atan2(frames[i].0.x))
+        .collect();
+    let (completion, axis, spine) = complete_by_symmetry(
+        &vis,
+        &sides,
+        faceted(&side_normals),
+        table_z,
+        opts.viewpoint,
+    );
+    // A round body's hidden volume lies within its fitted radius: the footprint's rectangle
+    // has corners that a cylinder does not (a cup held across such a corner's chord looked
+    // as wide as across its middle).
+    let in_body =
+        |q: &Point3<f64>| axis.is_none_or(|(a, r)| (q.xy().coords - a).norm() <= r + 0.003);
+    // An open round container (a bowl, a cup, a mug): its highest points are on the rim,
+    // and inside the rim it is seen well below the top (a bottle's highest points are its
+    // neck; a can is seen inside the rim only at its top). Its rim is pinched across the
+    // wall, closing radially and level (the wall is upright near the rim): the approach
+    // leans along the rim's tangent, which keeps the closing level where a lean towards
+    // the centre would tilt it.
+    let top_z = vis.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
+    let rim = axis.filter(|&(a, r)| {
+        let d = |p: &Point3<f64>| (p.xy().coords - a).norm();
+        let highest = vis.iter().filter(|p| p.z > top_z - 0.01);
+        let (n_top, n_rim) =
+            highest.fold((0, 0), |(n, m), p| (n + 1, m + usize::from(d(p) > 0.7 * r)));
+        let inside = vis
+            .iter()
+            .filter(|p| d(p) < r - 0.012 && p.z < top_z - 0.02)
+            .count();
+        n_rim * 10 >= n_top * 8 && inside >= 5
+    });
     // Solid: the visible surface and the unseen volume under it, down to the table, and
     // (when the viewpoint is known) the volume it hides from the camera, within the
     // segment's footprint: a hidden inner wall may be anywhere in that shadow.
@@ -1118,29 +1168,23 @@ pub fn sample_grasps(
         if let Some(v) = opts.viewpoint {
             let d = (p - v).normalize();
             let mut q = p + d * 0.008;
-            while q.z > table_z + 0.004 && (q.xy() - centre.xy()).norm() <= radius_xy && in_rect(&q)
+            // An open container's wall is thin: what it hides beyond that is its inside.
+            let depth = if rim.is_some() {
+                OPEN_WALL
+            } else {
+                f64::INFINITY
+            };
+            while q.z > table_z + 0.004
+                && (q - p).norm() <= depth
+                && (q.xy() - centre.xy()).norm() <= radius_xy
+                && in_rect(&q)
+                && in_body(&q)
             {
                 solid.push(q);
                 q += d * 0.008;
             }
         }
     }
-    // The side surfaces (normals near horizontal) carry the outline for the completion.
-    let sides: Vec<Point3<f64>> = (0..vis.len())
-        .filter(|&i| frames[i].0.z.abs() < 0.5)
-        .map(|i| vis[i])
-        .collect();
-    let side_normals: Vec<f64> = (0..vis.len())
-        .filter(|&i| frames[i].0.z.abs() < 0.5)
-        .map(|i| frames[i].0.y.atan2(frames[i].0.x))
-        .collect();
-    let (completion, axis, spine) = complete_by_symmetry(
-        &vis,
-        &sides,
-        faceted(&side_normals),
-        table_z,
-        opts.viewpoint,
-    );
     solid.extend(completion.into_iter().filter(|q| !carved(q)));
     // The extrusions and the completion repeat points many times over: one per voxel, at
     // the grids' resolution, is all the search and the contact test need.
@@ -1148,7 +1192,7 @@ pub fn sample_grasps(
     // The object's centre: the fitted axis of a round object (the visible points' centroid
     // leans towards the camera), else the centroid.
     let centre = match axis {
-        Some(a) => Point3::new(a.x, a.y, centre.z),
+        Some((a, _)) => Point3::new(a.x, a.y, centre.z),
         None => centre,
     };
     let reach = radius_xy + 0.3;
@@ -1294,6 +1338,24 @@ pub fn sample_grasps(
             }
         }
     }
+    if let Some((a, rr)) = rim {
+        for k in 0..RIM_POSITIONS {
+            let phi = std::f64::consts::TAU * k as f64 / RIM_POSITIONS as f64;
+            let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
+            let t = Vector3::z().cross(&y);
+            let p = Point3::new(a.x + y.x * (rr - 0.004), a.y + y.y * (rr - 0.004), top_z);
+            for deg in [-60.0f64, -40.0, -20.0, 20.0, 40.0, 60.0] {
+                let b = deg.to_radians();
+                let Some(r) = frame(down * b.cos() + t * b.sin(), y) else {
+                    continue;
+                };
+                let x = r * Vector3::x();
+                if x.x >= -0.25 {
+                    jobs.push((p, r));
+                }
+            }
+        }
+    }
     // The searches are independent: in parallel, merged in job order (deterministic).
     let results: Vec<(Outcome, Vec<(f64, usize)>)> = jobs
         .par_iter()
@@ -1341,6 +1403,7 @@ pub fn sample_grasps(
                         approach_down: -x.z,
                         approach_forward: x.x,
                         height: centre_pt.z - table_z,
+                        closing_tilt: (pl.pose.rotation * Vector3::y()).z.abs(),
                     };
                     out.push(Grasp {
                         pose: pl.pose,
