@@ -807,9 +807,13 @@ impl Task {
                     * x_tool_est.inverse()
             };
             let mut x_place = turned(0.0);
+            // Free by the descent's own (padded) checker: the descent ends there, and a pose
+            // free only by the exact geometry left the forearm within the padding of a
+            // neighbour, so that every such descent was refused.
             let found = turns.iter().find_map(|&d| {
                 let x = turned(d);
-                self.ik_free(&ik, &placing, &x, &q_lift).map(|q| (q, x))
+                self.ik_free(&ik, place_validator.checker(), &x, &q_lift)
+                    .map(|q| (q, x))
             });
             if let Some((_, x)) = &found {
                 x_place = *x;
