@@ -192,10 +192,12 @@ impl Reachability {
                     ..IkOptions::default()
                 };
                 // Collision-free solutions only: the sweep goes on through the arm's
-                // redundancy past colliding ones.
+                // redundancy past colliding ones. Free by the approach's own (padded)
+                // checker, since the approach ends there: a grasp free only by the exact
+                // geometry had the approach refused.
                 let Ok(qg) = self
                     .ik
-                    .solve_accepting(&pose, &o, &mut |q| self.free.is_free(q))
+                    .solve_accepting(&pose, &o, &mut |q| validator.checker().is_free(q))
                 else {
                     continue;
                 };

@@ -1142,9 +1142,20 @@ pub fn sample_grasps(
         let highest = vis.iter().filter(|p| p.z > top_z - 0.01);
         let (n_top, n_rim) =
             highest.fold((0, 0), |(n, m), p| (n + 1, m + usize::from(d(p) > 0.7 * r)));
+        // Seen inside: well below the top, either well within the rim (the floor) or on
+        // the far half (its inner wall; a closed body shows no far side below its top).
+        let towards = opts
+            .viewpoint
+            .map(|v| v.xy().coords - a)
+            .and_then(|t| t.try_normalize(1e-9));
         let inside = vis
             .iter()
-            .filter(|p| d(p) < r - 0.012 && p.z < top_z - 0.02)
+            .filter(|p| {
+                let v = p.xy().coords - a;
+                p.z < top_z - 0.02
+                    && (v.norm() < r - 0.012
+                        || towards.is_some_and(|t| v.dot(&t) < -0.3 * v.norm() && v.norm() < r))
+            })
             .count();
         n_rim * 10 >= n_top * 8 && inside >= 5
     });
@@ -1344,7 +1355,7 @@ pub fn sample_grasps(
             let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
             let t = Vector3::z().cross(&y);
             let p = Point3::new(a.x + y.x * (rr - 0.004), a.y + y.y * (rr - 0.004), top_z);
-            for deg in [-60.0f64, -40.0, -20.0, 20.0, 40.0, 60.0] {
+            for deg in [-75.0f64, -60.0, -40.0, -20.0, 20.0, 40.0, 60.0, 75.0] {
                 let b = deg.to_radians();
                 let Some(r) = frame(down * b.cos() + t * b.sin(), y) else {
                     continue;

@@ -278,8 +278,9 @@ impl Task {
             .object_index(&obj_id)
             .expect("object_of returns scene ids");
         // Grasps.
-        // More candidates than are tried: those whose wrist the arm cannot reach at all go
-        // first (far objects are reached by tilted grasps that rank below top-down ones).
+        // More candidates than usual, less those whose wrist the arm cannot reach at all:
+        // far objects are reached only by leaning grasps that rank below the top-down ones,
+        // which the wrist test passes but IK does not (an unreachable pose costs IK little).
         let gopts = GraspOptions {
             seed: self.opts.seed,
             max_grasps: 3 * GraspOptions::default().max_grasps,
@@ -300,7 +301,6 @@ impl Task {
                 if g.is_empty() {
                     g = r.grasps;
                 }
-                g.truncate(GraspOptions::default().max_grasps);
                 g
             }
             Ok(r) => {
