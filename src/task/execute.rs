@@ -945,6 +945,21 @@ impl Task {
                 report.failure = Some(format!(
                     "place: the object did not come to rest clear and upright: {why}"
                 ));
+            } else if report.reference_id.is_some() && !report.relation_holds {
+                // Set down and at rest, but the perceived geometry misled the placement:
+                // said, not left for the reader to find.
+                let phrase = match rel {
+                    Relation::Left => "left of",
+                    Relation::Right => "right of",
+                    Relation::Behind => "behind",
+                    Relation::InFront => "in front of",
+                    Relation::OnTop => "on top of",
+                    Relation::Inside => "inside",
+                };
+                report.failure = Some(format!(
+                    "place: the object came to rest where it is not {phrase} {}",
+                    report.reference_id.as_deref().unwrap_or("the reference")
+                ));
             }
             // Retreat.
             set_fingers(self, 0.088);
