@@ -171,6 +171,42 @@ fn round_open_bodies_are_held_across_their_middle_or_their_rim() {
 }
 
 #[test]
+fn a_round_body_reports_its_axis_and_a_block_none() {
+    let gripper = GripperModel::pr2();
+    let opts = GraspOptions::default();
+    for (c, yaw) in [
+        (Category::Mug, 0.6),
+        (Category::Bottle, 0.0),
+        (Category::Block, 0.3),
+    ] {
+        let scene = one_object(c, [0.7, -0.1], yaw);
+        let (cloud, label) = seen(&scene, true);
+        let r = sample_grasps(&cloud, label, &gripper, &opts, &HeuristicScorer).unwrap();
+        let o = &scene.objects[0];
+        match (c, r.body_axis) {
+            (Category::Block, a) => assert!(a.is_none(), "a block is not round: {a:?}"),
+            (_, None) => panic!("{c:?}: no axis"),
+            (_, Some([x, y, radius])) => {
+                // The body's axis: a mug's is off its box centre, away from the handle (+x
+                // in the object's frame) by half the handle's reach.
+                let off = if c == Category::Mug {
+                    -(o.size[0] - o.size[1]) / 2.0
+                } else {
+                    0.0
+                };
+                let truth = o.pose() * Point3::new(off, 0.0, 0.0);
+                let err = ((x - truth.x).powi(2) + (y - truth.y).powi(2)).sqrt();
+                assert!(err < 0.008, "{c:?}: axis {err:.4} m off");
+                assert!(
+                    (radius - o.size[1] / 2.0).abs() < 0.008,
+                    "{c:?}: radius {radius}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn same_seed_same_grasps() {
     let scene = one_object(Category::Can, [0.7, -0.1], 0.0);
     let (cloud, label) = seen(&scene, true);

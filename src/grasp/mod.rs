@@ -266,4 +266,8 @@ pub struct GraspResult {
     pub stats: GraspStats,
     /// Why `grasps` is empty, when it is.
     pub reason: Option<NoGraspReason>,
+    /// A round body's vertical axis and radius as fitted to the outline the camera sees
+    /// (`[x, y, radius]` in the cloud's frame), when the target looks round: a mug's body
+    /// without its handle, a bottle without the lean of its visible half.
+    pub body_axis: Option<[f64; 3]>,
 }

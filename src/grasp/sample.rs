@@ -1476,6 +1476,7 @@ pub fn sample_grasps(
         candidates,
         stats,
         reason,
+        body_axis: axis.map(|(a, r)| [a.x, a.y, r]),
     })
 }
 

@@ -288,6 +288,7 @@ impl Task {
         };
         let t_grasp = Instant::now();
         let sampled = sample_grasps(&p.cloud, label, &self.gripper, &gopts, &HeuristicScorer);
+        let body_axis = sampled.as_ref().ok().and_then(|r| r.body_axis);
         report.grasp_us += t_grasp.elapsed().as_secs_f64() * 1e6;
         let t_reach = Instant::now();
         let grasps = match sampled {
@@ -721,6 +722,16 @@ impl Task {
             chosen = Some(done);
         }
         let (ps, result, with_hand, z_place, _, x_tool_est) = chosen.expect("at least one look");
+        // A round body's axis in the perceived object's frame (a mug's box is off its body
+        // by half the handle; a round body's visible half pulls its box towards the camera):
+        // set into a container, the body's axis goes where the box's centre was planned, as
+        // a body off the middle of a bowl's curved floor tips over.
+        let axis_obj = body_axis.and_then(|[ax, ay, _]| {
+            let x_obj = x_grasp * x_tool_est;
+            let o = x_obj.inverse_transform_point(&Point3::new(ax, ay, x_obj.translation.z));
+            let v = Vector2::new(o.x, o.y);
+            (v.norm() < 0.03).then_some(v)
+        });
         exec.map = Some(result.map.clone());
         if result.placements.is_empty() {
             // Room on the table but none within the arm's reach is a different failure.
@@ -766,7 +777,7 @@ impl Task {
         let mut last_plan = String::new();
         for pl in order.into_iter().take(3 * self.opts.place_attempts) {
             // Tool pose that puts the perceived object's centre at the placement, 1 cm up.
-            let x_world_obj = Isometry3::from_parts(
+            let mut x_world_obj = Isometry3::from_parts(
                 Translation3::from(if rel == Relation::Inside {
                     Vector3::new(pl.body.centre.x, pl.body.centre.y, z_place + 0.005)
                 } else {
@@ -774,6 +785,11 @@ impl Task {
                 }),
                 UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
             );
+            if rel == Relation::Inside
+                && let Some(v) = axis_obj
+            {
+                x_world_obj *= Translation3::new(-v.x, -v.y, 0.0);
+            }
             // Setting down, the fingers come close to the support under the object: the
             // support's points under the footprint (3 cm around) do not count there.
             let bottom = pl.body.bottom();
