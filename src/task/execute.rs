@@ -775,242 +775,264 @@ impl Task {
         let mut done = false;
         let mut why = [0usize; 4];
         let mut last_plan = String::new();
-        for pl in order.into_iter().take(3 * self.opts.place_attempts) {
-            // Tool pose that puts the perceived object's centre at the placement, 1 cm up.
-            let mut x_world_obj = Isometry3::from_parts(
-                Translation3::from(if rel == Relation::Inside {
-                    Vector3::new(pl.body.centre.x, pl.body.centre.y, z_place + 0.005)
-                } else {
-                    pl.body.centre + Vector3::new(0.0, 0.0, 0.01)
-                }),
-                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
-            );
-            if rel == Relation::Inside
-                && let Some(v) = axis_obj
-            {
-                x_world_obj *= Translation3::new(-v.x, -v.y, 0.0);
-            }
-            // Setting down, the fingers come close to the support under the object: the
-            // support's points under the footprint (3 cm around) do not count there.
-            let bottom = pl.body.bottom();
-            let near_support: Vec<Point3<f64>> = others
-                .iter()
-                .filter(|q| {
-                    let d = q.coords.xy() - pl.body.centre.xy();
-                    let r = 0.5 * pl.body.size.x.hypot(pl.body.size.y) + 0.03;
-                    !(d.norm() < r && q.z < bottom + 0.015)
-                })
-                .copied()
-                .collect();
-            let Ok(placing) = GroupChecker::new(
-                &self.robot,
-                &self.spheres,
-                &g,
-                base,
-                tip,
-                &self.state,
-                &[],
-                Some(&near_support),
-                std::slice::from_ref(&attached),
-                &copts,
-            ) else {
-                continue;
-            };
-            let place_validator = MotionValidator::new(&placing, 0.01);
-            let turned = |d: f64| {
-                let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d);
-                Isometry3::from_parts(x_world_obj.translation, turn * x_world_obj.rotation)
-                    * x_tool_est.inverse()
-            };
-            let mut x_place = turned(0.0);
-            // Free by the descent's own (padded) checker: the descent ends there, and a pose
-            // free only by the exact geometry left the forearm within the padding of a
-            // neighbour, so that every such descent was refused.
-            let found = turns.iter().find_map(|&d| {
-                let x = turned(d);
-                self.ik_free(&ik, place_validator.checker(), &x, &q_lift)
-                    .map(|q| (q, x))
-            });
-            if let Some((_, x)) = &found {
-                x_place = *x;
-            }
-            let Some(q_place) = found.map(|(q, _)| q) else {
-                why[0] += 1;
-                let o = IkOptions {
-                    seed: Seed::Given(q_lift.clone()),
-                    ..IkOptions::default()
-                };
-                if last_plan.is_empty()
-                    && let Ok(sol) = ik.solve(&x_place, &o)
+        'placements: for pl0 in order.into_iter().take(3 * self.opts.place_attempts) {
+            // Reaching fails at the edge of the arm's reach: the placement, then the same
+            // nudged 1.5 and 3 cm towards the shoulder where that still satisfies the relation.
+            let towards = (SHOULDER - pl0.body.centre.xy())
+                .try_normalize(1e-9)
+                .unwrap_or_else(Vector2::zeros);
+            for nudge in [0.0, 0.015, 0.03] {
+                let mut moved = pl0.clone();
+                moved.body.centre += Vector3::new(towards.x, towards.y, 0.0) * nudge;
+                if nudge > 0.0
+                    && !crate::place::placement_valid(&ps, target, rel, ref_view, &moved.body)
                 {
-                    let c: Vec<String> = placing
-                        .contacts(&sol.q)
-                        .iter()
-                        .map(|c| {
-                            format!("{} with {}", placing.body_name(c.a), placing.body_name(c.b))
-                        })
-                        .collect();
-                    last_plan = format!("first IK solution collides: {}", c.join(", "));
+                    continue;
                 }
-                continue;
-            };
-            let Some(q_pre) = self.ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place) else {
-                why[1] += 1;
-                continue;
-            };
-            if !place_validator.edge_valid(&q_pre, &q_place) {
-                why[2] += 1;
-                continue;
-            }
-            let start = arm_q(self, &chain);
-            if let Err(e) = self.motion(&carrying, &start, &q_pre, report) {
-                why[3] += 1;
-                last_plan = e;
-                continue;
-            }
-            // Descend, release, let it settle.
-            report.actions += 1;
-            set_arm_q(self, &chain, &q_place);
-            let x_obj_true = x_place * x_tool_obj;
-            let o = &mut self.scene.objects[oi];
-            o.xyz = [
-                x_obj_true.translation.x,
-                x_obj_true.translation.y,
-                x_obj_true.translation.z,
-            ];
-            let (roll, pitch, yaw) = x_obj_true.rotation.euler_angles();
-            o.yaw = yaw;
-            let mut upright = roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
-            // Released just above what it lands on, then physics: it must come to rest
-            // there, upright, and what it touched with it.
-            let t_sim = Instant::now();
-            let mut stable = settle(&mut self.scene, oi);
-            let mut settled_by_physics = false;
-            if self.opts.physics {
-                self.scene.objects[oi].xyz[2] += 0.005;
-                match crate::world::physics::settle_scene(
-                    &mut self.scene,
-                    &crate::world::physics::PhysicsOptions::default(),
-                ) {
-                    Ok((rest, poses)) => {
-                        let tilt: Vec<f64> =
-                            poses.iter().map(crate::world::physics::tilt_of).collect();
-                        // Keep what is tilted, for the final poses.
-                        self.tilted = poses
-                            .iter()
-                            .zip(&tilt)
-                            .map(|(x, t)| (*t > 1e-3).then_some(x.rotation))
-                            .collect();
-                        stable = rest.settled;
-                        // Upright as it rests alone (a banana lies tilted on its side).
-                        let o = &self.scene.objects[oi];
-                        let natural = if tilt[oi] >= 15f64.to_radians() {
-                            crate::world::physics::natural_tilt(
-                                o.category,
-                                o.size,
-                                &crate::world::physics::PhysicsOptions::default(),
-                            )
-                        } else {
-                            0.0
-                        };
-                        // A ball has no up to keep.
-                        upright &=
-                            o.category == Category::Ball || tilt[oi] - natural < 15f64.to_radians();
-                        settled_by_physics = rest.settled;
-                    }
-                    Err(_) => stable = false,
-                }
-            }
-            report.simulate_us += t_sim.elapsed().as_secs_f64() * 1e6;
-            report.placement = Some([pl.body.centre.x, pl.body.centre.y, pl.body.centre.z]);
-            // What physics brought to rest is supported, though a scene's upright boxes
-            // cannot show how (a bottle leaning in a bowl "floats" as a box).
-            let validity = match self.scene.validate() {
-                Err(crate::world::SceneError::Floating { .. }) if settled_by_physics => Ok(()),
-                v => v,
-            };
-            let valid = validity.is_ok();
-            report.placed = valid && stable && upright;
-            // The relation on the true geometry.
-            let rid = report.reference_id.clone().unwrap_or_default();
-            if let Some(ri) = self.scene.object_index(&rid) {
-                let b = |o: &SceneObject| Body {
-                    centre: Vector3::from(o.xyz),
-                    size: Vector3::from(o.size),
-                    yaw: o.yaw,
-                };
-                let (r, pobj) = (&self.scene.objects[ri], &self.scene.objects[oi]);
-                let support_ok = match (rel, self.scene.support(oi)) {
-                    (Relation::Inside, Ok(Support::Inside(k))) => k == ri,
-                    (Relation::OnTop, Ok(Support::OnTop(k))) => k == ri,
-                    // At rest by physics where no upright box rests: the relation's own
-                    // test (centre within, bottom below the rim or on the top) decides.
-                    (Relation::Inside | Relation::OnTop, Err(_)) => settled_by_physics,
-                    (Relation::Inside | Relation::OnTop, _) => false,
-                    _ => true,
-                };
-                report.relation_holds =
-                    report.placed && support_ok && relation_holds(rel, &b(r), &b(pobj), r.wall());
-            }
-            if !report.placed {
-                let why = match validity {
-                    Err(e) => e.to_string(),
-                    Ok(()) if !upright => "tilted past 15 degrees".into(),
-                    Ok(()) => "its centre is not over its support".into(),
-                };
-                report.failure = Some(format!(
-                    "place: the object did not come to rest clear and upright: {why}"
-                ));
-            } else if report.reference_id.is_some() && !report.relation_holds {
-                // Set down and at rest, but the perceived geometry misled the placement:
-                // said, not left for the reader to find.
-                let phrase = match rel {
-                    Relation::Left => "left of",
-                    Relation::Right => "right of",
-                    Relation::Behind => "behind",
-                    Relation::InFront => "in front of",
-                    Relation::OnTop => "on top of",
-                    Relation::Inside => "inside",
-                };
-                report.failure = Some(format!(
-                    "place: the object came to rest where it is not {phrase} {}",
-                    report.reference_id.as_deref().unwrap_or("the reference")
-                ));
-            }
-            // Retreat.
-            set_fingers(self, 0.088);
-            let q_up = self
-                .ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place)
-                .unwrap_or(q_pre);
-            set_arm_q(self, &chain, &q_up);
-            // And home, out of the camera's view for the next look, around what it
-            // set down.
-            let home: Vec<f64> = chain.variables().iter().map(|&v| self.home[v]).collect();
-            let placed = crate::collision::Obstacle::cuboid(
-                "placed",
-                pl.body.size,
-                Isometry3::from_parts(
-                    Translation3::from(pl.body.centre),
+                let pl = &moved;
+                // Tool pose that puts the perceived object's centre at the placement, 1 cm up.
+                let mut x_world_obj = Isometry3::from_parts(
+                    Translation3::from(if rel == Relation::Inside {
+                        Vector3::new(pl.body.centre.x, pl.body.centre.y, z_place + 0.005)
+                    } else {
+                        pl.body.centre + Vector3::new(0.0, 0.0, 0.01)
+                    }),
                     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
-                ),
-            );
-            if let Ok(free) = GroupChecker::new(
-                &self.robot,
-                &self.spheres,
-                &g,
-                base,
-                tip,
-                &self.state,
-                std::slice::from_ref(&placed),
-                Some(&others),
-                &[],
-                &copts,
-            ) && self.motion(&free, &q_up, &home, report).is_ok()
-            {
-                set_arm_q(self, &chain, &home);
+                );
+                if rel == Relation::Inside
+                    && let Some(v) = axis_obj
+                {
+                    x_world_obj *= Translation3::new(-v.x, -v.y, 0.0);
+                }
+                // Setting down, the fingers come close to the support under the object: the
+                // support's points under the footprint (3 cm around) do not count there.
+                let bottom = pl.body.bottom();
+                let near_support: Vec<Point3<f64>> = others
+                    .iter()
+                    .filter(|q| {
+                        let d = q.coords.xy() - pl.body.centre.xy();
+                        let r = 0.5 * pl.body.size.x.hypot(pl.body.size.y) + 0.03;
+                        !(d.norm() < r && q.z < bottom + 0.015)
+                    })
+                    .copied()
+                    .collect();
+                let Ok(placing) = GroupChecker::new(
+                    &self.robot,
+                    &self.spheres,
+                    &g,
+                    base,
+                    tip,
+                    &self.state,
+                    &[],
+                    Some(&near_support),
+                    std::slice::from_ref(&attached),
+                    &copts,
+                ) else {
+                    continue;
+                };
+                let place_validator = MotionValidator::new(&placing, 0.01);
+                let turned = |d: f64| {
+                    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d);
+                    Isometry3::from_parts(x_world_obj.translation, turn * x_world_obj.rotation)
+                        * x_tool_est.inverse()
+                };
+                let mut x_place = turned(0.0);
+                // Free by the descent's own (padded) checker: the descent ends there, and a pose
+                // free only by the exact geometry left the forearm within the padding of a
+                // neighbour, so that every such descent was refused.
+                let found = turns.iter().find_map(|&d| {
+                    let x = turned(d);
+                    self.ik_free(&ik, place_validator.checker(), &x, &q_lift)
+                        .map(|q| (q, x))
+                });
+                if let Some((_, x)) = &found {
+                    x_place = *x;
+                }
+                let Some(q_place) = found.map(|(q, _)| q) else {
+                    why[0] += 1;
+                    let o = IkOptions {
+                        seed: Seed::Given(q_lift.clone()),
+                        ..IkOptions::default()
+                    };
+                    if last_plan.is_empty()
+                        && let Ok(sol) = ik.solve(&x_place, &o)
+                    {
+                        let c: Vec<String> = placing
+                            .contacts(&sol.q)
+                            .iter()
+                            .map(|c| {
+                                format!(
+                                    "{} with {}",
+                                    placing.body_name(c.a),
+                                    placing.body_name(c.b)
+                                )
+                            })
+                            .collect();
+                        last_plan = format!("first IK solution collides: {}", c.join(", "));
+                    }
+                    continue;
+                };
+                let Some(q_pre) = self.ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place)
+                else {
+                    why[1] += 1;
+                    continue;
+                };
+                if !place_validator.edge_valid(&q_pre, &q_place) {
+                    why[2] += 1;
+                    continue;
+                }
+                let start = arm_q(self, &chain);
+                if let Err(e) = self.motion(&carrying, &start, &q_pre, report) {
+                    why[3] += 1;
+                    last_plan = e;
+                    continue;
+                }
+                // Descend, release, let it settle.
+                report.actions += 1;
+                set_arm_q(self, &chain, &q_place);
+                let x_obj_true = x_place * x_tool_obj;
+                let o = &mut self.scene.objects[oi];
+                o.xyz = [
+                    x_obj_true.translation.x,
+                    x_obj_true.translation.y,
+                    x_obj_true.translation.z,
+                ];
+                let (roll, pitch, yaw) = x_obj_true.rotation.euler_angles();
+                o.yaw = yaw;
+                let mut upright =
+                    roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
+                // Released just above what it lands on, then physics: it must come to rest
+                // there, upright, and what it touched with it.
+                let t_sim = Instant::now();
+                let mut stable = settle(&mut self.scene, oi);
+                let mut settled_by_physics = false;
+                if self.opts.physics {
+                    self.scene.objects[oi].xyz[2] += 0.005;
+                    match crate::world::physics::settle_scene(
+                        &mut self.scene,
+                        &crate::world::physics::PhysicsOptions::default(),
+                    ) {
+                        Ok((rest, poses)) => {
+                            let tilt: Vec<f64> =
+                                poses.iter().map(crate::world::physics::tilt_of).collect();
+                            // Keep what is tilted, for the final poses.
+                            self.tilted = poses
+                                .iter()
+                                .zip(&tilt)
+                                .map(|(x, t)| (*t > 1e-3).then_some(x.rotation))
+                                .collect();
+                            stable = rest.settled;
+                            // Upright as it rests alone (a banana lies tilted on its side).
+                            let o = &self.scene.objects[oi];
+                            let natural = if tilt[oi] >= 15f64.to_radians() {
+                                crate::world::physics::natural_tilt(
+                                    o.category,
+                                    o.size,
+                                    &crate::world::physics::PhysicsOptions::default(),
+                                )
+                            } else {
+                                0.0
+                            };
+                            // A ball has no up to keep.
+                            upright &= o.category == Category::Ball
+                                || tilt[oi] - natural < 15f64.to_radians();
+                            settled_by_physics = rest.settled;
+                        }
+                        Err(_) => stable = false,
+                    }
+                }
+                report.simulate_us += t_sim.elapsed().as_secs_f64() * 1e6;
+                report.placement = Some([pl.body.centre.x, pl.body.centre.y, pl.body.centre.z]);
+                // What physics brought to rest is supported, though a scene's upright boxes
+                // cannot show how (a bottle leaning in a bowl "floats" as a box).
+                let validity = match self.scene.validate() {
+                    Err(crate::world::SceneError::Floating { .. }) if settled_by_physics => Ok(()),
+                    v => v,
+                };
+                let valid = validity.is_ok();
+                report.placed = valid && stable && upright;
+                // The relation on the true geometry.
+                let rid = report.reference_id.clone().unwrap_or_default();
+                if let Some(ri) = self.scene.object_index(&rid) {
+                    let b = |o: &SceneObject| Body {
+                        centre: Vector3::from(o.xyz),
+                        size: Vector3::from(o.size),
+                        yaw: o.yaw,
+                    };
+                    let (r, pobj) = (&self.scene.objects[ri], &self.scene.objects[oi]);
+                    let support_ok = match (rel, self.scene.support(oi)) {
+                        (Relation::Inside, Ok(Support::Inside(k))) => k == ri,
+                        (Relation::OnTop, Ok(Support::OnTop(k))) => k == ri,
+                        // At rest by physics where no upright box rests: the relation's own
+                        // test (centre within, bottom below the rim or on the top) decides.
+                        (Relation::Inside | Relation::OnTop, Err(_)) => settled_by_physics,
+                        (Relation::Inside | Relation::OnTop, _) => false,
+                        _ => true,
+                    };
+                    report.relation_holds = report.placed
+                        && support_ok
+                        && relation_holds(rel, &b(r), &b(pobj), r.wall());
+                }
+                if !report.placed {
+                    let why = match validity {
+                        Err(e) => e.to_string(),
+                        Ok(()) if !upright => "tilted past 15 degrees".into(),
+                        Ok(()) => "its centre is not over its support".into(),
+                    };
+                    report.failure = Some(format!(
+                        "place: the object did not come to rest clear and upright: {why}"
+                    ));
+                } else if report.reference_id.is_some() && !report.relation_holds {
+                    // Set down and at rest, but the perceived geometry misled the placement:
+                    // said, not left for the reader to find.
+                    let phrase = match rel {
+                        Relation::Left => "left of",
+                        Relation::Right => "right of",
+                        Relation::Behind => "behind",
+                        Relation::InFront => "in front of",
+                        Relation::OnTop => "on top of",
+                        Relation::Inside => "inside",
+                    };
+                    report.failure = Some(format!(
+                        "place: the object came to rest where it is not {phrase} {}",
+                        report.reference_id.as_deref().unwrap_or("the reference")
+                    ));
+                }
+                // Retreat.
+                set_fingers(self, 0.088);
+                let q_up = self
+                    .ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place)
+                    .unwrap_or(q_pre);
+                set_arm_q(self, &chain, &q_up);
+                // And home, out of the camera's view for the next look, around what it
+                // set down.
+                let home: Vec<f64> = chain.variables().iter().map(|&v| self.home[v]).collect();
+                let placed = crate::collision::Obstacle::cuboid(
+                    "placed",
+                    pl.body.size,
+                    Isometry3::from_parts(
+                        Translation3::from(pl.body.centre),
+                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
+                    ),
+                );
+                if let Ok(free) = GroupChecker::new(
+                    &self.robot,
+                    &self.spheres,
+                    &g,
+                    base,
+                    tip,
+                    &self.state,
+                    std::slice::from_ref(&placed),
+                    Some(&others),
+                    &[],
+                    &copts,
+                ) && self.motion(&free, &q_up, &home, report).is_ok()
+                {
+                    set_arm_q(self, &chain, &home);
+                }
+                done = true;
+                break 'placements;
             }
-            done = true;
-            break;
         }
         if !done {
             report.failure = Some(format!(
