@@ -211,6 +211,40 @@ impl Task {
         None
     }
 
+    /// The right arm and torso (from `base_footprint` to the tool frame) against
+    /// `obstacles` and `cloud` as the robot stands now, carrying `attached`, with the
+    /// forearm allowed to touch the proximal fingers as in [`Reachability`].
+    fn arm_checker(
+        &self,
+        obstacles: &[crate::collision::Obstacle],
+        cloud: &[Point3<f64>],
+        attached: &[AttachedObject],
+    ) -> Result<GroupChecker, crate::collision::CollisionError> {
+        let g = &self
+            .robot
+            .group("right_arm_and_torso")
+            .expect("PR2 group")
+            .joints;
+        let base = self.robot.link_id("base_footprint").expect("link");
+        let tip = self.robot.link_id("r_gripper_tool_frame").expect("link");
+        let copts = CheckerOptions {
+            allowed_self: Reachability::allowed_self(),
+            ..CheckerOptions::default()
+        };
+        GroupChecker::new(
+            &self.robot,
+            &self.spheres,
+            g,
+            base,
+            tip,
+            &self.state,
+            obstacles,
+            Some(cloud),
+            attached,
+            &copts,
+        )
+    }
+
     /// A planned motion from `start` to `goal` (joint space), or why not.
     fn motion(
         &self,
@@ -490,30 +524,7 @@ impl Task {
             touch_links: gripper_links(),
             allowed_obstacles: vec![],
         };
-        let g = self
-            .robot
-            .group("right_arm_and_torso")
-            .expect("PR2 group")
-            .joints
-            .clone();
-        let base = self.robot.link_id("base_footprint").expect("link");
-        let tip = self.robot.link_id("r_gripper_tool_frame").expect("link");
-        let copts = CheckerOptions {
-            allowed_self: Reachability::allowed_self(),
-            ..CheckerOptions::default()
-        };
-        let carrying = match GroupChecker::new(
-            &self.robot,
-            &self.spheres,
-            &g,
-            base,
-            tip,
-            &self.state,
-            &[],
-            Some(&others),
-            std::slice::from_ref(&attached),
-            &copts,
-        ) {
+        let carrying = match self.arm_checker(&[], &others, std::slice::from_ref(&attached)) {
             Ok(c) => c,
             Err(e) => {
                 report.failure = Some(format!("plan: {e}"));
@@ -816,18 +827,9 @@ impl Task {
                     })
                     .copied()
                     .collect();
-                let Ok(placing) = GroupChecker::new(
-                    &self.robot,
-                    &self.spheres,
-                    &g,
-                    base,
-                    tip,
-                    &self.state,
-                    &[],
-                    Some(&near_support),
-                    std::slice::from_ref(&attached),
-                    &copts,
-                ) else {
+                let Ok(placing) =
+                    self.arm_checker(&[], &near_support, std::slice::from_ref(&attached))
+                else {
                     continue;
                 };
                 let place_validator = MotionValidator::new(&placing, 0.01);
@@ -1015,18 +1017,8 @@ impl Task {
                         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
                     ),
                 );
-                if let Ok(free) = GroupChecker::new(
-                    &self.robot,
-                    &self.spheres,
-                    &g,
-                    base,
-                    tip,
-                    &self.state,
-                    std::slice::from_ref(&placed),
-                    Some(&others),
-                    &[],
-                    &copts,
-                ) && self.motion(&free, &q_up, &home, report).is_ok()
+                if let Ok(free) = self.arm_checker(std::slice::from_ref(&placed), &others, &[])
+                    && self.motion(&free, &q_up, &home, report).is_ok()
                 {
                     set_arm_q(self, &chain, &home);
                 }
