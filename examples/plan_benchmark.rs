@@ -96,11 +96,22 @@ fn main() {
                     }
                 })
                 .collect();
+            // Every movable joint, mimic joints (the fingers) at their masters' values: the
+            // re-check's model would otherwise leave them at zero.
+            let value = |j: &pickplace::kinematics::Joint| -> Option<f64> {
+                match (&j.mimic, j.variable) {
+                    (Some(m), _) => robot
+                        .joint(m.joint)
+                        .variable
+                        .map(|v| m.multiplier * p.state[v] + m.offset),
+                    (None, Some(v)) => Some(p.state[v]),
+                    _ => None,
+                }
+            };
             let state: serde_json::Map<String, serde_json::Value> = robot
-                .variables()
+                .joints()
                 .iter()
-                .enumerate()
-                .map(|(i, &j)| (robot.joint(j).name.clone(), json!(p.state[i])))
+                .filter_map(|j| value(j).map(|v| (j.name.clone(), json!(v))))
                 .collect();
             paths.push(
                 json!({"seed": p.seed, "state": state, "obstacles": obstacles, "path": r.path}),

@@ -111,6 +111,8 @@ struct MovingBody {
     /// `offset` as a rotation matrix and translation.
     offset_r: Matrix3<f64>,
     offset_t: Vector3<f64>,
+    /// Whether `offset_r` is the identity (most bodies are their joint's child link).
+    offset_ident: bool,
     spheres: LinkSpheres,
     /// Obstacles it may touch.
     allowed_obstacles: Vec<bool>,
@@ -135,6 +137,101 @@ struct StaticBody {
 }
 
 const MAX_DOF: usize = 16;
+
+/// Per-thread buffers of [`GroupChecker`]'s checks, so that a check writes only what it
+/// uses (clearing kilobytes of fixed arrays cost as much as a free check's tests).
+#[derive(Default)]
+struct Scratch {
+    /// World pose of each moving body.
+    poses: Vec<(Matrix3<f64>, Vector3<f64>)>,
+    /// World centres of one body's spheres.
+    centres: Vec<Vector3<f64>>,
+    /// One body's primitives posed in the world: (kernel, world-to-local, origin, bound).
+    prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)>,
+    /// One body's primitive bounds in the world: (centre, padded radius).
+    bounds: Vec<(Vector3<f64>, f64)>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
+/// A chain as rotation matrices: fixed transforms and joint axes, for forward kinematics
+/// without quaternions.
+#[derive(Clone)]
+struct MatChain {
+    /// `fixed[k]`: rotation (None when the identity) and translation.
+    fixed: Vec<(Option<Matrix3<f64>>, Vector3<f64>)>,
+    axes: Vec<Vector3<f64>>,
+    prismatic: Vec<bool>,
+}
+
+impl MatChain {
+    fn new(chain: &Chain) -> MatChain {
+        MatChain {
+            fixed: chain
+                .fixed()
+                .iter()
+                .map(|f| {
+                    let r = *f.rotation.to_rotation_matrix().matrix();
+                    let ident = (r - Matrix3::identity()).abs().max() < 1e-15;
+                    ((!ident).then_some(r), f.translation.vector)
+                })
+                .collect(),
+            axes: chain.axes().iter().map(|a| a.into_inner()).collect(),
+            prismatic: chain.prismatic().to_vec(),
+        }
+    }
+
+    /// `x_world_child_k` of each joint after its motion, as (rotation, translation).
+    #[inline]
+    fn frames(&self, q: &[f64], out: &mut [(Matrix3<f64>, Vector3<f64>)]) {
+        let (mut r, mut t) = (Matrix3::identity(), Vector3::zeros());
+        let compose = |r: &mut Matrix3<f64>,
+                       t: &mut Vector3<f64>,
+                       f: &(Option<Matrix3<f64>>, Vector3<f64>)| {
+            *t += *r * f.1;
+            if let Some(fr) = &f.0 {
+                *r *= fr;
+            }
+        };
+        compose(&mut r, &mut t, &self.fixed[0]);
+        for i in 0..self.axes.len() {
+            let u = &self.axes[i];
+            if self.prismatic[i] {
+                t += r * (u * q[i]);
+            } else {
+                // Rodrigues: cos I + sin [u]x + (1 - cos) u u^T.
+                let (s, c) = q[i].sin_cos();
+                let v = 1.0 - c;
+                let m = Matrix3::new(
+                    c + v * u.x * u.x,
+                    v * u.x * u.y - s * u.z,
+                    v * u.x * u.z + s * u.y,
+                    v * u.x * u.y + s * u.z,
+                    c + v * u.y * u.y,
+                    v * u.y * u.z - s * u.x,
+                    v * u.x * u.z - s * u.y,
+                    v * u.y * u.z + s * u.x,
+                    c + v * u.z * u.z,
+                );
+                r *= m;
+            }
+            out[i] = (r, t);
+            compose(&mut r, &mut t, &self.fixed[i + 1]);
+        }
+    }
+}
+
+/// An isometry from a rotation matrix and a translation.
+fn to_isometry(p: &(Matrix3<f64>, Vector3<f64>)) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        p.1.into(),
+        nalgebra::UnitQuaternion::from_rotation_matrix(
+            &nalgebra::Rotation3::from_matrix_unchecked(p.0),
+        ),
+    )
+}
 const MAX_SPHERES: usize = 128;
 const MAX_BODIES: usize = 32;
 
@@ -144,6 +241,8 @@ pub struct GroupChecker {
     chain: Chain,
     /// The chain with the world pose of its base folded in.
     world_chain: Chain,
+    /// `world_chain` as rotation matrices for the hot path.
+    mat_chain: MatChain,
     moving: Vec<MovingBody>,
     statics: Vec<StaticBody>,
     obstacles: Vec<CompiledObstacle>,
@@ -406,6 +505,7 @@ impl GroupChecker {
                         offset,
                         offset_r: *offset.rotation.to_rotation_matrix().matrix(),
                         offset_t: offset.translation.vector,
+                        offset_ident: offset.rotation.angle() == 0.0,
                         spheres: ls.clone(),
                         allowed_obstacles: obstacle_ids
                             .iter()
@@ -544,6 +644,7 @@ impl GroupChecker {
                 offset,
                 offset_r: *offset.rotation.to_rotation_matrix().matrix(),
                 offset_t: offset.translation.vector,
+                offset_ident: offset.rotation.angle() == 0.0,
                 spheres: ls,
                 allowed_obstacles: obstacle_ids
                     .iter()
@@ -675,8 +776,10 @@ impl GroupChecker {
             .map(|(a, b)| (remap[a], remap[b]))
             .collect();
         let link_names = robot.links().iter().map(|l| l.name.clone()).collect();
+        let world_chain = chain.rebased(&x_world_base);
         Ok(GroupChecker {
-            world_chain: chain.rebased(&x_world_base),
+            mat_chain: MatChain::new(&world_chain),
+            world_chain,
             chain,
             moving,
             statics,
@@ -721,23 +824,17 @@ impl GroupChecker {
     }
 
     /// `x_world_body` for each moving body (by index) at `q`.
-    fn body_poses(
-        &self,
-        q: &[f64],
-        out: &mut [(Matrix3<f64>, Vector3<f64>)],
-        isos: &mut [Isometry3<f64>],
-    ) {
+    fn body_poses(&self, q: &[f64], out: &mut [(Matrix3<f64>, Vector3<f64>)]) {
         let n = self.world_chain.dof();
-        let mut frames = [Isometry3::identity(); MAX_DOF];
-        self.world_chain.joint_frames(q, &mut frames[..n]);
-        let mut mats = [Matrix3::zeros(); MAX_DOF];
-        for k in 0..n {
-            mats[k] = *frames[k].rotation.to_rotation_matrix().matrix();
-        }
+        let mut frames = [(Matrix3::identity(), Vector3::zeros()); MAX_DOF];
+        self.mat_chain.frames(q, &mut frames[..n]);
         for (i, m) in self.moving.iter().enumerate() {
-            let (rk, tk) = (&mats[m.joint], &frames[m.joint].translation.vector);
-            out[i] = (rk * m.offset_r, rk * m.offset_t + tk);
-            isos[i] = frames[m.joint] * m.offset;
+            let (rk, tk) = &frames[m.joint];
+            out[i] = if m.offset_ident {
+                (*rk, tk + rk * m.offset_t)
+            } else {
+                (rk * m.offset_r, rk * m.offset_t + tk)
+            };
         }
     }
 
@@ -759,13 +856,67 @@ impl GroupChecker {
     /// assert!(!checker.is_free(&[0.0, 0.4, 0.0, -0.15, 0.0, -0.1, 0.0]));   // arm through the table
     /// ```
     pub fn is_free(&self, q: &[f64]) -> bool {
-        self.run(q, None)
+        self.run(q, None, None)
+    }
+
+    /// Like [`is_free`](Self::is_free) with each moving body inflated by its own padding
+    /// (indexed as [`body_levers`](Self::body_levers) orders the bodies) instead of the
+    /// checker's: the motion validator pads each body by how far it moves per step.
+    pub(crate) fn is_free_padded(&self, q: &[f64], pads: &[f64], pair_pads: &[f64]) -> bool {
+        debug_assert_eq!(pads.len(), self.moving.len());
+        debug_assert_eq!(pair_pads.len(), self.moving_pairs.len());
+        self.run(q, Some((pads, pair_pads)), None)
+    }
+
+    /// World poses of the moving bodies at `q` and their sphere centres and extreme points
+    /// in their own frames (for testing the motion validator's bounds).
+    #[cfg(test)]
+    pub(crate) fn body_points(
+        &self,
+        q: &[f64],
+    ) -> Vec<((Matrix3<f64>, Vector3<f64>), Vec<Vector3<f64>>)> {
+        let mut poses = vec![(Matrix3::zeros(), Vector3::zeros()); self.moving.len()];
+        self.body_poses(q, &mut poses);
+        self.moving
+            .iter()
+            .zip(poses)
+            .map(|(m, p)| {
+                let pts = m
+                    .spheres
+                    .centres
+                    .iter()
+                    .zip(&m.spheres.radii)
+                    .flat_map(|(c, r)| {
+                        [
+                            Vector3::zeros(),
+                            Vector3::x(),
+                            -Vector3::x(),
+                            Vector3::y(),
+                            -Vector3::y(),
+                            Vector3::z(),
+                            -Vector3::z(),
+                        ]
+                        .map(|d| c + d * *r)
+                    })
+                    .collect();
+                (p, pts)
+            })
+            .collect()
+    }
+
+    /// The moving body pairs checked against each other, as (body, body, joint carrying the
+    /// first, joint carrying the second), in the order `is_free_padded` takes their pads.
+    pub(crate) fn moving_pairs(&self) -> Vec<(usize, usize, usize, usize)> {
+        self.moving_pairs
+            .iter()
+            .map(|&(i, j)| (i, j, self.moving[i].joint, self.moving[j].joint))
+            .collect()
     }
 
     /// Every colliding pair at `q` (empty when free).
     pub fn contacts(&self, q: &[f64]) -> Vec<Contact> {
         let mut out = Vec::new();
-        self.run(q, Some(&mut out));
+        self.run(q, None, Some(&mut out));
         out
     }
 
@@ -777,15 +928,40 @@ impl GroupChecker {
         }
     }
 
-    fn run(&self, q: &[f64], mut out: Option<&mut Vec<Contact>>) -> bool {
+    fn run(
+        &self,
+        q: &[f64],
+        pads: Option<(&[f64], &[f64])>,
+        out: Option<&mut Vec<Contact>>,
+    ) -> bool {
+        SCRATCH.with_borrow_mut(|sc| self.run_in(q, pads, out, sc))
+    }
+
+    fn run_in(
+        &self,
+        q: &[f64],
+        pads: Option<(&[f64], &[f64])>,
+        mut out: Option<&mut Vec<Contact>>,
+        sc: &mut Scratch,
+    ) -> bool {
         let nb = self.moving.len();
-        let mut poses = [(Matrix3::zeros(), Vector3::zeros()); MAX_BODIES];
-        let mut isos = [Isometry3::identity(); MAX_BODIES];
-        self.body_poses(q, &mut poses[..nb], &mut isos[..nb]);
+        let Scratch {
+            poses,
+            centres,
+            prims: wp,
+            bounds: wbounds,
+        } = sc;
+        poses.clear();
+        poses.resize(nb, (Matrix3::zeros(), Vector3::zeros()));
+        self.body_poses(q, &mut poses[..nb]);
+        let poses = &poses[..];
+        let iso = |i: usize| to_isometry(&poses[i]);
         let ident = Isometry3::identity();
-        let pad = self.padding;
+        let mut pad_of = [self.padding; MAX_BODIES];
+        if let Some((p, _)) = pads {
+            pad_of[..nb].copy_from_slice(&p[..nb]);
+        }
         let mut free = true;
-        let mut centres = [Vector3::zeros(); MAX_SPHERES];
         macro_rules! hit {
             ($a:expr, $b:expr) => {{
                 free = false;
@@ -797,10 +973,12 @@ impl GroupChecker {
         }
         for (i, m) in self.moving.iter().enumerate() {
             let (r, t) = &poses[i];
+            let pad = pad_of[i];
             let bc = r * m.spheres.bound_centre + t;
             let br = m.spheres.bound_radius + pad;
             let n = m.spheres.len().min(MAX_SPHERES);
             let mut posed = false;
+            let mut bounds_posed = false;
             // Obstacles.
             for (oi, o) in self.obstacles.iter().enumerate() {
                 if m.allowed_obstacles[oi] || !o.sphere_hits(&bc, br) {
@@ -815,13 +993,12 @@ impl GroupChecker {
                     continue;
                 }
                 if !posed {
-                    for k in 0..n {
-                        centres[k] = r * m.spheres.centres[k] + t;
-                    }
+                    centres.clear();
+                    centres.extend(m.spheres.centres[..n].iter().map(|c| r * c + t));
                     posed = true;
                 }
                 if (0..n).any(|k| o.sphere_hits(&centres[k], m.spheres.radii[k] + pad))
-                    && shapes_within(&m.shapes, &isos[i], &self.obstacle_exact[oi], &ident, pad)
+                    && shapes_within(&m.shapes, &iso(i), &self.obstacle_exact[oi], &ident, pad)
                 {
                     hit!(m.body, Body::Obstacle(oi));
                 }
@@ -832,27 +1009,30 @@ impl GroupChecker {
                 && cloud.any_within(&bc, br)
             {
                 if !posed {
-                    for k in 0..n {
-                        centres[k] = r * m.spheres.centres[k] + t;
-                    }
+                    centres.clear();
+                    centres.extend(m.spheres.centres[..n].iter().map(|c| r * c + t));
                     posed = true;
                 }
                 // Exact point-versus-primitive kernels for the body's primitives (parry for
                 // bodies without them).
-                let mut wp = [(Kernel::Sphere(0.0), Matrix3::zeros(), Vector3::zeros()); 8];
-                let nwp = m.prims_mat.len().min(8);
-                for (k, (kind, lr, lt, _)) in m.prims_mat.iter().take(8).enumerate() {
-                    wp[k] = (*kind, (r * lr).transpose(), r * lt + t);
-                }
+                wp.clear();
+                wp.extend(
+                    m.prims_mat
+                        .iter()
+                        .take(8)
+                        .map(|(kind, lr, lt, kr)| (*kind, (r * lr).transpose(), r * lt + t, *kr)),
+                );
+                let nwp = wp.len();
                 let exact = |p: &Vector3<f64>| {
                     if nwp > 0 && nwp == m.prims_mat.len() {
                         return wp[..nwp]
                             .iter()
-                            .any(|(kind, ri, o)| kernel_hits(*kind, ri, o, p, pad));
+                            .any(|(kind, ri, o, _)| kernel_hits(*kind, ri, o, p, pad));
                     }
                     let pt = parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32);
+                    let x = iso(i);
                     m.shapes.iter().any(|(o, sh)| {
-                        let pose = pose_to_parry(&(isos[i] * o));
+                        let pose = pose_to_parry(&(x * o));
                         (sh.distance_to_point(&pose, pt, true) as f64) <= pad
                     })
                 };
@@ -873,22 +1053,52 @@ impl GroupChecker {
                 if (bc - s.bound_centre).norm_squared() > rr * rr {
                     continue;
                 }
-                if !m.prim_bounds.is_empty()
-                    && !m.prim_bounds.iter().any(|(c, pr)| {
-                        let wc = r * c + t;
-                        let rad = pr + pad;
-                        s.prims.iter().any(|(kind, ri, o, kr)| {
-                            (wc - o).norm_squared() <= (rad + kr).powi(2)
-                                && kernel_hits(*kind, ri, o, &wc, rad)
-                        })
-                    })
-                {
+                // The static body's primitives near the moving body's bound (a large body
+                // such as the base is near by its bound far more often than by its parts),
+                // then near one of the moving body's primitive bounds.
+                let np = s.prims.len().min(64);
+                let mut near: u64 = 0;
+                for (k, (_, _, o, kr)) in s.prims[..np].iter().enumerate() {
+                    let rr = br + kr;
+                    if (bc - o).norm_squared() <= rr * rr {
+                        near |= 1 << k;
+                    }
+                }
+                if np < s.prims.len() {
+                    near = u64::MAX;
+                }
+                if near == 0 {
                     continue;
                 }
-                if !posed {
-                    for k in 0..n {
-                        centres[k] = r * m.spheres.centres[k] + t;
+                if !m.prim_bounds.is_empty() {
+                    if !bounds_posed {
+                        wbounds.clear();
+                        wbounds.extend(m.prim_bounds.iter().map(|(c, pr)| (r * c + t, pr + pad)));
+                        bounds_posed = true;
                     }
+                    let mut close: u64 = 0;
+                    for (k, (kind, ri, o, kr)) in s.prims.iter().enumerate().take(64) {
+                        if near & (1 << k) != 0
+                            && wbounds.iter().any(|(wc, rad)| {
+                                (wc - o).norm_squared() <= (rad + kr).powi(2)
+                                    && kernel_hits(*kind, ri, o, wc, *rad)
+                            })
+                        {
+                            close |= 1 << k;
+                        }
+                    }
+                    if np == s.prims.len() {
+                        near = close;
+                    } else if close == 0 {
+                        near = 0;
+                    }
+                    if near == 0 {
+                        continue;
+                    }
+                }
+                if !posed {
+                    centres.clear();
+                    centres.extend(m.spheres.centres[..n].iter().map(|c| r * c + t));
                     posed = true;
                 }
                 let collides = (0..n).any(|k| {
@@ -896,14 +1106,16 @@ impl GroupChecker {
                     let ra = m.spheres.radii[k] + pad;
                     let rb = ra + s.bound_radius;
                     (c - s.bound_centre).norm_squared() <= rb * rb
-                        && s.prims
-                            .iter()
-                            .any(|(kind, ri, o, _)| kernel_hits(*kind, ri, o, &c, ra))
+                        && s.prims.iter().enumerate().any(|(p, (kind, ri, o, kr))| {
+                            (p >= 64 || near & (1 << p) != 0)
+                                && (c - o).norm_squared() <= (ra + kr).powi(2)
+                                && kernel_hits(*kind, ri, o, &c, ra)
+                        })
                 });
                 if collides
                     && prims_collide(
                         &m.prims,
-                        &isos[i],
+                        &iso(i),
                         &m.shapes,
                         &s.prim_poses,
                         &ident,
@@ -916,22 +1128,30 @@ impl GroupChecker {
             }
         }
         // Moving against moving.
-        for &(i, j) in &self.moving_pairs {
+        for (pi, &(i, j)) in self.moving_pairs.iter().enumerate() {
             let (a, b) = (&self.moving[i], &self.moving[j]);
             let (ra, ta) = &poses[i];
             let (rb, tb) = &poses[j];
             let ca = ra * a.spheres.bound_centre + ta;
             let cb = rb * b.spheres.bound_centre + tb;
-            let rr = a.spheres.bound_radius + b.spheres.bound_radius + 2.0 * pad;
+            let pp = match pads {
+                Some((_, pair)) => pair[pi],
+                None => 2.0 * self.padding,
+            };
+            let rr = a.spheres.bound_radius + b.spheres.bound_radius + pp;
             if (ca - cb).norm_squared() > rr * rr {
                 continue;
             }
             // a's spheres against b's primitives (or b's spheres when it has none).
-            let mut bprims = [(Kernel::Sphere(0.0), Matrix3::zeros(), Vector3::zeros(), 0.0); 8];
-            let nbp = b.prims_mat.len().min(8);
-            for (k, (kind, lr, lt, kr)) in b.prims_mat.iter().take(8).enumerate() {
-                bprims[k] = (*kind, (rb * lr).transpose(), rb * lt + tb, *kr);
-            }
+            wp.clear();
+            wp.extend(
+                b.prims_mat
+                    .iter()
+                    .take(8)
+                    .map(|(kind, lr, lt, kr)| (*kind, (rb * lr).transpose(), rb * lt + tb, *kr)),
+            );
+            let nbp = wp.len();
+            let bprims = &wp[..];
             let collides = a
                 .spheres
                 .centres
@@ -939,7 +1159,7 @@ impl GroupChecker {
                 .zip(&a.spheres.radii)
                 .any(|(c, r)| {
                     let c = ra * c + ta;
-                    let r = r + 2.0 * pad;
+                    let r = r + pp;
                     let rbb = r + b.spheres.bound_radius;
                     if (c - cb).norm_squared() > rbb * rbb {
                         return false;
@@ -963,12 +1183,12 @@ impl GroupChecker {
             if collides
                 && prims_collide(
                     &a.prims,
-                    &isos[i],
+                    &iso(i),
                     &a.shapes,
                     &b.prims,
-                    &isos[j],
+                    &iso(j),
                     &b.shapes,
-                    2.0 * pad,
+                    pp,
                 )
             {
                 hit!(a.body, b.body);
@@ -988,8 +1208,7 @@ impl GroupChecker {
     ) -> Vec<bool> {
         let nb = self.moving.len();
         let mut poses = [(Matrix3::zeros(), Vector3::zeros()); MAX_BODIES];
-        let mut isos = [Isometry3::identity(); MAX_BODIES];
-        self.body_poses(q, &mut poses[..nb], &mut isos[..nb]);
+        self.body_poses(q, &mut poses[..nb]);
         let posed: Vec<(Vector3<f64>, f64)> = self
             .moving
             .iter()
@@ -1050,6 +1269,51 @@ impl GroupChecker {
             }
             out[i] = best;
         }
+    }
+
+    /// Per moving body, per active joint: the largest distance any of the body's points
+    /// can move per unit change of that joint (revolute: the chain of rigid offsets from
+    /// the joint's origin to the body plus the body's bounding radius, whatever the later
+    /// joints do; prismatic: 1; 0 for joints that do not carry the body).
+    pub(crate) fn body_levers(&self) -> Vec<Vec<f64>> {
+        let n = self.chain.dof();
+        let q0: Vec<f64> = (0..n)
+            .map(|i| {
+                if self.chain.continuous()[i] {
+                    0.0
+                } else {
+                    0.5 * (self.chain.lower()[i] + self.chain.upper()[i])
+                }
+            })
+            .collect();
+        let mut frames = [Isometry3::identity(); MAX_DOF];
+        self.chain.joint_frames(&q0, &mut frames[..n]);
+        self.moving
+            .iter()
+            .map(|m| {
+                (0..n)
+                    .map(|i| {
+                        if m.joint < i {
+                            0.0
+                        } else if self.chain.prismatic()[i] {
+                            1.0
+                        } else {
+                            let mut reach = 0.0;
+                            for k in i..m.joint {
+                                reach += (frames[k + 1].translation.vector
+                                    - frames[k].translation.vector)
+                                    .norm();
+                            }
+                            reach
+                                + (m.offset * nalgebra::Point3::from(m.spheres.bound_centre))
+                                    .coords
+                                    .norm()
+                                + m.spheres.bound_radius
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
     }
 
     /// Largest distance any robot sphere centre can move per unit change of each joint,

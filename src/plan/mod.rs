@@ -12,11 +12,16 @@
 //! `i`'s origin to any point of the geometry it carries
 //! ([`GroupChecker::displacement_bounds`](crate::collision::GroupChecker::displacement_bounds)).
 //! [`MotionValidator::displacement`] tightens `D` per edge with the actual distances from
-//! each joint's axis at the edge's ends. An edge is checked at `ceil(D / resolution)`
-//! evenly spaced configurations with every
-//! robot sphere and shape inflated by `resolution / 2`, so every configuration along the
-//! edge is within `resolution / 2` of a checked one for every robot point: the inflated
-//! checks cover the swept volume. The spheres and primitives in turn cover the reference
+//! each joint's axis at the edge's ends. States (tree nodes, goals) are checked with every
+//! robot sphere and shape inflated by `resolution / 2`. Along an edge checked at `n`
+//! evenly spaced configurations, each moving body is inflated by half its own bound
+//! `D_m / n` (a body carried by joint `k` moves only by joints `0..=k`, so the shoulder
+//! is inflated far less than the gripper), and each pair of moving bodies by half its
+//! relative bound (only the joints between them move one in the other's frame): every
+//! configuration along the edge is then within those margins of a checked one, so the
+//! inflated checks cover the swept volume. [`MotionValidator::edge_valid`] first checks
+//! `ceil(D / (4 resolution))` + 1 samples this way, then `ceil(D / resolution)` only
+//! where a coarse sample failed. The spheres and primitives in turn cover the reference
 //! meshes.
 
 mod rrt_connect;
@@ -133,9 +138,18 @@ pub struct PlanResult {
 #[derive(Debug, Clone)]
 pub struct MotionValidator {
     checker: GroupChecker,
+    /// The checker's own padding (before the validator's inflation).
+    base_padding: f64,
     bounds: Vec<f64>,
+    /// Per moving body, per joint: how far the body's points move per unit of the joint.
+    body_levers: Vec<Vec<f64>>,
+    /// The checker's moving pairs: (body, body, joint of the first, joint of the second).
+    pairs: Vec<(usize, usize, usize, usize)>,
     resolution: f64,
 }
+
+/// How many fine steps one coarse check covers (see [`MotionValidator::edge_valid`]).
+const COARSE_FACTOR: f64 = 4.0;
 
 impl MotionValidator {
     /// Wraps a checker: robot geometry inflated by `resolution / 2` on top of its padding.
@@ -143,7 +157,10 @@ impl MotionValidator {
         let bounds = checker.displacement_bounds();
         MotionValidator {
             checker: checker.with_padding(checker.padding() + 0.5 * resolution),
+            base_padding: checker.padding(),
             bounds,
+            body_levers: checker.body_levers(),
+            pairs: checker.moving_pairs(),
             resolution,
         }
     }
@@ -188,41 +205,140 @@ impl MotionValidator {
         d.min(global)
     }
 
+    /// Displacement bounds of each moving body (the checker's order) and of each checked
+    /// body pair relative to each other along the edge from `a` to `b`, given the edge's
+    /// bound `d` ([`displacement`](Self::displacement)).
+    ///
+    /// A body carried by joint `k` moves only by joints `0..=k`, each by at most its lever
+    /// arm to the body per radian. In the frame of a pair's body carried by the earlier
+    /// joint, the other body moves only by the joints between the two.
+    fn body_displacements(&self, a: &[f64], b: &[f64], d: f64) -> (Vec<f64>, Vec<f64>) {
+        let body_d: Vec<f64> = self
+            .body_levers
+            .iter()
+            .map(|lever| {
+                let dm: f64 = (0..a.len()).map(|i| lever[i] * (b[i] - a[i]).abs()).sum();
+                dm.min(d)
+            })
+            .collect();
+        let pair_d = self
+            .pairs
+            .iter()
+            .map(|&(i, j, ji, jj)| {
+                let (later, lo, hi) = if ji >= jj { (i, jj, ji) } else { (j, ji, jj) };
+                let lever = &self.body_levers[later];
+                let dp: f64 = (lo + 1..=hi).map(|k| lever[k] * (b[k] - a[k]).abs()).sum();
+                dp.min(body_d[i] + body_d[j])
+            })
+            .collect();
+        (body_d, pair_d)
+    }
+
     /// Number of checks an edge needs.
     pub fn steps(&self, a: &[f64], b: &[f64]) -> usize {
         let d = self.displacement(a, b);
         ((d / self.resolution).ceil() as usize).max(1)
     }
 
-    /// Whether the straight joint-space edge from `a` (assumed valid) to `b` is valid,
-    /// checking interior points in van der Corput order so collisions show early.
+    /// Whether the straight joint-space edge from `a` (assumed valid) to `b` is valid.
+    ///
+    /// The end `b` must be a valid state. Between the ends, each moving body is inflated
+    /// by half of what it can move between two samples (its own displacement bound, so
+    /// the shoulder is padded far less than the gripper), which covers the volume it
+    /// sweeps (module docs). Two levels: first `ceil(D / (F r)) + 1` evenly spaced samples
+    /// (ends included; `D` the edge's displacement bound, `r` the resolution, `F` = 4),
+    /// where a free sample leaves the stretch of edge around it free; then only the
+    /// stretches whose coarse sample failed, at `ceil(D / r)` steps. Samples go in van der
+    /// Corput order so that collisions show early, and a failed coarse sample is checked
+    /// finely at once.
     pub fn edge_valid(&self, a: &[f64], b: &[f64]) -> bool {
-        let n = self.steps(a, b);
-        let mut q = [0.0f64; 16];
-        let dof = a.len();
         if !self.checker.is_free(b) {
             return false;
         }
-        // Interior points k/n, k = 1..n-1, in bit-reversed order.
-        let mut bits = 0;
-        while (1usize << bits) < n {
-            bits += 1;
+        let d = self.displacement(a, b);
+        let n = ((d / self.resolution).ceil() as usize).max(1);
+        if n < 2 {
+            return true;
         }
-        for i in 0..(1usize << bits) {
-            let k = i.reverse_bits() >> (usize::BITS - bits.max(1) as u32);
-            if k == 0 || k >= n {
-                continue;
-            }
-            let t = k as f64 / n as f64;
+        let dof = a.len();
+        let (body_d, pair_d) = self.body_displacements(a, b, d);
+        let (nb, np) = (body_d.len(), pair_d.len());
+        let pads = |steps: usize| -> (Vec<f64>, Vec<f64>) {
+            let k = 0.5 / steps as f64;
+            (
+                body_d.iter().map(|x| self.base_padding + k * x).collect(),
+                pair_d
+                    .iter()
+                    .map(|x| 2.0 * self.base_padding + k * x)
+                    .collect(),
+            )
+        };
+        let (fine_pads, fine_pair) = pads(n);
+        let mut q = [0.0f64; 16];
+        let at = |t: f64, q: &mut [f64; 16]| {
             for j in 0..dof {
                 q[j] = a[j] + (b[j] - a[j]) * t;
             }
-            if !self.checker.is_free(&q[..dof]) {
+        };
+        let fine = |k: usize, q: &mut [f64; 16]| {
+            at(k as f64 / n as f64, q);
+            self.checker
+                .is_free_padded(&q[..dof], &fine_pads[..nb], &fine_pair[..np])
+        };
+        let m = (d / (COARSE_FACTOR * self.resolution)).ceil() as usize;
+        let mut failed = [false; 65];
+        if n <= 4 || m + 1 > failed.len() {
+            return van_der_corput(n - 1).all(|k| fine(k + 1, &mut q));
+        }
+        let (coarse_pads, coarse_pair) = pads(m);
+        // Coarse sample j sits j/m of the way and covers t within 1/(2m) of it.
+        for j in van_der_corput(m + 1) {
+            let t = j as f64 / m as f64;
+            at(t, &mut q);
+            if !self
+                .checker
+                .is_free_padded(&q[..dof], &coarse_pads[..nb], &coarse_pair[..np])
+            {
+                failed[j] = true;
+                let k = (t * n as f64).round() as usize;
+                if k > 0 && k < n && !fine(k, &mut q) {
+                    return false;
+                }
+            }
+        }
+        // Fine samples k/n (covering t within 1/(2n)) that reach into a failed coarse
+        // stretch, one more on each side against rounding.
+        for j in 0..=m {
+            if !failed[j] {
+                continue;
+            }
+            let lo = (j as f64 - 0.5) / m as f64 * n as f64 - 0.5;
+            let hi = (j as f64 + 0.5) / m as f64 * n as f64 + 0.5;
+            let k0 = (lo.floor() as isize - 1).max(1) as usize;
+            let k1 = ((hi.ceil() as isize + 1).max(0) as usize).min(n - 1);
+            if k0 <= k1 && !van_der_corput(k1 - k0 + 1).all(|i| fine(k0 + i, &mut q)) {
                 return false;
             }
         }
         true
     }
+}
+
+/// `0..len` in bit-reversed (van der Corput) order.
+fn van_der_corput(len: usize) -> impl Iterator<Item = usize> {
+    let mut bits = 0;
+    while (1usize << bits) < len {
+        bits += 1;
+    }
+    (0..(1usize << bits))
+        .map(move |i| {
+            if bits == 0 {
+                0
+            } else {
+                i.reverse_bits() >> (usize::BITS - bits)
+            }
+        })
+        .filter(move |&k| k < len)
 }
 
 fn limits_violation(checker: &GroupChecker, q: &[f64]) -> Option<String> {
@@ -432,4 +548,79 @@ pub fn plan(checker: &GroupChecker, start: &[f64], goal: &Goal, opts: &PlanOptio
     }
     result.elapsed = t0.elapsed();
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::RobotSpheres;
+    use crate::kinematics::Robot;
+    use crate::kinematics::ik::random_config;
+    use crate::plan::scenarios::{right_arm_checker, tabletop_problem};
+    use rand::{Rng, SeedableRng};
+
+    /// Every body's points move no farther than its bound along an edge, and a checked
+    /// pair's points no farther relative to each other than the pair's bound: the per-body
+    /// paddings of `edge_valid` rest on these.
+    #[test]
+    fn body_and_pair_displacements_bound_the_motion() {
+        let robot = Robot::pr2();
+        let spheres = RobotSpheres::pr2(&robot).unwrap();
+        let p = tabletop_problem(&robot, &spheres, 9);
+        let c = right_arm_checker(&robot, &spheres, &p.state, &p.obstacles);
+        let v = MotionValidator::new(&c, 0.01);
+        let pairs = c.moving_pairs();
+        assert!(!pairs.is_empty());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let mut tight = 0usize;
+        for _ in 0..80 {
+            let a = random_config(c.chain(), &mut rng);
+            let mut b = random_config(c.chain(), &mut rng);
+            let shrink: f64 = rng.random_range(0.02..1.0);
+            for j in 0..a.len() {
+                b[j] = a[j] + (b[j] - a[j]) * shrink;
+            }
+            let d = v.displacement(&a, &b);
+            let (body_d, pair_d) = v.body_displacements(&a, &b, d);
+            let at_a = c.body_points(&a);
+            for k in 1..=10 {
+                let t = k as f64 / 10.0;
+                let q: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + (y - x) * t).collect();
+                let at_q = c.body_points(&q);
+                let world =
+                    |pose: &(nalgebra::Matrix3<f64>, nalgebra::Vector3<f64>),
+                     p: &nalgebra::Vector3<f64>| pose.0 * p + pose.1;
+                for (m, ((pa, pts), (pq, _))) in at_a.iter().zip(&at_q).enumerate() {
+                    let moved = pts
+                        .iter()
+                        .map(|p| (world(pa, p) - world(pq, p)).norm())
+                        .fold(0.0, f64::max);
+                    assert!(moved <= body_d[m] * t + 1e-9, "body {m} moved {moved}");
+                }
+                for (pi, &(i, j, ji, jj)) in pairs.iter().enumerate() {
+                    // The later body's points in the earlier body's frame.
+                    let (e, l) = if ji <= jj { (i, j) } else { (j, i) };
+                    let rel = |poses: &[(
+                        (nalgebra::Matrix3<f64>, nalgebra::Vector3<f64>),
+                        Vec<nalgebra::Vector3<f64>>,
+                    )],
+                               p: &nalgebra::Vector3<f64>| {
+                        let (re, te) = &poses[e].0;
+                        re.transpose() * (world(&poses[l].0, p) - te)
+                    };
+                    let moved = at_a[l]
+                        .1
+                        .iter()
+                        .map(|p| (rel(&at_a, p) - rel(&at_q, p)).norm())
+                        .fold(0.0, f64::max);
+                    assert!(moved <= pair_d[pi] * t + 1e-9, "pair {pi} moved {moved}");
+                    if pair_d[pi] < body_d[i] + body_d[j] {
+                        tight += 1;
+                    }
+                }
+            }
+        }
+        // The pair bounds are tighter than the sum of the bodies' for most pairs.
+        assert!(tight > 0);
+    }
 }

@@ -82,7 +82,9 @@ pub fn simplify(
         if new_len >= old - 1e-9 {
             continue;
         }
-        if validator.edge_valid(&a, &b) {
+        // `a` lies on a valid edge, which leaves it free at the edge's margin but not
+        // necessarily at the state margin that `edge_valid` assumes of its start.
+        if validator.state_valid(&a) && validator.edge_valid(&a, &b) {
             let mut q = p[..=i].to_vec();
             if ti > 1e-9 {
                 q.push(a);
