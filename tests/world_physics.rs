@@ -34,6 +34,27 @@ fn every_category_dropped_settles_within_two_seconds_and_then_stays() {
     }
 }
 
+/// Mugs standing where generated scenes put them stay there: with a solid handle as dense
+/// as the body, the mugs of these scenes rocked on the body's cylinder and walked 2 cm in
+/// 3 s without settling.
+#[test]
+fn mugs_standing_on_the_table_stay_put() {
+    let opts = PhysicsOptions::default();
+    for seed in [6_000_052, 6_000_054, 3_000_114] {
+        let mut scene = pickplace::world::scenes::reachable_scene(seed, 0.04);
+        let start: Vec<[f64; 3]> = scene.objects.iter().map(|o| o.xyz).collect();
+        let cats: Vec<Category> = scene.objects.iter().map(|o| o.category).collect();
+        let (rest, poses) = settle_scene(&mut scene, &opts).unwrap();
+        assert!(rest.settled, "scene {seed}: {rest:?}");
+        for (k, p) in poses.iter().enumerate() {
+            if cats[k] == Category::Mug {
+                let moved = (p.translation.vector - nalgebra::Vector3::from(start[k])).norm();
+                assert!(moved < 0.003, "scene {seed}: mug moved {moved}");
+            }
+        }
+    }
+}
+
 #[test]
 fn the_same_scene_settles_the_same_way() {
     let mut scene = single_object_scene(Category::Mug, 17);

@@ -185,6 +185,22 @@ fn rings(
     out
 }
 
+/// The shape whose mass an object of `category` has when that is not its collision
+/// shape's: a mug's body alone. A solid handle as dense as the solid body would put the
+/// centre of mass off the body's axis, where a real mug's thin shell does not, and the mug
+/// rocks on the cylinder's contact and walks across the table.
+fn object_mass_shape(category: Category, size: [f64; 3]) -> Option<SharedShape> {
+    (category == Category::Mug).then(|| {
+        let (sx, sy) = (size[0] / 0.107, size[1] / 0.08);
+        let body = Isometry3::translation(-0.0135 * sx, 0.0, 0.0)
+            * Isometry3::from_parts(nalgebra::Translation3::identity(), up_q());
+        SharedShape::compound(vec![(
+            pose_to_parry(&body),
+            SharedShape::cylinder(size[2] as f32 / 2.0, (0.04 * sx.min(sy)) as f32),
+        )])
+    })
+}
+
 /// The collision shape of an object of `category` and `size`, in its box frame: round
 /// bodies from few-sided rings (a hull of a finely tessellated surface of revolution
 /// makes the contact solver creep), a bowl as bands of its shell on a small flat foot,
@@ -402,9 +418,11 @@ impl Physics {
                 .angular_damping(opts.angular_damping as f32)
                 .linear_damping(opts.linear_damping as f32)
                 .ccd_enabled(true);
-            let collider = ColliderBuilder::new(shape)
-                .friction(opts.friction as f32)
-                .density(opts.density as f32);
+            let collider = ColliderBuilder::new(shape).friction(opts.friction as f32);
+            let collider = match object_mass_shape(o.category, o.size) {
+                Some(m) => collider.mass_properties(m.mass_properties(opts.density as f32)),
+                None => collider.density(opts.density as f32),
+            };
             let (h, _) = world.insert(body, collider);
             bodies.push(h);
             reach.push(0.5 * Vector3::from(o.size).norm());
