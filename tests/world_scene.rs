@@ -225,6 +225,42 @@ fn true_shapes_decide_the_table_edge_and_a_bowl_s_hold() {
         scene(vec![a, near]).validate(),
         Err(SceneError::Overlap(_, _))
     ));
+    // A mug by its body and handle: a ball in the empty corner of the mug's box beside the
+    // handle stands clear, one at the handle's end does not.
+    let mug = obj("m", Category::Mug, [0.107, 0.08, 0.1], 0.7, -0.3, top);
+    let corner = obj(
+        "c",
+        Category::Ball,
+        [0.04, 0.04, 0.04],
+        0.7 + 0.0535 + 0.01,
+        -0.3 + 0.04 + 0.01,
+        top,
+    );
+    scene(vec![mug.clone(), corner]).validate().unwrap();
+    let end = obj(
+        "e",
+        Category::Ball,
+        [0.04, 0.04, 0.04],
+        0.7 + 0.0535 + 0.015,
+        -0.3,
+        top,
+    );
+    assert!(matches!(
+        scene(vec![mug.clone(), end]).validate(),
+        Err(SceneError::Overlap(_, _))
+    ));
+    // The same mug with its handle's side over the table's near edge is off the table,
+    // with the empty corners of its box over the edge but body and handle on it, it is on.
+    let mut over = mug.clone();
+    over.xyz[0] = 0.5 + 0.045;
+    over.yaw = std::f64::consts::PI;
+    assert!(matches!(
+        scene(vec![over.clone()]).validate(),
+        Err(SceneError::OffTable(_))
+    ));
+    over.yaw = std::f64::consts::FRAC_PI_2;
+    over.xyz[0] = 0.5 + 0.0405;
+    scene(vec![over]).validate().unwrap();
     // A box as wide as the bowl is not held by it.
     let wide = obj(
         "wide",

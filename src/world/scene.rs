@@ -445,31 +445,90 @@ pub enum SceneError {
 /// Height tolerance when deciding what supports an object (m).
 const SUPPORT_TOL: f64 = 0.005;
 
-/// Whether the true footprints of `a` and `b` (discs for round objects, boxes for the
-/// rest) overlap by more than `margin`.
-fn footprints_overlap(a: &SceneObject, b: &SceneObject, margin: f64) -> bool {
-    let disc = |o: &SceneObject| {
-        o.category.is_round().then(|| {
-            (
-                Vector2::new(o.xyz[0], o.xyz[1]),
-                0.5 * o.size[0].min(o.size[1]),
-            )
-        })
-    };
-    match (disc(a), disc(b)) {
-        (Some((ca, ra)), Some((cb, rb))) => (ca - cb).norm() < ra + rb - margin,
-        (Some((c, r)), None) => disc_meets_box(c, r, b, margin),
-        (None, Some((c, r))) => disc_meets_box(c, r, a, margin),
-        (None, None) => polygons_overlap(&a.footprint(), &b.footprint(), margin),
+/// A part of an object's true footprint.
+#[derive(Debug, Clone, Copy)]
+enum Part {
+    /// A disc: centre, radius.
+    Disc(Vector2<f64>, f64),
+    /// A rectangle: centre, yaw, half extents.
+    Rect(Vector2<f64>, f64, Vector2<f64>),
+}
+
+impl Part {
+    fn corners(c: Vector2<f64>, yaw: f64, half: Vector2<f64>) -> [Vector2<f64>; 4] {
+        let (s, k) = yaw.sin_cos();
+        [
+            (-half.x, -half.y),
+            (half.x, -half.y),
+            (half.x, half.y),
+            (-half.x, half.y),
+        ]
+        .map(|(x, y)| c + Vector2::new(k * x - s * y, s * x + k * y))
     }
 }
 
-/// Whether the disc (centre `c`, radius `r`) reaches more than `margin` into `o`'s box.
-fn disc_meets_box(c: Vector2<f64>, r: f64, o: &SceneObject, margin: f64) -> bool {
-    let (s, k) = o.yaw.sin_cos();
-    let d = c - Vector2::new(o.xyz[0], o.xyz[1]);
-    let local = Vector2::new(k * d.x + s * d.y, -s * d.x + k * d.y);
+/// The true footprint of `o`: a disc for round objects; for a mug its body's disc and its
+/// handle's rectangle (as `models::object_mesh` shapes them: the body of radius 0.04 off
+/// the box's centre by 0.0135, the handle out to 0.067 and 0.007 thick, of a 0.107 x
+/// 0.08 box); the box for the rest.
+fn footprint_parts(o: &SceneObject) -> Vec<Part> {
+    let c = Vector2::new(o.xyz[0], o.xyz[1]);
+    if o.category.is_round() {
+        return vec![Part::Disc(c, 0.5 * o.size[0].min(o.size[1]))];
+    }
     let half = Vector2::new(o.size[0] / 2.0, o.size[1] / 2.0);
+    if o.category == Category::Mug {
+        let (sx, sy) = (o.size[0] / 0.107, o.size[1] / 0.08);
+        let axis = Vector2::new(o.yaw.cos(), o.yaw.sin());
+        let body = c + axis * (-0.0135 * sx);
+        let r = 0.04 * sx.max(sy);
+        // The handle from where the body ends to the box's end.
+        let (x0, x1) = ((0.04 - 0.0135) * sx, half.x);
+        let handle = c + axis * (0.5 * (x0 + x1));
+        return vec![
+            Part::Disc(body, r.min(half.y)),
+            Part::Rect(handle, o.yaw, Vector2::new(0.5 * (x1 - x0), 0.007 * sy)),
+        ];
+    }
+    vec![Part::Rect(c, o.yaw, half)]
+}
+
+/// Whether the true footprints of `a` and `b` (discs for round objects, a disc and a
+/// handle for mugs, boxes for the rest) overlap by more than `margin`.
+fn footprints_overlap(a: &SceneObject, b: &SceneObject, margin: f64) -> bool {
+    let (pa, pb) = (footprint_parts(a), footprint_parts(b));
+    pa.iter()
+        .any(|x| pb.iter().any(|y| parts_overlap(x, y, margin)))
+}
+
+fn parts_overlap(a: &Part, b: &Part, margin: f64) -> bool {
+    match (*a, *b) {
+        (Part::Disc(ca, ra), Part::Disc(cb, rb)) => (ca - cb).norm() < ra + rb - margin,
+        (Part::Disc(c, r), Part::Rect(o, yaw, half))
+        | (Part::Rect(o, yaw, half), Part::Disc(c, r)) => {
+            disc_meets_rect(c, r, o, yaw, half, margin)
+        }
+        (Part::Rect(ca, ya, ha), Part::Rect(cb, yb, hb)) => polygons_overlap(
+            &Part::corners(ca, ya, ha),
+            &Part::corners(cb, yb, hb),
+            margin,
+        ),
+    }
+}
+
+/// Whether the disc (centre `c`, radius `r`) reaches more than `margin` into the rectangle
+/// centred at `o` with `yaw` and `half` extents.
+fn disc_meets_rect(
+    c: Vector2<f64>,
+    r: f64,
+    o: Vector2<f64>,
+    yaw: f64,
+    half: Vector2<f64>,
+    margin: f64,
+) -> bool {
+    let (s, k) = yaw.sin_cos();
+    let d = c - o;
+    let local = Vector2::new(k * d.x + s * d.y, -s * d.x + k * d.y);
     let outside = Vector2::new(
         (local.x.abs() - half.x).max(0.0),
         (local.y.abs() - half.y).max(0.0),
@@ -573,16 +632,14 @@ impl Scene {
         }
         for i in 0..self.objects.len() {
             let o = &self.objects[i];
-            // On the table: its true footprint (a disc for round objects, the box for the
-            // rest) within the table top.
-            let off = if o.category.is_round() {
-                let r = 0.5 * o.size[0].min(o.size[1]);
-                !self.table.contains_xy(o.xyz[0], o.xyz[1], r)
-            } else {
-                o.footprint()
+            // On the table: its true footprint (a disc for round objects, a disc and a
+            // handle for mugs, the box for the rest) within the table top.
+            let off = footprint_parts(o).iter().any(|p| match *p {
+                Part::Disc(c, r) => !self.table.contains_xy(c.x, c.y, r),
+                Part::Rect(c, yaw, half) => Part::corners(c, yaw, half)
                     .iter()
-                    .any(|c| !self.table.contains_xy(c.x, c.y, 0.0))
-            };
+                    .any(|q| !self.table.contains_xy(q.x, q.y, 0.0)),
+            });
             if off {
                 return Err(SceneError::OffTable(o.id.clone()));
             }
