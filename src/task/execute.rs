@@ -535,13 +535,22 @@ impl Task {
         let validator = MotionValidator::new(&carrying, 0.01);
         // Lift.
         let mut q_lift = None;
+        let mut blocked = Vec::new();
         for dz in [0.12, 0.08, 0.05] {
-            if let Some(q) = self.ik_free(&ik, &carrying, &up(&x_grasp, dz), &qg)
-                && validator.edge_valid(&qg, &q)
-            {
-                q_lift = Some(q);
-                break;
+            if let Some(q) = self.ik_free(&ik, &carrying, &up(&x_grasp, dz), &qg) {
+                if validator.edge_valid(&qg, &q) {
+                    q_lift = Some(q);
+                    break;
+                }
+                blocked.push(q);
             }
+        }
+        // Where the straight joint-space lift sweeps the arm into a neighbour (the IK's
+        // elbow differs from the grasp's), a planned one from the grasp may not.
+        if q_lift.is_none() {
+            q_lift = blocked
+                .into_iter()
+                .find(|q| self.motion(&carrying, &qg, q, report).is_ok());
         }
         let Some(q_lift) = q_lift else {
             report.failure = Some("plan: cannot lift the object without collision".into());
