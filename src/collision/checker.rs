@@ -1321,47 +1321,18 @@ impl GroupChecker {
     /// displacement between two configurations (revolute joints: distance to the axis;
     /// prismatic: 1).
     pub fn displacement_bounds(&self) -> Vec<f64> {
-        let n = self.chain.dof();
-        let mut bounds = vec![0.0; n];
-        let q0: Vec<f64> = (0..n)
+        // A point carried by joint i is no farther from its origin than the chain of rigid
+        // offsets from joint i to the point's body (whatever the later joints do), plus the
+        // body's bounding radius: that bounds its distance from the axis too.
+        let levers = self.body_levers();
+        (0..self.chain.dof())
             .map(|i| {
-                if self.chain.continuous()[i] {
-                    0.0
+                if self.chain.prismatic()[i] {
+                    1.0
                 } else {
-                    0.5 * (self.chain.lower()[i] + self.chain.upper()[i])
+                    levers.iter().map(|l| l[i]).fold(0.0, f64::max)
                 }
             })
-            .collect();
-        let mut frames = [Isometry3::identity(); MAX_DOF];
-        self.chain.joint_frames(&q0, &mut frames[..n]);
-        for i in 0..n {
-            if self.chain.prismatic()[i] {
-                bounds[i] = 1.0;
-                continue;
-            }
-            // A point carried by joint i is no farther from its origin than the chain of
-            // rigid offsets from joint i to the point's body (whatever the later joints do),
-            // plus the body's bounding radius: that bounds its distance from the axis too.
-            let mut best: f64 = 0.0;
-            for m in &self.moving {
-                if m.joint < i {
-                    continue;
-                }
-                // Chain length from joint i to body m: sum of link offsets between joints
-                // i..=m.joint plus the body's own offset and bound.
-                let mut reach = 0.0;
-                for k in i..m.joint {
-                    reach +=
-                        (frames[k + 1].translation.vector - frames[k].translation.vector).norm();
-                }
-                reach += (m.offset * nalgebra::Point3::from(m.spheres.bound_centre))
-                    .coords
-                    .norm()
-                    + m.spheres.bound_radius;
-                best = best.max(reach);
-            }
-            bounds[i] = best;
-        }
-        bounds
+            .collect()
     }
 }
