@@ -223,6 +223,22 @@ impl MatChain {
     }
 }
 
+/// A body's primitives (`prims_mat`, in its frame) posed by its world rotation `r` and
+/// translation `t` into `out`: (kernel, world-to-local rotation, origin, bound radius).
+fn pose_prims(
+    out: &mut Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)>,
+    prims: &[(Kernel, Matrix3<f64>, Vector3<f64>, f64)],
+    r: &Matrix3<f64>,
+    t: &Vector3<f64>,
+) {
+    out.clear();
+    out.extend(
+        prims
+            .iter()
+            .map(|(kind, lr, lt, kr)| (*kind, (r * lr).transpose(), r * lt + t, *kr)),
+    );
+}
+
 /// An isometry from a rotation matrix and a translation.
 fn to_isometry(p: &(Matrix3<f64>, Vector3<f64>)) -> Isometry3<f64> {
     Isometry3::from_parts(
@@ -1015,17 +1031,10 @@ impl GroupChecker {
                 }
                 // Exact point-versus-primitive kernels for the body's primitives (parry for
                 // bodies without them).
-                wp.clear();
-                wp.extend(
-                    m.prims_mat
-                        .iter()
-                        .take(8)
-                        .map(|(kind, lr, lt, kr)| (*kind, (r * lr).transpose(), r * lt + t, *kr)),
-                );
-                let nwp = wp.len();
+                pose_prims(wp, &m.prims_mat, r, t);
                 let exact = |p: &Vector3<f64>| {
-                    if nwp > 0 && nwp == m.prims_mat.len() {
-                        return wp[..nwp]
+                    if !wp.is_empty() {
+                        return wp
                             .iter()
                             .any(|(kind, ri, o, _)| kernel_hits(*kind, ri, o, p, pad));
                     }
@@ -1143,14 +1152,7 @@ impl GroupChecker {
                 continue;
             }
             // a's spheres against b's primitives (or b's spheres when it has none).
-            wp.clear();
-            wp.extend(
-                b.prims_mat
-                    .iter()
-                    .take(8)
-                    .map(|(kind, lr, lt, kr)| (*kind, (rb * lr).transpose(), rb * lt + tb, *kr)),
-            );
-            let nbp = wp.len();
+            pose_prims(wp, &b.prims_mat, rb, tb);
             let bprims = &wp[..];
             let collides = a
                 .spheres
@@ -1164,8 +1166,8 @@ impl GroupChecker {
                     if (c - cb).norm_squared() > rbb * rbb {
                         return false;
                     }
-                    if nbp > 0 {
-                        bprims[..nbp].iter().any(|(kind, ri, o, kr)| {
+                    if !bprims.is_empty() {
+                        bprims.iter().any(|(kind, ri, o, kr)| {
                             (c - o).norm_squared() <= (r + kr).powi(2)
                                 && kernel_hits(*kind, ri, o, &c, r)
                         })
