@@ -234,7 +234,8 @@ impl MotionValidator {
         (body_d, pair_d)
     }
 
-    /// Number of checks an edge needs.
+    /// Number of fine steps of an edge: `edge_valid` checks at most that many
+    /// configurations besides its end, fewer where its coarse pass clears the edge.
     pub fn steps(&self, a: &[f64], b: &[f64]) -> usize {
         let d = self.displacement(a, b);
         ((d / self.resolution).ceil() as usize).max(1)
