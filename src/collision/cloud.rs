@@ -291,6 +291,8 @@ pub struct PointGrid {
     dims: [usize; 3],
     starts: Vec<u32>,
     points: Vec<Vector3<f64>>,
+    /// Each bucketed point's index in the slice the grid was built from.
+    ids: Vec<u32>,
 }
 
 impl PointGrid {
@@ -329,9 +331,11 @@ impl PointGrid {
         }
         let mut fill = counts.clone();
         let mut sorted = vec![Vector3::zeros(); points.len()];
-        for p in points {
+        let mut ids = vec![0u32; points.len()];
+        for (i, p) in points.iter().enumerate() {
             let k = index(&p.coords);
             sorted[fill[k] as usize] = p.coords;
+            ids[fill[k] as usize] = i as u32;
             fill[k] += 1;
         }
         PointGrid {
@@ -341,6 +345,7 @@ impl PointGrid {
             dims,
             starts: counts,
             points: sorted,
+            ids,
         }
     }
 
@@ -367,6 +372,31 @@ impl PointGrid {
         c: &Vector3<f64>,
         r: f64,
         mut pred: impl FnMut(&Vector3<f64>) -> bool,
+    ) -> bool {
+        self.any_within_indexed(c, r, |_, p| pred(p))
+    }
+
+    /// Whether some point within `r` of `c` satisfies `pred`, which is given the point's
+    /// index in the slice the grid was built from and the point; points are visited cell
+    /// by cell, in the order they were given within a cell.
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::{Point3, Vector3};
+    /// use pickplace::collision::PointGrid;
+    /// let pts = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.02, 0.0, 0.0)];
+    /// let grid = PointGrid::new(&pts, 0.05);
+    /// let mut near = vec![];
+    /// grid.any_within_indexed(&Vector3::zeros(), 0.05, |i, _| { near.push(i); false });
+    /// near.sort();
+    /// assert_eq!(near, vec![0, 2]);
+    /// ```
+    #[inline]
+    pub fn any_within_indexed(
+        &self,
+        c: &Vector3<f64>,
+        r: f64,
+        mut pred: impl FnMut(usize, &Vector3<f64>) -> bool,
     ) -> bool {
         if self.points.is_empty()
             || c.x + r < self.lo.x
@@ -396,7 +426,8 @@ impl PointGrid {
                 );
                 if self.points[a..b]
                     .iter()
-                    .any(|p| (p - c).norm_squared() <= r2 && pred(p))
+                    .zip(&self.ids[a..b])
+                    .any(|(p, &i)| (p - c).norm_squared() <= r2 && pred(i as usize, p))
                 {
                     return true;
                 }

@@ -23,6 +23,8 @@ const GX0: f64 = -0.22;
 const GX1: f64 = 0.11;
 /// Hand-frame y half range of the grids (m).
 const GY: f64 = 0.13;
+// A search's runs of occupied columns fit in 64 columns.
+const _: () = assert!(2.0 * GY / CELL <= 64.0);
 /// Width added to the measured one for silhouette points the camera missed (m).
 const SILHOUETTE: f64 = 0.004;
 /// Least room between a finger and the object when the hand arrives (m).
@@ -37,31 +39,47 @@ const MAX_DEPTH: f64 = 0.08;
 /// How far past the pads the contact test looks for the surface's shape (m).
 const CONTACT_EXT: f64 = 0.012;
 
-/// Voxel-averages points (and the matching normals), keeping voxel order deterministic.
+/// Voxel-averages points (and the matching normals), in the voxels' key order (sorted
+/// by x, then y, then z index), so the result is deterministic.
 fn voxelize(
     points: &[Point3<f64>],
     normals: Option<&[Vector3<f64>]>,
     voxel: f64,
 ) -> (Vec<Point3<f64>>, Vec<Vector3<f64>>) {
-    let mut map: std::collections::BTreeMap<(i64, i64, i64), (Vector3<f64>, Vector3<f64>, usize)> =
-        std::collections::BTreeMap::new();
+    let mut map: std::collections::HashMap<
+        (i64, i64, i64),
+        usize,
+        crate::collision::cloud::FastHash,
+    > = std::collections::HashMap::with_capacity_and_hasher(
+        points.len() / 2,
+        crate::collision::cloud::FastHash,
+    );
+    let mut acc: Vec<(Vector3<f64>, Vector3<f64>, usize)> = Vec::new();
+    let mut keys: Vec<((i64, i64, i64), usize)> = Vec::new();
     for (i, p) in points.iter().enumerate() {
         let key = (
-            (p.x / voxel).floor() as i64,
-            (p.y / voxel).floor() as i64,
-            (p.z / voxel).floor() as i64,
+            floor_i64(p.x / voxel),
+            floor_i64(p.y / voxel),
+            floor_i64(p.z / voxel),
         );
-        let e = map
-            .entry(key)
-            .or_insert((Vector3::zeros(), Vector3::zeros(), 0));
+        let k = *map.entry(key).or_insert_with(|| {
+            acc.push((Vector3::zeros(), Vector3::zeros(), 0));
+            keys.push((key, acc.len() - 1));
+            acc.len() - 1
+        });
+        let e = &mut acc[k];
         e.0 += p.coords;
         if let Some(n) = normals {
             e.1 += n[i];
         }
         e.2 += 1;
     }
-    map.values()
-        .map(|(s, n, k)| (Point3::from(s / *k as f64), *n))
+    keys.sort_unstable_by_key(|k| k.0);
+    keys.iter()
+        .map(|&(_, k)| {
+            let (s, n, c) = &acc[k];
+            (Point3::from(s / *c as f64), *n)
+        })
         .unzip()
 }
 
@@ -72,21 +90,33 @@ const FINGER: usize = 1;
 const OBSTACLE: usize = 2;
 const PALM: usize = 3;
 
-/// Summed-area tables over a `rows x cols` grid of four counts per cell, built in one pass.
+/// Summed-area tables of four counts per cell over the window `rows x cols` at row `r0`,
+/// column `c0` of a grid `stride` columns wide (the cells outside it are empty), built in
+/// one pass.
 struct Sat {
+    r0: i64,
+    c0: i64,
+    rows: i64,
     cols: usize,
     sums: Vec<[u32; 4]>,
 }
 
 impl Sat {
-    fn new(counts: &[[u32; 4]], rows: usize, cols: usize) -> Sat {
+    fn new(
+        counts: &[[u32; 4]],
+        stride: usize,
+        r0: usize,
+        rows: usize,
+        c0: usize,
+        cols: usize,
+    ) -> Sat {
         let w = cols + 1;
         let mut sums = vec![[0u32; 4]; (rows + 1) * w];
         for r in 0..rows {
             let mut run = [0u32; 4];
-            for c in 0..cols {
+            let line = &counts[(r0 + r) * stride + c0..][..cols];
+            for (c, cell) in line.iter().enumerate() {
                 let above = sums[r * w + c + 1];
-                let cell = counts[r * cols + c];
                 let mut out = [0u32; 4];
                 for l in 0..4 {
                     run[l] += cell[l];
@@ -95,7 +125,13 @@ impl Sat {
                 sums[(r + 1) * w + c + 1] = out;
             }
         }
-        Sat { cols, sums }
+        Sat {
+            r0: r0 as i64,
+            c0: c0 as i64,
+            rows: rows as i64,
+            cols,
+            sums,
+        }
     }
 
     /// One grid's table.
@@ -111,12 +147,13 @@ struct Lane<'a> {
 }
 
 impl Lane<'_> {
-    /// Count in rows `r0..r1`, cols `c0..c1` (half open, clamped).
+    /// Count in rows `r0..r1`, cols `c0..c1` of the whole grid (half open, clamped).
+    #[inline]
     fn rect(&self, r0: i64, r1: i64, c0: i64, c1: i64) -> u32 {
         let s = self.sat;
-        let rows = (s.sums.len() / (s.cols + 1) - 1) as i64;
-        let (r0, r1) = (r0.clamp(0, rows), r1.clamp(0, rows));
-        let (c0, c1) = (c0.clamp(0, s.cols as i64), c1.clamp(0, s.cols as i64));
+        let (r0, r1) = ((r0 - s.r0).clamp(0, s.rows), (r1 - s.r0).clamp(0, s.rows));
+        let cols = s.cols as i64;
+        let (c0, c1) = ((c0 - s.c0).clamp(0, cols), (c1 - s.c0).clamp(0, cols));
         if r1 <= r0 || c1 <= c0 {
             return 0;
         }
@@ -146,18 +183,66 @@ struct Scratch {
     /// Points per cell in the pad, finger, obstacle and palm slabs.
     counts: Vec<[u32; 4]>,
     /// The pad points' exact extent across each cell, for widths finer than a cell.
-    ymin: Vec<f64>,
-    ymax: Vec<f64>,
+    ymin: Vec<f32>,
+    ymax: Vec<f32>,
+    /// The target's points near the pads' slab, in the hand frame.
+    slab: Vec<[f32; 3]>,
 }
 
 impl Scratch {
+    /// Grids of `n` empty cells. A search empties the cells it filled when it ends, so
+    /// only a grid of another size is filled anew.
     fn reset(&mut self, n: usize) {
-        self.counts.clear();
-        self.counts.resize(n, [0; 4]);
-        self.ymin.clear();
-        self.ymin.resize(n, f64::INFINITY);
-        self.ymax.clear();
-        self.ymax.resize(n, f64::NEG_INFINITY);
+        if self.counts.len() != n {
+            self.counts.clear();
+            self.counts.resize(n, [0; 4]);
+            self.ymin.clear();
+            self.ymin.resize(n, f32::INFINITY);
+            self.ymax.clear();
+            self.ymax.resize(n, f32::NEG_INFINITY);
+        }
+        self.slab.clear();
+    }
+
+    /// Empties the window of rows `r0..r1` and columns `c0..c1` of a grid `stride` wide.
+    fn clear(&mut self, stride: usize, (r0, r1): (usize, usize), (c0, c1): (usize, usize)) {
+        for r in r0..r1 {
+            let span = r * stride + c0..r * stride + c1;
+            self.counts[span.clone()].fill([0; 4]);
+            self.ymin[span.clone()].fill(f32::INFINITY);
+            self.ymax[span].fill(f32::NEG_INFINITY);
+        }
+    }
+}
+
+/// Points as three coordinate arrays in single precision, relative to an origin near
+/// them: the searches' inner loop reads them once per hand, and single precision halves
+/// what it reads (hand-frame coordinates need micrometres, not nanometres).
+#[derive(Default)]
+struct Soa {
+    origin: Vector3<f64>,
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+}
+
+impl Soa {
+    fn new(points: &[Point3<f64>], origin: Vector3<f64>) -> Soa {
+        let mut s = Soa {
+            origin,
+            ..Soa::default()
+        };
+        for p in points {
+            let d = p.coords - origin;
+            s.x.push(d.x as f32);
+            s.y.push(d.y as f32);
+            s.z.push(d.z as f32);
+        }
+        s
+    }
+
+    fn len(&self) -> usize {
+        self.x.len()
     }
 }
 
@@ -169,9 +254,9 @@ struct Scene<'a> {
     gripper: &'a GripperModel,
     opts: &'a GraspOptions,
     /// Target points (visible, voxelised) and the unseen volume under them.
-    solid: Vec<Point3<f64>>,
+    solid: Soa,
     /// Other points that stand above the table.
-    obstacles: Vec<Point3<f64>>,
+    obstacles: Soa,
     table_z: f64,
     /// Segment's centroid.
     centre: Point3<f64>,
@@ -207,68 +292,115 @@ impl Scene<'_> {
         // The grids, reused from the thread's last search (hundreds run per object).
         let mut scratch = SCRATCH.with(|s| s.take());
         scratch.reset(rows * cols);
-        let Scratch { counts, ymin, ymax } = &mut scratch;
         // Hand-frame coordinates one axis at a time: the slab's thickness (z) rules out
         // most points after one dot product.
         let m = r.matrix();
-        let (ax, ay, az) = (
-            [m[(0, 0)], m[(1, 0)], m[(2, 0)]],
-            [m[(0, 1)], m[(1, 1)], m[(2, 1)]],
-            [m[(0, 2)], m[(1, 2)], m[(2, 2)]],
-        );
+        let col = |j: usize| [m[(0, j)] as f32, m[(1, j)] as f32, m[(2, j)] as f32];
+        let (ax, ay, az) = (col(0), col(1), col(2));
         // The contact test's region about any placement: the pads' slab widened by its
         // margin, over every depth searched.
         let (cx0, cx1) = (
-            g.pad_x[0] - CONTACT_EXT,
-            g.pad_x[1] + CONTACT_EXT + MAX_DEPTH,
+            (g.pad_x[0] - CONTACT_EXT) as f32,
+            (g.pad_x[1] + CONTACT_EXT + MAX_DEPTH) as f32,
         );
-        let cz = g.pad_half_z + CONTACT_EXT;
-        let mut slab: Vec<Vector3<f64>> = Vec::new();
-        let mut bin = |q: &Point3<f64>, solid: bool| {
-            let d = [q.x - p.x, q.y - p.y, q.z - p.z];
-            let hz = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
-            if hz.abs() > g.palm_half_z {
-                return;
-            }
-            let hx = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
-            if !(GX0..GX1).contains(&hx) {
-                return;
-            }
-            let hy = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
-            if solid && hz.abs() < cz && (cx0..cx1).contains(&hx) {
-                slab.push(Vector3::new(hx, hy, hz));
-            }
-            if hy.abs() >= GY {
-                return;
-            }
-            let h = Vector3::new(hx, hy, hz);
-            // Both offsets are positive here: truncation is the floor, and a product
-            // spares the division (this runs for every point of every hand orientation).
-            let row = (((h.x - GX0) * INV_CELL) as usize).min(rows - 1);
-            let col = (((h.y + GY) * INV_CELL) as usize).min(cols - 1);
-            let k = row * cols + col;
-            let cell = &mut counts[k];
-            cell[PALM] += 1;
-            if h.z.abs() <= g.finger_half_z {
-                if solid {
-                    cell[FINGER] += 1;
-                    if h.z.abs() <= g.pad_half_z {
-                        cell[PAD] += 1;
-                        ymin[k] = ymin[k].min(h.y);
-                        ymax[k] = ymax[k].max(h.y);
+        let cz = (g.pad_half_z + CONTACT_EXT) as f32;
+        let (palm_z, finger_z, pad_z) = (
+            g.palm_half_z as f32,
+            g.finger_half_z as f32,
+            g.pad_half_z as f32,
+        );
+        let (gx0, gx1, gy) = (GX0 as f32, GX1 as f32, GY as f32);
+        let inv = INV_CELL as f32;
+        let (last_row, last_col) = (rows - 1, cols - 1);
+        // The window of cells that points fell in: only it is summed and emptied again.
+        let mut win = (usize::MAX, 0usize, usize::MAX, 0usize);
+        // Eight points at a time into hand-frame coordinates and through the grid's slab
+        // test (arithmetic the compiler vectorises); a chunk with no point inside is
+        // skipped whole (the points are in voxel order, so many are), the others' points
+        // inside are counted into their cells.
+        let mut bin = |pts: &Soa, solid: bool, scratch: &mut Scratch| {
+            let o = p.coords - pts.origin;
+            let (px, py, pz) = (o.x as f32, o.y as f32, o.z as f32);
+            let Scratch {
+                counts,
+                ymin,
+                ymax,
+                slab,
+                ..
+            } = scratch;
+            let n = pts.len();
+            const CHUNK: usize = 8;
+            let (mut hx, mut hy, mut hz) = ([0f32; CHUNK], [0f32; CHUNK], [0f32; CHUNK]);
+            let mut keep = [false; CHUNK];
+            for base in (0..n).step_by(CHUNK) {
+                let m = CHUNK.min(n - base);
+                let (xs, ys, zs) = (
+                    &pts.x[base..base + m],
+                    &pts.y[base..base + m],
+                    &pts.z[base..base + m],
+                );
+                let mut any = false;
+                for l in 0..m {
+                    let d = [xs[l] - px, ys[l] - py, zs[l] - pz];
+                    hz[l] = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
+                    hx[l] = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
+                    hy[l] = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
+                    keep[l] = (hz[l].abs() <= palm_z)
+                        & (hx[l] >= gx0)
+                        & (hx[l] < gx1)
+                        & (hy[l].abs() < gy);
+                    any |= keep[l];
+                }
+                if !any {
+                    continue;
+                }
+                for l in 0..m {
+                    if !keep[l] {
+                        continue;
                     }
-                } else {
-                    cell[OBSTACLE] += 1;
+                    let (hx, hy, hz) = (hx[l], hy[l], hz[l]);
+                    if solid && (hz.abs() < cz) & (hx >= cx0) & (hx < cx1) {
+                        slab.push([hx, hy, hz]);
+                    }
+                    // Both offsets are positive here: truncation is the floor, and a
+                    // product spares the division.
+                    let row = (((hx - gx0) * inv) as i32 as usize).min(last_row);
+                    let col = (((hy + gy) * inv) as i32 as usize).min(last_col);
+                    win = (
+                        win.0.min(row),
+                        win.1.max(row),
+                        win.2.min(col),
+                        win.3.max(col),
+                    );
+                    let k = row * cols + col;
+                    let finger = hz.abs() <= finger_z;
+                    let cell = &mut counts[k];
+                    cell[PALM] += 1;
+                    if solid {
+                        let pad = hz.abs() <= pad_z;
+                        cell[FINGER] += u32::from(finger);
+                        cell[PAD] += u32::from(pad);
+                        if pad {
+                            ymin[k] = ymin[k].min(hy);
+                            ymax[k] = ymax[k].max(hy);
+                        }
+                    } else {
+                        cell[OBSTACLE] += u32::from(finger);
+                    }
                 }
             }
         };
-        for q in &self.solid {
-            bin(q, true);
-        }
-        for q in &self.obstacles {
-            bin(q, false);
-        }
-        let sat = Sat::new(counts, rows, cols);
+        bin(&self.solid, true, &mut scratch);
+        bin(&self.obstacles, false, &mut scratch);
+        let Scratch {
+            counts, ymin, ymax, ..
+        } = &mut scratch;
+        let (wr, wc) = if win.0 > win.1 {
+            ((0, 0), (0, 0))
+        } else {
+            ((win.0, win.1 + 1), (win.2, win.3 + 1))
+        };
+        let sat = Sat::new(counts, cols, wr.0, wr.1 - wr.0, wc.0, wc.1 - wc.0);
         let (pad_s, fing_s, obst_s, palm_s) = (
             sat.lane(PAD),
             sat.lane(FINGER),
@@ -293,11 +425,12 @@ impl Scene<'_> {
             }
             let s = k as f64 * CELL;
             let (pr0, pr1) = (row_of(s + g.pad_x[0]), row_of(s + g.pad_x[1]) + 1);
-            // Runs of occupied columns in the pad rows.
-            let occupied: Vec<bool> = (0..cols as i64)
-                .map(|c| pad_s.rect(pr0, pr1, c, c + 1) > 0)
-                .collect();
-            let mut c = 0usize;
+            // Runs of occupied columns in the pad rows (none outside the window).
+            let mut occupied = [false; 64];
+            for c in wc.0..wc.1 {
+                occupied[c] = pad_s.rect(pr0, pr1, c as i64, c as i64 + 1) > 0;
+            }
+            let mut c = wc.0;
             let mut found = Vec::new();
             while c < cols {
                 if !occupied[c] {
@@ -320,7 +453,7 @@ impl Scene<'_> {
                     (pr0.max(0)..pr1.min(rows as i64))
                         .map(|r| {
                             let k = r as usize * cols + c;
-                            if lo { ymin[k] } else { -ymax[k] }
+                            (if lo { ymin[k] } else { -ymax[k] }) as f64
                         })
                         .fold(f64::INFINITY, f64::min)
                 };
@@ -414,8 +547,16 @@ impl Scene<'_> {
                 all.extend(found);
             }
         }
+        let found = (!all.is_empty()).then(|| {
+            scratch
+                .slab
+                .iter()
+                .map(|&[x, y, z]| Vector3::new(x as f64, y as f64, z as f64))
+                .collect()
+        });
+        scratch.clear(cols, wr, wc);
         SCRATCH.with(|s| s.replace(scratch));
-        if !all.is_empty() {
+        if let Some(slab) = found {
             return Outcome::Found(all, slab);
         }
         if !any_points {
@@ -556,67 +697,102 @@ impl Scene<'_> {
 }
 
 /// What the camera saw past: a range image about the viewpoint (the nearest return in
-/// each quarter-degree direction bin), over the directions near the target. A point the
-/// camera saw beyond is empty space, so the hidden volume hypothesised under and around
-/// the visible surface is carved where it contradicts the view.
+/// each bin of a quarter of a degree at its centre, on the plane through the target's
+/// mean direction at unit distance: a central projection needs no trigonometry per
+/// point), over the directions near the target. A point the camera saw beyond is empty
+/// space, so the hidden volume hypothesised under and around the visible surface is
+/// carved where it contradicts the view.
 struct FreeSpace {
     view: Point3<f64>,
-    az0: f64,
-    el0: f64,
+    /// The projection's axes: `w` along the target's mean direction, `u` and `v` across.
+    u: Vector3<f64>,
+    v: Vector3<f64>,
+    w: Vector3<f64>,
+    a0: f64,
+    b0: f64,
     cols: usize,
     rows: usize,
     range: Vec<f32>,
 }
 
 impl FreeSpace {
-    const BIN: f64 = 0.25 * std::f64::consts::PI / 180.0;
+    /// tan(0.25 degrees): a bin at the projection's centre.
+    const BIN: f64 = 0.004_363_350;
+    /// The window's margin around the target's directions, about 11.5 degrees.
+    const MARGIN: f64 = 0.2;
     /// Seen free only this far (m) in front of the nearest return: noise and bin size.
     const TOLERANCE: f64 = 0.012;
 
-    fn angles(view: &Point3<f64>, q: &Point3<f64>) -> (f64, f64, f64) {
-        let d = q - view;
-        let h = d.x.hypot(d.y);
-        (d.y.atan2(d.x), d.z.atan2(h), d.norm())
+    /// Projection coordinates and the distance, for points in front of the viewpoint.
+    fn project(&self, q: &Point3<f64>) -> Option<(f64, f64, f64)> {
+        let d = q - self.view;
+        let dw = d.dot(&self.w);
+        (dw > 1e-6).then(|| (d.dot(&self.u) / dw, d.dot(&self.v) / dw, dw))
+    }
+
+    /// The bin of `q` and its distance from the viewpoint, inside the window.
+    fn bin(&self, q: &Point3<f64>) -> Option<(usize, f64)> {
+        let (a, b, _) = self.project(q)?;
+        let (c, r) = ((a - self.a0) / Self::BIN, (b - self.b0) / Self::BIN);
+        (c >= 0.0 && r >= 0.0 && (c as usize) < self.cols && (r as usize) < self.rows)
+            .then(|| (r as usize * self.cols + c as usize, (q - self.view).norm()))
     }
 
     fn new(view: Point3<f64>, all: &[Point3<f64>], target: &[Point3<f64>]) -> FreeSpace {
-        let (mut a0, mut a1, mut e0, mut e1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        let mean = target
+            .iter()
+            .map(|q| {
+                (q - view)
+                    .try_normalize(1e-9)
+                    .unwrap_or_else(Vector3::zeros)
+            })
+            .sum::<Vector3<f64>>();
+        let w = mean.try_normalize(1e-9).unwrap_or_else(Vector3::x);
+        let u = w
+            .cross(&Vector3::z())
+            .try_normalize(1e-9)
+            .unwrap_or_else(|| w.cross(&Vector3::x()).normalize());
+        let v = w.cross(&u);
+        let mut fs = FreeSpace {
+            view,
+            u,
+            v,
+            w,
+            a0: 0.0,
+            b0: 0.0,
+            cols: 1,
+            rows: 1,
+            range: Vec::new(),
+        };
+        let (mut a0, mut a1, mut b0, mut b1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for q in target {
-            let (a, e, _) = Self::angles(&view, q);
-            (a0, a1, e0, e1) = (a0.min(a), a1.max(a), e0.min(e), e1.max(e));
-        }
-        let m = 0.2;
-        let (az0, el0) = (a0 - m, e0 - m);
-        let cols = (((a1 + m - az0) / Self::BIN).ceil().max(1.0) as usize).min(4000);
-        let rows = (((e1 + m - el0) / Self::BIN).ceil().max(1.0) as usize).min(4000);
-        let mut range = vec![f32::INFINITY; rows * cols];
-        for q in all {
-            let (a, e, r) = Self::angles(&view, q);
-            let (c, rr) = ((a - az0) / Self::BIN, (e - el0) / Self::BIN);
-            if c >= 0.0 && rr >= 0.0 && (c as usize) < cols && (rr as usize) < rows {
-                let k = rr as usize * cols + c as usize;
-                range[k] = range[k].min(r as f32);
+            if let Some((a, b, _)) = fs.project(q) {
+                (a0, a1, b0, b1) = (a0.min(a), a1.max(a), b0.min(b), b1.max(b));
             }
         }
-        FreeSpace {
-            view,
-            az0,
-            el0,
-            cols,
-            rows,
-            range,
+        if a0 > a1 {
+            return fs;
         }
+        let m = Self::MARGIN;
+        fs.a0 = a0 - m;
+        fs.b0 = b0 - m;
+        fs.cols = (((a1 + m - fs.a0) / Self::BIN).ceil().max(1.0) as usize).min(4000);
+        fs.rows = (((b1 + m - fs.b0) / Self::BIN).ceil().max(1.0) as usize).min(4000);
+        fs.range = vec![f32::INFINITY; fs.rows * fs.cols];
+        for q in all {
+            if let Some((k, r)) = fs.bin(q) {
+                fs.range[k] = fs.range[k].min(r as f32);
+            }
+        }
+        fs
     }
 
     /// Whether the camera saw past `q` (empty space there).
     fn seen_free(&self, q: &Point3<f64>) -> bool {
-        let (a, e, r) = Self::angles(&self.view, q);
-        let (c, rr) = ((a - self.az0) / Self::BIN, (e - self.el0) / Self::BIN);
-        if c < 0.0 || rr < 0.0 || c as usize >= self.cols || rr as usize >= self.rows {
-            return false;
-        }
-        let seen = self.range[rr as usize * self.cols + c as usize] as f64;
-        seen.is_finite() && seen > r + Self::TOLERANCE
+        self.bin(q).is_some_and(|(k, r)| {
+            let seen = self.range[k] as f64;
+            seen.is_finite() && seen > r + Self::TOLERANCE
+        })
     }
 }
 
@@ -894,81 +1070,88 @@ fn complete_by_symmetry(
     )
 }
 
-/// The PCA normal and curvature axis at each point: normal = least-variance direction of
-/// the neighbours, oriented like `hint` (or towards the viewpoint); axis = least-variance
-/// direction of the neighbours' normals (the direction along which the surface does not
-/// bend), falling back to a horizontal tangent on flat patches.
-fn local_frames(
-    pts: &[Point3<f64>],
-    hints: &[Vector3<f64>],
+/// The PCA normal at each point and, on demand, the curvature axis: normal =
+/// least-variance direction of the neighbours, oriented like `hint` (or towards the
+/// viewpoint); axis = least-variance direction of the neighbours' normals (the direction
+/// along which the surface does not bend), falling back to a horizontal tangent on flat
+/// patches. Only the sampled points need an axis, so it is not computed for the rest.
+struct Frames {
+    normals: Vec<Vector3<f64>>,
+    grid: PointGrid,
     radius: f64,
-    viewpoint: Option<Point3<f64>>,
-    centre: &Point3<f64>,
-) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-    let grid = PointGrid::new(pts, radius);
-    let index: std::collections::HashMap<[u64; 3], usize, crate::collision::cloud::FastHash> = pts
-        .iter()
-        .enumerate()
-        .map(|(i, p)| ([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()], i))
-        .collect();
-    let mut normals = Vec::with_capacity(pts.len());
-    let mut neigh: Vec<Vec<usize>> = Vec::with_capacity(pts.len());
-    for (i, p) in pts.iter().enumerate() {
-        let mut nb = Vec::new();
-        grid.any_within_where(&p.coords, radius, |q| {
-            if let Some(&j) = index.get(&[q.x.to_bits(), q.y.to_bits(), q.z.to_bits()]) {
-                nb.push(j);
+}
+
+impl Frames {
+    fn new(
+        pts: &[Point3<f64>],
+        hints: &[Vector3<f64>],
+        radius: f64,
+        viewpoint: Option<Point3<f64>>,
+        centre: &Point3<f64>,
+    ) -> Frames {
+        let grid = PointGrid::new(pts, radius);
+        let mut normals = Vec::with_capacity(pts.len());
+        for (i, p) in pts.iter().enumerate() {
+            // One pass: the scatter about the point itself, less the mean's part (offsets
+            // from the point are small, so nothing cancels badly).
+            let (mut sum, mut outer, mut m) = (Vector3::zeros(), Matrix3::zeros(), 0usize);
+            grid.any_within_indexed(&p.coords, radius, |_, q| {
+                let d = q - p.coords;
+                sum += d;
+                outer += d * d.transpose();
+                m += 1;
+                false
+            });
+            let mean = sum / m.max(1) as f64;
+            let cov = outer - mean * sum.transpose();
+            let eig = SymmetricEigen::new(cov);
+            let k = eig.eigenvalues.imin();
+            let mut n: Vector3<f64> = eig.eigenvectors.column(k).into();
+            let want = if hints[i].norm() > 0.1 {
+                hints[i]
+            } else if let Some(v) = viewpoint {
+                v - p
+            } else {
+                p - centre
+            };
+            if n.dot(&want) < 0.0 {
+                n = -n;
             }
-            false
-        });
-        let m = nb.len().max(1) as f64;
-        let mean = nb.iter().map(|&j| pts[j].coords).sum::<Vector3<f64>>() / m;
-        let mut cov = Matrix3::zeros();
-        for &j in &nb {
-            let d = pts[j].coords - mean;
-            cov += d * d.transpose();
+            normals.push(n);
         }
-        let eig = SymmetricEigen::new(cov);
-        let k = eig.eigenvalues.imin();
-        let mut n: Vector3<f64> = eig.eigenvectors.column(k).into();
-        let want = if hints[i].norm() > 0.1 {
-            hints[i]
-        } else if let Some(v) = viewpoint {
-            v - p
-        } else {
-            p - centre
-        };
-        if n.dot(&want) < 0.0 {
-            n = -n;
+        Frames {
+            normals,
+            grid,
+            radius,
         }
-        normals.push(n);
-        neigh.push(nb);
     }
-    let up = Vector3::z();
-    (0..pts.len())
-        .map(|i| {
-            let n = normals[i];
-            let mut s = Matrix3::zeros();
-            for &j in &neigh[i] {
-                s += normals[j] * normals[j].transpose();
+
+    /// The normal and the curvature axis at point `i` of `pts` (the points the frames
+    /// were built from).
+    fn at(&self, pts: &[Point3<f64>], i: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let n = self.normals[i];
+        let mut s = Matrix3::zeros();
+        self.grid
+            .any_within_indexed(&pts[i].coords, self.radius, |j, _| {
+                s += self.normals[j] * self.normals[j].transpose();
+                false
+            });
+        let eig = SymmetricEigen::new(s);
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+        let spread = eig.eigenvalues[order[1]] / eig.eigenvalues[order[2]].max(1e-12);
+        let mut axis: Vector3<f64> = eig.eigenvectors.column(order[0]).into();
+        if spread < 0.02 {
+            // Flat: no curvature direction; take a horizontal tangent.
+            axis = n.cross(&Vector3::z());
+            if axis.norm() < 1e-6 {
+                axis = Vector3::y();
             }
-            let eig = SymmetricEigen::new(s);
-            let mut order = [0usize, 1, 2];
-            order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-            let spread = eig.eigenvalues[order[1]] / eig.eigenvalues[order[2]].max(1e-12);
-            let mut axis: Vector3<f64> = eig.eigenvectors.column(order[0]).into();
-            if spread < 0.02 {
-                // Flat: no curvature direction; take a horizontal tangent.
-                axis = n.cross(&up);
-                if axis.norm() < 1e-6 {
-                    axis = Vector3::y();
-                }
-            }
-            // Make it exactly tangent.
-            let axis = (axis - n * n.dot(&axis)).normalize();
-            (n, axis)
-        })
-        .collect()
+        }
+        // Make it exactly tangent.
+        let axis = (axis - n * n.dot(&axis)).normalize();
+        (n, axis)
+    }
 }
 
 /// How deep an open container's wall may reach behind its visible surface (m).
@@ -1084,7 +1267,7 @@ pub fn sample_grasps(
     } else {
         min_z
     };
-    let frames = local_frames(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre);
+    let frames = Frames::new(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre);
     // The visible footprint's principal-axes rectangle, shrunk by 3 mm.
     let rect = {
         let mut c = nalgebra::Matrix2::zeros();
@@ -1111,12 +1294,12 @@ pub fn sample_grasps(
     };
     // The side surfaces (normals near horizontal) carry the outline for the completion.
     let sides: Vec<Point3<f64>> = (0..vis.len())
-        .filter(|&i| frames[i].0.z.abs() < 0.5)
+        .filter(|&i| frames.normals[i].z.abs() < 0.5)
         .map(|i| vis[i])
         .collect();
     let side_normals: Vec<f64> = (0..vis.len())
-        .filter(|&i| frames[i].0.z.abs() < 0.5)
-        .map(|i| frames[i].0.y.atan2(frames[i].0.x))
+        .filter(|&i| frames.normals[i].z.abs() < 0.5)
+        .map(|i| frames.normals[i].y.atan2(frames.normals[i].x))
         .collect();
     let (completion, axis, spine) = complete_by_symmetry(
         &vis,
@@ -1233,8 +1416,8 @@ pub fn sample_grasps(
     let scene = Scene {
         gripper,
         opts,
-        solid,
-        obstacles,
+        solid: Soa::new(&solid, centre.coords),
+        obstacles: Soa::new(&obstacles, centre.coords),
         table_z,
         centre,
     };
@@ -1262,7 +1445,7 @@ pub fn sample_grasps(
         std::collections::HashSet::with_hasher(crate::collision::cloud::FastHash);
     for &i in &order {
         let p = vis[i];
-        let (n, a) = frames[i];
+        let (n, a) = frames.at(&vis, i);
         let b = a.cross(&n);
         let mut rots: Vec<Rotation3<f64>> = Vec::new();
         let k = opts.rotations.max(1);
