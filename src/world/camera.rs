@@ -1,7 +1,13 @@
 //! The simulated head camera: the contract's RGB-D camera at `wide_stereo_optical_frame`
 //! (z forward, x right, y down), rendering RGB (Lambertian shading), depth and instance
-//! masks by ray casting the table, the floor, the objects and the robot's own links.
-//! Rows render in parallel (rayon); each shape is only tested inside its projected bounds.
+//! masks of the table, the floor, the objects and the robot's own links, as casting each
+//! pixel centre's ray gives them. Boxes (the table, the robot's links) and cylinders meet
+//! the rays in closed form, row by row in parallel (rayon), each tested only inside its
+//! projected bounds; the objects' triangle meshes are rasterised (the pixels whose ray
+//! passes through a triangle, at the ray's exact meeting with its plane), which gives the
+//! ray cast's answer at a fraction of its cost; anything else, and cast shadows, go to
+//! parry's ray casts. Codes are encoded through the 255 thresholds between them, found
+//! once per frame.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d::query::Ray;
@@ -69,6 +75,205 @@ struct Item {
     rgb: [f64; 3],
     /// Projected pixel bounds (u0, v0, u1, v1), inclusive.
     rect: (usize, usize, usize, usize),
+    /// How a camera ray meets it.
+    kind: Kind,
+    /// The inverse of the frame of a box's or a cylinder's [`Kind`] (`x_item_world`).
+    inv: Isometry3<f64>,
+}
+
+/// How the renderer meets an item: boxes and cylinders in closed form, object meshes by
+/// rasterising their triangles (every triangle in front of the camera), anything else by
+/// parry's ray cast.
+enum Kind {
+    /// Half extents in the item's frame.
+    Box(Vector3<f64>),
+    /// Radius and half length along the frame's z.
+    Cylinder(f64, f64),
+    /// Triangles in the camera's frame.
+    Mesh(Vec<[Vector3<f64>; 3]>),
+    Other,
+}
+
+/// Where a ray `o + t d` (item frame) first enters the box of half extents `h` from
+/// outside, and the outward normal there.
+fn ray_box(o: &Vector3<f64>, d: &Vector3<f64>, h: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
+    let (mut t0, mut t1, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0usize);
+    for k in 0..3 {
+        if d[k].abs() < 1e-300 {
+            if o[k].abs() > h[k] {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((-h[k] - o[k]) / d[k], (h[k] - o[k]) / d[k]);
+        let (near, far) = if a < b { (a, b) } else { (b, a) };
+        if near > t0 {
+            (t0, axis) = (near, k);
+        }
+        t1 = t1.min(far);
+    }
+    if t0 > t1 || t0 < 0.0 {
+        return None;
+    }
+    let mut n = Vector3::zeros();
+    n[axis] = -d[axis].signum();
+    Some((t0, n))
+}
+
+/// Where a ray `o + t d` (item frame) first enters the cylinder of radius `r` and half
+/// length `hl` along z from outside, and the outward normal there.
+fn ray_cylinder(
+    o: &Vector3<f64>,
+    d: &Vector3<f64>,
+    r: f64,
+    hl: f64,
+) -> Option<(f64, Vector3<f64>)> {
+    let mut best: Option<(f64, Vector3<f64>)> = None;
+    let mut take = |t: f64, n: Vector3<f64>| {
+        if t >= 0.0 && best.is_none_or(|b| t < b.0) {
+            best = Some((t, n));
+        }
+    };
+    // The side.
+    let a = d.x * d.x + d.y * d.y;
+    if a > 1e-300 {
+        let b = o.x * d.x + o.y * d.y;
+        let c = o.x * o.x + o.y * o.y - r * r;
+        let disc = b * b - a * c;
+        if disc >= 0.0 && c > 0.0 {
+            let t = (-b - disc.sqrt()) / a;
+            let q = o + d * t;
+            if q.z.abs() <= hl {
+                take(t, Vector3::new(q.x, q.y, 0.0) / r);
+            }
+        }
+    }
+    // The caps, entered from outside.
+    if d.z.abs() > 1e-300 {
+        for s in [-1.0, 1.0] {
+            if o.z * s > hl && d.z * s < 0.0 {
+                let t = (s * hl - o.z) / d.z;
+                let q = o + d * t;
+                if q.x * q.x + q.y * q.y <= r * r {
+                    take(t, Vector3::new(0.0, 0.0, s));
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Rasterises triangles `tris` (camera frame, all in front of it) into the per-pixel
+/// nearest hits `buf` (ray parameter, world-frame normal, colour, label): the pixels
+/// whose centre's ray passes through a triangle (edges included), at the ray's exact
+/// meeting with the triangle's plane, so the result is what casting every pixel's ray
+/// gives.
+fn rasterise(
+    tris: &[[Vector3<f64>; 3]],
+    intr: &Intrinsics,
+    world_cam: &nalgebra::UnitQuaternion<f64>,
+    rgb: [f64; 3],
+    label: u16,
+    buf: &mut [(f64, Vector3<f64>, [f64; 3], u16)],
+) {
+    let (w, h) = (intr.width, intr.height);
+    let proj = |p: &Vector3<f64>| (intr.fx * p.x / p.z + intr.cx, intr.fy * p.y / p.z + intr.cy);
+    let edge = |a: (f64, f64), b: (f64, f64), p: (f64, f64)| {
+        (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0)
+    };
+    for [a, b, c] in tris {
+        let (pa, pb, pc) = (proj(a), proj(b), proj(c));
+        let area = edge(pa, pb, pc);
+        if area.abs() < 1e-12 {
+            continue;
+        }
+        let sign = area.signum();
+        let eps = 1e-9 * area.abs().max(1.0);
+        let lo_u = pa.0.min(pb.0).min(pc.0).ceil().max(0.0);
+        let hi_u = pa.0.max(pb.0).max(pc.0).floor().min(w as f64 - 1.0);
+        let lo_v = pa.1.min(pb.1).min(pc.1).ceil().max(0.0);
+        let hi_v = pa.1.max(pb.1).max(pc.1).floor().min(h as f64 - 1.0);
+        if lo_u > hi_u || lo_v > hi_v {
+            continue;
+        }
+        let n = (b - a).cross(&(c - a));
+        let na = n.dot(a);
+        let n_world = world_cam * n;
+        for v in lo_v as usize..=hi_v as usize {
+            for u in lo_u as usize..=hi_u as usize {
+                let q = (u as f64, v as f64);
+                if sign * edge(pb, pc, q) < -eps
+                    || sign * edge(pc, pa, q) < -eps
+                    || sign * edge(pa, pb, q) < -eps
+                {
+                    continue;
+                }
+                let d = Vector3::new((q.0 - intr.cx) / intr.fx, (q.1 - intr.cy) / intr.fy, 1.0);
+                let nd = n.dot(&d);
+                if nd.abs() < 1e-300 {
+                    continue;
+                }
+                let t = na / nd;
+                let k = v * w + u;
+                if t > 0.0 && t < buf[k].0 {
+                    buf[k] = (t, n_world, rgb, label);
+                }
+            }
+        }
+    }
+}
+
+/// sRGB (or plain gamma) encoding of linear values by the 255 thresholds between codes,
+/// found once: the same codes as the formula, without a power per channel and pixel.
+struct Encoder {
+    /// `thresholds[k]`: the least value whose code is more than k.
+    thresholds: Vec<f64>,
+    /// The code at the start of each of `BUCKETS` equal steps over 0 to 1.
+    start: Vec<u8>,
+}
+
+impl Encoder {
+    fn new(lighting: &Lighting) -> Encoder {
+        let thresholds: Vec<f64> = (1..=255u32)
+            .map(|k| {
+                // The least value whose code is k or more.
+                let (mut lo, mut hi) = (0.0f64, 1.0f64);
+                for _ in 0..80 {
+                    let mid = 0.5 * (lo + hi);
+                    if (lighting.encode(mid) as u32) >= k {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                hi
+            })
+            .collect();
+        let code = |x: f64, th: &[f64]| th.partition_point(|&t| t <= x) as u8;
+        let start = (0..Self::BUCKETS)
+            .map(|i| code(i as f64 / Self::BUCKETS as f64, &thresholds))
+            .collect();
+        Encoder { thresholds, start }
+    }
+
+    const BUCKETS: usize = 8192;
+
+    fn encode(&self, x: f64) -> u8 {
+        // Not above zero, or not a number.
+        if x.is_nan() || x <= 0.0 {
+            return 0;
+        }
+        if x >= 1.0 {
+            return 255;
+        }
+        // The code at the bucket's start, then the thresholds inside the bucket (rarely
+        // more than one).
+        let mut c = self.start[((x * Self::BUCKETS as f64) as usize).min(Self::BUCKETS - 1)];
+        while c < 255 && x >= self.thresholds[c as usize] {
+            c += 1;
+        }
+        c
+    }
 }
 
 fn srgb_to_linear(c: u8) -> f64 {
@@ -267,6 +472,8 @@ pub fn render_lit(
             label: 0,
             rgb: lin(TABLE_RGB),
             rect,
+            kind: Kind::Box(thalf),
+            inv: tpose.inverse(),
         });
     }
     // Objects.
@@ -279,12 +486,31 @@ pub fn render_lit(
         let pose = o.pose();
         let half = Vector3::new(o.size[0], o.size[1], o.size[2]) * 0.5;
         if let Some(rect) = project_rect(&box_corners(&pose, half)) {
+            let x_cam_obj = x_cam_world * pose;
+            let cam: Vec<Vector3<f64>> = mesh
+                .vertices
+                .iter()
+                .map(|v| (x_cam_obj * v).coords)
+                .collect();
+            // Rasterised when wholly in front of the camera, else ray cast.
+            let kind = if cam.iter().all(|v| v.z > 0.05) {
+                Kind::Mesh(
+                    mesh.triangles
+                        .iter()
+                        .map(|t| t.map(|k| cam[k as usize]))
+                        .collect(),
+                )
+            } else {
+                Kind::Other
+            };
             items.push(Item {
                 shape,
                 pose,
                 label: (i + 1) as u16,
                 rgb: lin(o.color.rgb()),
                 rect,
+                kind,
+                inv: pose.inverse(),
             });
         }
     }
@@ -319,15 +545,29 @@ pub fn render_lit(
             if shape.contains_point(&pose_to_parry(&pose), cam_origin) {
                 continue;
             }
-            if let Some(rect) =
-                project_rect(&box_corners(&(ws.poses[li] * c.origin), Vector3::repeat(r)))
-            {
+            let frame = ws.poses[li] * c.origin;
+            // The shape's own bounding box in its frame.
+            let bound = match &c.geometry {
+                Geometry::Box { size } => size * 0.5,
+                Geometry::Cylinder { radius, length } => {
+                    Vector3::new(*radius, *radius, length / 2.0)
+                }
+                _ => Vector3::repeat(r),
+            };
+            if let Some(rect) = project_rect(&box_corners(&frame, bound)) {
+                let kind = match &c.geometry {
+                    Geometry::Box { size } => Kind::Box(size * 0.5),
+                    Geometry::Cylinder { radius, length } => Kind::Cylinder(*radius, length / 2.0),
+                    _ => Kind::Other,
+                };
                 items.push(Item {
                     shape,
                     pose,
                     label: ROBOT_LABEL,
                     rgb: [0.3, 0.3, 0.32],
                     rect,
+                    kind,
+                    inv: frame.inverse(),
                 });
             }
         }
@@ -369,89 +609,145 @@ pub fn render_lit(
     };
     let floor_rgb = lin([128, 128, 128]);
     let (w, h) = (intr.width, intr.height);
-    let rows: Vec<Vec<([u8; 3], f32, u16)>> = (0..h)
+    let o = x_world_cam.translation.vector;
+    let ray_of = |u: usize, v: usize| {
+        x_world_cam.rotation
+            * Vector3::new(
+                (u as f64 - intr.cx) / intr.fx,
+                (v as f64 - intr.cy) / intr.fy,
+                1.0,
+            )
+    };
+    // The nearest hit per pixel: ray parameter, normal, colour, label. The floor (z = 0),
+    // the boxes, the cylinders and what parry casts, row by row in parallel; then the
+    // object meshes rasterised into it.
+    type Hit = (f64, Vector3<f64>, [f64; 3], u16);
+    // Per item: the camera's origin in its frame and the rotation into it, as a matrix.
+    let frames: Vec<(Vector3<f64>, nalgebra::Matrix3<f64>)> = items
+        .iter()
+        .map(|it| {
+            (
+                (it.inv * Point3::from(o)).coords,
+                it.inv.rotation.to_rotation_matrix().into_inner(),
+            )
+        })
+        .collect();
+    let mut hits: Vec<Hit> = (0..h)
         .into_par_iter()
-        .map(|v| {
-            let mut row = Vec::with_capacity(w);
-            for u in 0..w {
-                let d_cam = Vector3::new(
-                    (u as f64 - intr.cx) / intr.fx,
-                    (v as f64 - intr.cy) / intr.fy,
-                    1.0,
-                );
-                let d = x_world_cam.rotation * d_cam;
-                let o = x_world_cam.translation.vector;
-                // Floor z = 0.
-                let mut best: Option<(f64, Vector3<f64>, [f64; 3], u16)> = None;
+        .flat_map_iter(|v| {
+            let (items, frames) = (&items, &frames);
+            // The items whose bounds span this row, less the rasterised meshes.
+            let row: Vec<usize> = (0..items.len())
+                .filter(|&k| {
+                    let (_, v0, _, v1) = items[k].rect;
+                    v >= v0 && v <= v1 && !matches!(items[k].kind, Kind::Mesh(_))
+                })
+                .collect();
+            (0..w).map(move |u| {
+                let d = ray_of(u, v);
+                let mut best: Hit = (f64::INFINITY, Vector3::zeros(), [0.0; 3], 0);
                 if d.z < -1e-9 {
-                    let tt = -o.z / d.z;
-                    best = Some((tt, Vector3::z(), floor_rgb, 0));
+                    best = (-o.z / d.z, Vector3::z(), floor_rgb, 0);
                 }
-                let ray = Ray::new(
-                    parry3d::math::Vector::new(o.x as f32, o.y as f32, o.z as f32),
-                    parry3d::math::Vector::new(d.x as f32, d.y as f32, d.z as f32),
-                );
-                for it in &items {
-                    let (u0, v0, u1, v1) = it.rect;
-                    if u < u0 || u > u1 || v < v0 || v > v1 {
+                for &k in &row {
+                    let it = &items[k];
+                    let (u0, _, u1, _) = it.rect;
+                    if u < u0 || u > u1 {
                         continue;
                     }
-                    let maxt = best.map_or(10.0, |b| b.0) as f32;
-                    if let Some(hit) =
-                        it.shape
-                            .cast_ray_and_get_normal(&pose_to_parry(&it.pose), &ray, maxt, true)
-                    {
-                        let tt = hit.time_of_impact as f64;
-                        if best.is_none_or(|b| tt < b.0) {
-                            let n = Vector3::new(
-                                hit.normal.x as f64,
-                                hit.normal.y as f64,
-                                hit.normal.z as f64,
-                            );
-                            best = Some((tt, n, it.rgb, it.label));
+                    let (lo, rot) = &frames[k];
+                    let hit = match &it.kind {
+                        Kind::Mesh(_) => None,
+                        Kind::Box(half) => {
+                            ray_box(lo, &(rot * d), half).map(|(t, n)| (t, rot.tr_mul(&n)))
                         }
+                        Kind::Cylinder(r, hl) => {
+                            ray_cylinder(lo, &(rot * d), *r, *hl).map(|(t, n)| (t, rot.tr_mul(&n)))
+                        }
+                        Kind::Other => {
+                            let ray = Ray::new(
+                                parry3d::math::Vector::new(o.x as f32, o.y as f32, o.z as f32),
+                                parry3d::math::Vector::new(d.x as f32, d.y as f32, d.z as f32),
+                            );
+                            let maxt = best.0.min(10.0) as f32;
+                            it.shape
+                                .cast_ray_and_get_normal(&pose_to_parry(&it.pose), &ray, maxt, true)
+                                .map(|hit| {
+                                    (
+                                        hit.time_of_impact as f64,
+                                        Vector3::new(
+                                            hit.normal.x as f64,
+                                            hit.normal.y as f64,
+                                            hit.normal.z as f64,
+                                        ),
+                                    )
+                                })
+                        }
+                    };
+                    if let Some((t, n)) = hit
+                        && t < best.0
+                    {
+                        best = (t, n, it.rgb, it.label);
                     }
                 }
-                row.push(match best {
-                    Some((tt, n, rgb, label)) => {
-                        let n = if n.dot(&d) > 0.0 { -n } else { n };
-                        let hit = Point3::from(o + d * tt);
-                        let sun = if shadowed(&hit, label) {
-                            0.0
-                        } else {
-                            lighting.sun_strength * n.dot(&light).max(0.0)
-                        };
-                        let mut shade = lighting.ambient + sun;
-                        let mut glint = 0.0;
-                        if let Some((lp, strength)) = lighting.point {
-                            let to = lp - hit;
-                            let r2 = to.norm_squared().max(1e-6);
-                            shade += strength * (2.25 / r2) * n.dot(&(to / r2.sqrt())).max(0.0);
-                        }
-                        if lighting.specular > 0.0 && sun > 0.0 {
-                            let half = (light - d.normalize()).normalize();
-                            glint = lighting.specular * n.dot(&half).max(0.0).powi(40);
-                        }
-                        let e = lighting.exposure;
-                        let tint = lighting.tint;
-                        // The ray direction has unit optical z, so its parameter is the depth.
-                        let z = tt;
-                        let depth = if (0.3..=4.0).contains(&z) {
-                            z as f32
-                        } else {
-                            0.0
-                        };
-                        (
-                            [0, 1, 2]
-                                .map(|k| lighting.encode(e * tint[k] * (rgb[k] * shade + glint))),
-                            depth,
-                            label,
-                        )
-                    }
-                    None => ([0, 0, 0], 0.0, 0),
-                });
+                best
+            })
+        })
+        .collect();
+    for it in &items {
+        if let Kind::Mesh(tris) = &it.kind {
+            rasterise(
+                tris,
+                &intr,
+                &x_world_cam.rotation,
+                it.rgb,
+                it.label,
+                &mut hits,
+            );
+        }
+    }
+    let encoder = Encoder::new(lighting);
+    let shaded: Vec<([u8; 3], f32, u16)> = hits
+        .par_iter()
+        .enumerate()
+        .map(|(k, &(tt, n, rgb, label))| {
+            if !tt.is_finite() {
+                return ([0, 0, 0], 0.0, 0);
             }
-            row
+            let d = ray_of(k % w, k / w);
+            let n = if n.dot(&d) > 0.0 { -n } else { n };
+            let n = n.normalize();
+            let hit = Point3::from(o + d * tt);
+            let sun = if shadowed(&hit, label) {
+                0.0
+            } else {
+                lighting.sun_strength * n.dot(&light).max(0.0)
+            };
+            let mut shade = lighting.ambient + sun;
+            let mut glint = 0.0;
+            if let Some((lp, strength)) = lighting.point {
+                let to = lp - hit;
+                let r2 = to.norm_squared().max(1e-6);
+                shade += strength * (2.25 / r2) * n.dot(&(to / r2.sqrt())).max(0.0);
+            }
+            if lighting.specular > 0.0 && sun > 0.0 {
+                let half = (light - d.normalize()).normalize();
+                glint = lighting.specular * n.dot(&half).max(0.0).powi(40);
+            }
+            let e = lighting.exposure;
+            let tint = lighting.tint;
+            // The ray direction has unit optical z, so its parameter is the depth.
+            let z = tt;
+            let depth = if (0.3..=4.0).contains(&z) {
+                z as f32
+            } else {
+                0.0
+            };
+            (
+                [0, 1, 2].map(|c| encoder.encode(e * tint[c] * (rgb[c] * shade + glint))),
+                depth,
+                label,
+            )
         })
         .collect();
     let mut frame = Frame {
@@ -461,12 +757,10 @@ pub fn render_lit(
         depth: Vec::with_capacity(w * h),
         labels: Vec::with_capacity(w * h),
     };
-    for row in rows {
-        for (c, d, l) in row {
-            frame.rgb.push(c);
-            frame.depth.push(d);
-            frame.labels.push(l);
-        }
+    for (c, d, l) in shaded {
+        frame.rgb.push(c);
+        frame.depth.push(d);
+        frame.labels.push(l);
     }
     Ok(frame)
 }
@@ -549,5 +843,181 @@ impl Frame {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn the_encoder_gives_the_formula_s_codes() {
+        for lighting in [
+            Lighting::default(),
+            Lighting {
+                gamma: Some(2.2),
+                ..Lighting::default()
+            },
+        ] {
+            let enc = Encoder::new(&lighting);
+            let mut x = -0.1;
+            while x < 1.1 {
+                assert_eq!(enc.encode(x), lighting.encode(x), "{x}");
+                x += 1.3e-5;
+            }
+            // Either side of every boundary.
+            for &t in &enc.thresholds {
+                for y in [t, t.next_down(), t.next_up()] {
+                    assert_eq!(enc.encode(y), lighting.encode(y), "{y}");
+                }
+            }
+            assert_eq!(enc.encode(f64::NAN), lighting.encode(f64::NAN));
+        }
+    }
+
+    #[test]
+    fn closed_form_boxes_and_cylinders_meet_rays_where_parry_does() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..4000 {
+            let half = Vector3::new(
+                rng.random_range(0.02..0.3),
+                rng.random_range(0.02..0.3),
+                rng.random_range(0.02..0.3),
+            );
+            let o = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ) * 1.5;
+            let aim = Vector3::new(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+            );
+            let d = aim - o;
+            let ray = Ray::new(
+                parry3d::math::Vector::new(o.x as f32, o.y as f32, o.z as f32),
+                parry3d::math::Vector::new(d.x as f32, d.y as f32, d.z as f32),
+            );
+            let id = pose_to_parry(&Isometry3::identity());
+            // A box.
+            let cuboid = Cuboid::new(crate::collision::convert::vec_to_parry(&half));
+            let ours = ray_box(&o, &d, &half);
+            let theirs =
+                parry3d::query::RayCast::cast_ray_and_get_normal(&cuboid, &id, &ray, 10.0, true);
+            // The cylinder of radius half.x and half length half.z about z. (Parry's
+            // cylinder is a support-map cast that puts its caps up to a centimetre off, so
+            // ours is checked against the first inside point found by marching the ray.)
+            let ours_c = ray_cylinder(&o, &d, half.x, half.z);
+            let inside = |t: f64| {
+                let q = o + d * t;
+                q.x.hypot(q.y) <= half.x && q.z.abs() <= half.z
+            };
+            let step = 2e-4 / d.norm();
+            let marched = (!inside(0.0))
+                .then(|| (1..20_000).map(|k| k as f64 * step).find(|&t| inside(t)))
+                .flatten();
+            match (ours_c, marched) {
+                (Some((t, _)), Some(m)) => assert!(t <= m && m - t <= step * 1.01, "{t} {m}"),
+                (None, None) => {}
+                (a, b) => panic!("cylinder: ours {a:?}, marched {b:?}"),
+            }
+            // Ours lies on the cylinder's surface, and just before it is outside.
+            if let Some((t, _)) = ours_c {
+                let (q, p) = (o + d * t, o + d * (t - 1e-6));
+                let on_side = (q.x.hypot(q.y) - half.x).abs() < 1e-9 && q.z.abs() <= half.z + 1e-9;
+                let on_cap = (q.z.abs() - half.z).abs() < 1e-9 && q.x.hypot(q.y) <= half.x + 1e-9;
+                assert!(on_side || on_cap, "{:?}", q.as_slice());
+                assert!(p.x.hypot(p.y) > half.x || p.z.abs() > half.z);
+            }
+            for (a, b, tol) in [(ours, theirs, 1e-4)] {
+                match (a, b) {
+                    (Some((t, n)), Some(hit)) if hit.time_of_impact > 0.0 => {
+                        hits += 1;
+                        let dt = (t - hit.time_of_impact as f64).abs() * d.norm();
+                        assert!(dt < tol, "{t} {hit:?}");
+                        let hn = Vector3::new(
+                            hit.normal.x as f64,
+                            hit.normal.y as f64,
+                            hit.normal.z as f64,
+                        );
+                        assert!(dt > 1e-5 || n.dot(&hn) > 0.99, "{n} {hn}");
+                    }
+                    (None, None) => misses += 1,
+                    // The camera inside a shape is skipped by the renderer.
+                    (None, Some(hit)) if hit.time_of_impact == 0.0 => {}
+                    (a, b) => {
+                        // Grazing rays may go either way in single precision.
+                        let t = a.map(|a| a.0).or(b.map(|b| b.time_of_impact as f64));
+                        let q = o + d * t.unwrap_or(0.0);
+                        let edge = (q.x.abs() - half.x).abs().min((q.y.abs() - half.y).abs()) < tol
+                            || (q.z.abs() - half.z).abs() < tol
+                            || (q.x.hypot(q.y) - half.x).abs() < tol;
+                        assert!(
+                            edge,
+                            "ours {a:?} parry {b:?} at {:?} of {:?}",
+                            q.as_slice(),
+                            half.as_slice()
+                        );
+                    }
+                }
+            }
+        }
+        assert!(hits > 1000 && misses > 1000, "{hits} {misses}");
+    }
+
+    #[test]
+    fn rasterised_meshes_are_what_ray_casts_see() {
+        let intr = Intrinsics::default();
+        let pose = Isometry3::translation(0.04, -0.02, 0.9)
+            * nalgebra::UnitQuaternion::from_euler_angles(-1.1, 0.2, 0.7);
+        for cat in [super::super::Category::Mug, super::super::Category::Bowl] {
+            let mesh = object_mesh(cat, [0.1, 0.09, 0.11]);
+            let tris: Vec<[Vector3<f64>; 3]> = mesh
+                .triangles
+                .iter()
+                .map(|t| t.map(|k| (pose * mesh.vertices[k as usize]).coords))
+                .collect();
+            let mut buf = vec![(f64::INFINITY, Vector3::zeros(), [0.0; 3], 0u16); 640 * 480];
+            rasterise(
+                &tris,
+                &intr,
+                &nalgebra::UnitQuaternion::identity(),
+                [1.0; 3],
+                1,
+                &mut buf,
+            );
+            let verts: Vec<_> = mesh.vertices.iter().map(point_to_parry).collect();
+            let shape = SharedShape::trimesh(verts, mesh.triangles.clone()).unwrap();
+            let (mut same, mut n) = (0, 0);
+            for v in (140..340).step_by(2) {
+                for u in (220..420).step_by(2) {
+                    let d = Vector3::new(
+                        (u as f64 - intr.cx) / intr.fx,
+                        (v as f64 - intr.cy) / intr.fy,
+                        1.0,
+                    );
+                    let ray = Ray::new(
+                        parry3d::math::Vector::new(0.0, 0.0, 0.0),
+                        parry3d::math::Vector::new(d.x as f32, d.y as f32, d.z as f32),
+                    );
+                    let cast = shape.cast_ray(&pose_to_parry(&pose), &ray, 10.0, true);
+                    let ours = buf[v * 640 + u].0;
+                    n += 1;
+                    match cast {
+                        Some(t) if ours.is_finite() => {
+                            assert!((t as f64 - ours).abs() < 1e-4, "{u} {v}: {t} {ours}");
+                            same += 1;
+                        }
+                        None if !ours.is_finite() => same += 1,
+                        _ => {}
+                    }
+                }
+            }
+            // Only pixels whose ray grazes an edge may disagree.
+            assert!(same * 1000 >= n * 998, "{same} of {n}");
+        }
     }
 }
