@@ -632,68 +632,66 @@ pub fn render_lit(
             )
         })
         .collect();
-    let mut hits: Vec<Hit> = (0..h)
-        .into_par_iter()
-        .flat_map_iter(|v| {
-            let (items, frames) = (&items, &frames);
-            // The items whose bounds span this row, less the rasterised meshes.
-            let row: Vec<usize> = (0..items.len())
-                .filter(|&k| {
-                    let (_, v0, _, v1) = items[k].rect;
-                    v >= v0 && v <= v1 && !matches!(items[k].kind, Kind::Mesh(_))
-                })
-                .collect();
-            (0..w).map(move |u| {
-                let d = ray_of(u, v);
-                let mut best: Hit = (f64::INFINITY, Vector3::zeros(), [0.0; 3], 0);
-                if d.z < -1e-9 {
-                    best = (-o.z / d.z, Vector3::z(), floor_rgb, 0);
-                }
-                for &k in &row {
-                    let it = &items[k];
-                    let (u0, _, u1, _) = it.rect;
-                    if u < u0 || u > u1 {
-                        continue;
-                    }
-                    let (lo, rot) = &frames[k];
-                    let hit = match &it.kind {
-                        Kind::Mesh(_) => None,
-                        Kind::Box(half) => {
-                            ray_box(lo, &(rot * d), half).map(|(t, n)| (t, rot.tr_mul(&n)))
-                        }
-                        Kind::Cylinder(r, hl) => {
-                            ray_cylinder(lo, &(rot * d), *r, *hl).map(|(t, n)| (t, rot.tr_mul(&n)))
-                        }
-                        Kind::Other => {
-                            let ray = Ray::new(
-                                parry3d::math::Vector::new(o.x as f32, o.y as f32, o.z as f32),
-                                parry3d::math::Vector::new(d.x as f32, d.y as f32, d.z as f32),
-                            );
-                            let maxt = best.0.min(10.0) as f32;
-                            it.shape
-                                .cast_ray_and_get_normal(&pose_to_parry(&it.pose), &ray, maxt, true)
-                                .map(|hit| {
-                                    (
-                                        hit.time_of_impact as f64,
-                                        Vector3::new(
-                                            hit.normal.x as f64,
-                                            hit.normal.y as f64,
-                                            hit.normal.z as f64,
-                                        ),
-                                    )
-                                })
-                        }
-                    };
-                    if let Some((t, n)) = hit
-                        && t < best.0
-                    {
-                        best = (t, n, it.rgb, it.label);
-                    }
-                }
-                best
+    let mut hits: Vec<Hit> = vec![(f64::INFINITY, Vector3::zeros(), [0.0; 3], 0); w * h];
+    hits.par_chunks_mut(w).enumerate().for_each(|(v, out)| {
+        let (items, frames) = (&items, &frames);
+        // The items whose bounds span this row, less the rasterised meshes.
+        let row: Vec<usize> = (0..items.len())
+            .filter(|&k| {
+                let (_, v0, _, v1) = items[k].rect;
+                v >= v0 && v <= v1 && !matches!(items[k].kind, Kind::Mesh(_))
             })
-        })
-        .collect();
+            .collect();
+        for (u, px) in out.iter_mut().enumerate() {
+            let d = ray_of(u, v);
+            let mut best: Hit = (f64::INFINITY, Vector3::zeros(), [0.0; 3], 0);
+            if d.z < -1e-9 {
+                best = (-o.z / d.z, Vector3::z(), floor_rgb, 0);
+            }
+            for &k in &row {
+                let it = &items[k];
+                let (u0, _, u1, _) = it.rect;
+                if u < u0 || u > u1 {
+                    continue;
+                }
+                let (lo, rot) = &frames[k];
+                let hit = match &it.kind {
+                    Kind::Mesh(_) => None,
+                    Kind::Box(half) => {
+                        ray_box(lo, &(rot * d), half).map(|(t, n)| (t, rot.tr_mul(&n)))
+                    }
+                    Kind::Cylinder(r, hl) => {
+                        ray_cylinder(lo, &(rot * d), *r, *hl).map(|(t, n)| (t, rot.tr_mul(&n)))
+                    }
+                    Kind::Other => {
+                        let ray = Ray::new(
+                            parry3d::math::Vector::new(o.x as f32, o.y as f32, o.z as f32),
+                            parry3d::math::Vector::new(d.x as f32, d.y as f32, d.z as f32),
+                        );
+                        let maxt = best.0.min(10.0) as f32;
+                        it.shape
+                            .cast_ray_and_get_normal(&pose_to_parry(&it.pose), &ray, maxt, true)
+                            .map(|hit| {
+                                (
+                                    hit.time_of_impact as f64,
+                                    Vector3::new(
+                                        hit.normal.x as f64,
+                                        hit.normal.y as f64,
+                                        hit.normal.z as f64,
+                                    ),
+                                )
+                            })
+                    }
+                };
+                if let Some((t, n)) = hit
+                    && t < best.0
+                {
+                    best = (t, n, it.rgb, it.label);
+                }
+            }
+            *px = best;
+        }
+    });
     for it in &items {
         if let Kind::Mesh(tris) = &it.kind {
             rasterise(
@@ -707,61 +705,57 @@ pub fn render_lit(
         }
     }
     let encoder = Encoder::new(lighting);
-    let shaded: Vec<([u8; 3], f32, u16)> = hits
-        .par_iter()
-        .enumerate()
-        .map(|(k, &(tt, n, rgb, label))| {
-            if !tt.is_finite() {
-                return ([0, 0, 0], 0.0, 0);
-            }
-            let d = ray_of(k % w, k / w);
-            let n = if n.dot(&d) > 0.0 { -n } else { n };
-            let n = n.normalize();
-            let hit = Point3::from(o + d * tt);
-            let sun = if shadowed(&hit, label) {
-                0.0
-            } else {
-                lighting.sun_strength * n.dot(&light).max(0.0)
-            };
-            let mut shade = lighting.ambient + sun;
-            let mut glint = 0.0;
-            if let Some((lp, strength)) = lighting.point {
-                let to = lp - hit;
-                let r2 = to.norm_squared().max(1e-6);
-                shade += strength * (2.25 / r2) * n.dot(&(to / r2.sqrt())).max(0.0);
-            }
-            if lighting.specular > 0.0 && sun > 0.0 {
-                let half = (light - d.normalize()).normalize();
-                glint = lighting.specular * n.dot(&half).max(0.0).powi(40);
-            }
-            let e = lighting.exposure;
-            let tint = lighting.tint;
-            // The ray direction has unit optical z, so its parameter is the depth.
-            let z = tt;
-            let depth = if (0.3..=4.0).contains(&z) {
-                z as f32
-            } else {
-                0.0
-            };
-            (
-                [0, 1, 2].map(|c| encoder.encode(e * tint[c] * (rgb[c] * shade + glint))),
-                depth,
-                label,
-            )
-        })
-        .collect();
     let mut frame = Frame {
         intrinsics: intr,
         pose: x_world_cam,
-        rgb: Vec::with_capacity(w * h),
-        depth: Vec::with_capacity(w * h),
-        labels: Vec::with_capacity(w * h),
+        rgb: vec![[0; 3]; w * h],
+        depth: vec![0.0; w * h],
+        labels: vec![0; w * h],
     };
-    for (c, d, l) in shaded {
-        frame.rgb.push(c);
-        frame.depth.push(d);
-        frame.labels.push(l);
-    }
+    (&mut frame.rgb, &mut frame.depth, &mut frame.labels)
+        .into_par_iter()
+        .zip(hits.par_iter())
+        .enumerate()
+        .for_each(
+            |(k, ((rgb_out, depth_out, label_out), &(tt, n, rgb, label)))| {
+                if !tt.is_finite() {
+                    return;
+                }
+                let d = ray_of(k % w, k / w);
+                let n = if n.dot(&d) > 0.0 { -n } else { n };
+                let n = n.normalize();
+                let hit = Point3::from(o + d * tt);
+                let sun = if shadowed(&hit, label) {
+                    0.0
+                } else {
+                    lighting.sun_strength * n.dot(&light).max(0.0)
+                };
+                let mut shade = lighting.ambient + sun;
+                let mut glint = 0.0;
+                if let Some((lp, strength)) = lighting.point {
+                    let to = lp - hit;
+                    let r2 = to.norm_squared().max(1e-6);
+                    shade += strength * (2.25 / r2) * n.dot(&(to / r2.sqrt())).max(0.0);
+                }
+                if lighting.specular > 0.0 && sun > 0.0 {
+                    let half = (light - d.normalize()).normalize();
+                    glint = lighting.specular * n.dot(&half).max(0.0).powi(40);
+                }
+                let e = lighting.exposure;
+                let tint = lighting.tint;
+                // The ray direction has unit optical z, so its parameter is the depth.
+                let z = tt;
+                let depth = if (0.3..=4.0).contains(&z) {
+                    z as f32
+                } else {
+                    0.0
+                };
+                *rgb_out =
+                    [0, 1, 2].map(|c| encoder.encode(e * tint[c] * (rgb[c] * shade + glint)));
+                *depth_out = depth;
+                *label_out = label;
+            },
+        );
     Ok(frame)
 }
 
