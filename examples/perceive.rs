@@ -1,7 +1,8 @@
 //! The `perceive` contract binary (see `../shared/CONTRACTS.md`):
 //! `cargo run --release --example perceive -- --scene SCENE.json --out DIR [--noise]`, or
 //! `--rgb RGB.png --depth DEPTH.png --camera CAMERA.json --out DIR` for a real frame.
-//! DIR gets rgb.png, depth.png (16-bit mm), cloud.ply and segments.json.
+//! DIR gets rgb.png, depth.png (16-bit mm), cloud.ply, cloud.pcd (the same cloud, binary
+//! PCD) and segments.json.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -73,6 +74,11 @@ fn main() {
     cloud
         .write_ply(std::io::BufWriter::new(f))
         .unwrap_or_else(|e| fail(&format!("cannot write cloud.ply: {e}")));
+    // The same cloud for PCL users (binary PCD).
+    let f = std::fs::File::create(out.join("cloud.pcd")).unwrap_or_else(|e| fail(&e.to_string()));
+    cloud
+        .write_pcd(std::io::BufWriter::new(f), true)
+        .unwrap_or_else(|e| fail(&format!("cannot write cloud.pcd: {e}")));
     let segments: Vec<_> = segs
         .iter()
         .map(|s| json!({"label": s.label, "xyz": [s.centroid.x, s.centroid.y, s.centroid.z], "bbox": s.bbox,

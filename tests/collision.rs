@@ -458,3 +458,88 @@ fn labelled_voxel_filter_keeps_each_label_per_voxel() {
     // 4 x 4 voxels (the lattice spans 0.001 to 0.037), each with both labels.
     assert_eq!(seen.len(), 2 * 16);
 }
+
+#[test]
+fn pcd_round_trips_reads_pcl_s_layouts_and_bad_files_are_errors() {
+    let cloud = PointCloud {
+        points: vec![
+            Point3::new(0.5, -0.25, 0.75),
+            Point3::new(1.0, 0.0, 0.8125),
+            Point3::new(-0.125, 2.5, 0.0625),
+        ],
+        normals: Some(vec![Vector3::z(), Vector3::x(), -Vector3::y()]),
+        colors: Some(vec![[200, 30, 30], [0, 0, 255], [1, 2, 3]]),
+        labels: Some(vec![1, 0, 7]),
+    };
+    for binary in [false, true] {
+        let mut buf = Vec::new();
+        cloud.write_pcd(&mut buf, binary).unwrap();
+        let back = PointCloud::from_pcd(&buf).unwrap();
+        // Values that single precision holds exactly come back exactly.
+        assert_eq!(back, cloud, "binary {binary}");
+    }
+    // PCL's binary_compressed: field-major values, LZF-packed (here as literal runs).
+    let xs = [0.5f32, 1.5];
+    let ys = [0.25f32, -0.5];
+    let zs = [0.75f32, f32::NAN];
+    let mut raw = Vec::new();
+    for v in xs.iter().chain(&ys).chain(&zs) {
+        raw.extend_from_slice(&v.to_le_bytes());
+    }
+    let mut packed = Vec::new();
+    for chunk in raw.chunks(32) {
+        packed.push((chunk.len() - 1) as u8);
+        packed.extend_from_slice(chunk);
+    }
+    let mut file = b"# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA binary_compressed\n".to_vec();
+    file.extend_from_slice(&(packed.len() as u32).to_le_bytes());
+    file.extend_from_slice(&(raw.len() as u32).to_le_bytes());
+    file.extend_from_slice(&packed);
+    let c = PointCloud::from_pcd(&file).unwrap();
+    // The point with a NaN coordinate (a missing pixel) is left out.
+    assert_eq!(c.points, vec![Point3::new(0.5, 0.25, 0.75)]);
+    assert!(
+        PointCloud::from_pcd(&file[..file.len() - 3]).is_err(),
+        "cut short"
+    );
+    // An rgba field and padding fields with counts.
+    let ascii = b"VERSION 0.7\nFIELDS x y z _ rgba\nSIZE 4 4 4 1 4\nTYPE F F F U U\nCOUNT 1 1 1 4 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3 0 0 0 0 4278255360\n";
+    let c = PointCloud::from_pcd(ascii).unwrap();
+    assert_eq!(c.colors, Some(vec![[0, 255, 0]]));
+    for bad in [
+        &b"FIELDS x y z\nSIZE 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 3\n"[..],
+        b"FIELDS x y\nSIZE 4 4\nTYPE F F\nPOINTS 1\nDATA ascii\n1 2\n",
+        b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\n1 2 3\n",
+        b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F Q\nPOINTS 1\nDATA ascii\n1 2 3\n",
+        b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 two 3\n",
+        b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 99999999\nDATA binary\n\0\0\0\0",
+        b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA lzma\n",
+        b"",
+    ] {
+        assert!(
+            matches!(
+                PointCloud::from_pcd(bad),
+                Err(pickplace::collision::CollisionError::MalformedCloud(_))
+            ),
+            "{}",
+            String::from_utf8_lossy(bad)
+        );
+    }
+    // Mutated files never panic.
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut bin = Vec::new();
+    cloud.write_pcd(&mut bin, true).unwrap();
+    for base in [&bin, &file] {
+        for _ in 0..500 {
+            let cut = rng.random_range(0..=base.len());
+            let mut junk = base[..cut].to_vec();
+            for _ in 0..rng.random_range(0..4) {
+                if !junk.is_empty() {
+                    let i = rng.random_range(0..junk.len());
+                    junk[i] = rng.random();
+                }
+            }
+            let _ = PointCloud::from_pcd(&junk);
+        }
+    }
+}

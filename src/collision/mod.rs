@@ -9,6 +9,7 @@ mod checker;
 pub(crate) mod cloud;
 pub mod convert;
 pub mod fit;
+mod pcd;
 mod robot;
 mod shapes;
 mod spheres;
