@@ -302,3 +302,30 @@ fn on_top_needs_a_top_that_holds_it() {
     // A tray wider than the bowl rests on its rim.
     assert_eq!(status(tray, bowl), PlaceStatus::Solved);
 }
+
+#[test]
+fn things_go_into_a_bowl_at_its_centre() {
+    // A bowl is a hemisphere inside: off its centre an object slides and tilts.
+    let s = scene();
+    let mut ps = PlaceScene::from_scene(&s);
+    let (can, bowl) = (ps.index("can").unwrap(), ps.index("bowl").unwrap());
+    // A wide bowl and a thin can: room to be off the centre.
+    ps.objects[bowl].body.size.x = 0.26;
+    ps.objects[bowl].body.size.y = 0.26;
+    ps.objects[can].body.size.x = 0.04;
+    ps.objects[can].body.size.y = 0.04;
+    let r = place(
+        &ps,
+        can,
+        Relation::Inside,
+        bowl,
+        &GeometricPrior::default(),
+        &PlaceOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(r.status, PlaceStatus::Solved);
+    for p in &r.placements {
+        let off = (p.body.centre.xy() - ps.objects[bowl].body.centre.xy()).norm();
+        assert!(off < 2e-3, "{off} m off the bowl's centre");
+    }
+}

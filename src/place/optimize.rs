@@ -51,6 +51,10 @@ pub const MAX_RELATION_MARGIN: f64 = 0.025;
 /// Minimum margin kept on every strict inequality (m).
 pub const MARGIN: f64 = 0.004;
 
+/// How far from a bowl's centre a placement inside it may be (m), before the margin's
+/// reward centres it.
+pub const BOWL_CENTRING: f64 = 0.01;
+
 /// Solves for the held object `held` (its yaw and height fixed; its x, y free) near `mode`.
 /// `held_grown` is how much its extents were grown beyond what was seen (see
 /// [`super::PlaceObject::grown`]).
@@ -127,7 +131,15 @@ pub fn solve(
                 (Vector2::new(-s, c), r.size.y / 2.0),
             ] {
                 let reach = if rel == Relation::Inside {
-                    half - wall - held.support(&axis) - MARGIN
+                    let inner = half - wall - held.support(&axis) - MARGIN;
+                    // A bowl's inside is a hemisphere with no flat floor: only at its
+                    // centre does an object come to rest upright, so it goes there (the
+                    // margin's reward centres it within this).
+                    if scene.objects[reference].category == Some(crate::world::Category::Bowl) {
+                        inner.min(BOWL_CENTRING)
+                    } else {
+                        inner
+                    }
                 } else {
                     // Keep the centre well inside so the object stands.
                     (half - MARGIN).min(half * 0.6)
