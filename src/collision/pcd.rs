@@ -360,6 +360,21 @@ impl PointCloud {
     /// Writes PCD v0.7, `DATA ascii` or `binary`, with the fields present (`x y z
     /// [normal_x normal_y normal_z] [rgb] [label]`, single precision, `rgb` packed as PCL
     /// packs it).
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::Point3;
+    /// use pickplace::collision::PointCloud;
+    /// let cloud = PointCloud {
+    ///     points: vec![Point3::new(0.5, -0.25, 0.75)],
+    ///     normals: None,
+    ///     colors: Some(vec![[200, 30, 30]]),
+    ///     labels: Some(vec![2]),
+    /// };
+    /// let mut bytes = Vec::new();
+    /// cloud.write_pcd(&mut bytes, true).unwrap();
+    /// assert_eq!(PointCloud::from_pcd(&bytes).unwrap(), cloud);
+    /// ```
     pub fn write_pcd<W: Write>(&self, mut w: W, binary: bool) -> std::io::Result<()> {
         let n = self.points.len();
         let mut fields = vec!["x", "y", "z"];
