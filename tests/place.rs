@@ -14,21 +14,31 @@ fn scene() -> Scene {
     Scene::from_json(include_str!("../examples/data/scene.json")).unwrap()
 }
 
+/// `place` with the geometric prior and default options, which must not fail.
+fn place_with_prior(
+    ps: &PlaceScene,
+    held: usize,
+    rel: Relation,
+    reference: usize,
+) -> pickplace::place::PlaceResult {
+    place(
+        ps,
+        held,
+        rel,
+        reference,
+        &GeometricPrior::default(),
+        &PlaceOptions::default(),
+    )
+    .unwrap()
+}
+
 #[test]
 fn every_relation_is_solved_and_holds() {
     let s = scene();
     let ps = PlaceScene::from_scene(&s);
     let (can, bowl) = (ps.index("can").unwrap(), ps.index("bowl").unwrap());
     for rel in Relation::ALL {
-        let r = place(
-            &ps,
-            can,
-            rel,
-            bowl,
-            &GeometricPrior::default(),
-            &PlaceOptions::default(),
-        )
-        .unwrap();
+        let r = place_with_prior(&ps, can, rel, bowl);
         if rel == Relation::OnTop {
             // A can does not span the bowl's opening: nothing to rest on.
             assert_eq!(r.status, PlaceStatus::NoSupport);
@@ -59,15 +69,7 @@ fn a_large_box_left_of_a_small_one_does_not_overlap_it() {
     s.objects[0].xyz = [0.75, -0.45, 0.77];
     let ps = PlaceScene::from_scene(&s);
     let mug = ps.index("mug").unwrap();
-    let r = place(
-        &ps,
-        0,
-        Relation::Left,
-        mug,
-        &GeometricPrior::default(),
-        &PlaceOptions::default(),
-    )
-    .unwrap();
+    let r = place_with_prior(&ps, 0, Relation::Left, mug);
     assert_eq!(r.status, PlaceStatus::Solved);
     let p = &r.placements[0].body;
     for (k, o) in ps.objects.iter().enumerate() {
@@ -112,15 +114,7 @@ fn impossible_requests_are_refused_with_the_reason() {
     let mut big = s.clone();
     big.objects[can].size = [0.3, 0.3, 0.1];
     let ps = PlaceScene::from_scene(&big);
-    let r = place(
-        &ps,
-        can,
-        Relation::Inside,
-        bowl,
-        &GeometricPrior::default(),
-        &PlaceOptions::default(),
-    )
-    .unwrap();
+    let r = place_with_prior(&ps, can, Relation::Inside, bowl);
     assert_eq!(r.status, PlaceStatus::TooLarge);
     assert!(r.placements.is_empty());
     // Right of an object at the table's right edge: no room.
@@ -128,15 +122,7 @@ fn impossible_requests_are_refused_with_the_reason() {
     edge.objects[2].xyz = [0.8, -0.66, 0.77];
     edge.objects[2].yaw = 0.0;
     let ps = PlaceScene::from_scene(&edge);
-    let r = place(
-        &ps,
-        can,
-        Relation::Right,
-        2,
-        &GeometricPrior::default(),
-        &PlaceOptions::default(),
-    )
-    .unwrap();
+    let r = place_with_prior(&ps, can, Relation::Right, 2);
     assert_eq!(r.status, PlaceStatus::NoRoom);
 }
 
@@ -248,15 +234,7 @@ fn growing_the_boxes_for_safety_never_loosens_a_relation() {
     assert!(!placement_valid(&ps, can, Relation::Left, bowl, &p));
     // And the optimiser keeps to the box as seen.
     ps.objects[can].body = held;
-    let out = place(
-        &ps,
-        can,
-        Relation::Left,
-        bowl,
-        &GeometricPrior::default(),
-        &PlaceOptions::default(),
-    )
-    .unwrap();
+    let out = place_with_prior(&ps, can, Relation::Left, bowl);
     let seen = ps.objects[bowl].body.shrunk(0.04);
     for pl in &out.placements {
         assert!(relation_holds(Relation::Left, &seen, &pl.body, 0.0));
@@ -285,16 +263,7 @@ fn on_top_needs_a_top_that_holds_it() {
     let bowl = r#"{"id": "r", "category": "bowl", "color": "blue", "size": [0.15, 0.15, 0.07], "xyz": [0.8, 0.0, 0.755]}"#;
     let status = |held: &str, reference: &str| {
         let ps = PlaceScene::from_scene(&scene(held, reference));
-        place(
-            &ps,
-            0,
-            Relation::OnTop,
-            1,
-            &GeometricPrior::default(),
-            &PlaceOptions::default(),
-        )
-        .unwrap()
-        .status
+        place_with_prior(&ps, 0, Relation::OnTop, 1).status
     };
     assert_eq!(status(can, block), PlaceStatus::Solved);
     assert_eq!(status(can, ball), PlaceStatus::NoSupport);
@@ -314,15 +283,7 @@ fn things_go_into_a_bowl_at_its_centre() {
     ps.objects[bowl].body.size.y = 0.26;
     ps.objects[can].body.size.x = 0.04;
     ps.objects[can].body.size.y = 0.04;
-    let r = place(
-        &ps,
-        can,
-        Relation::Inside,
-        bowl,
-        &GeometricPrior::default(),
-        &PlaceOptions::default(),
-    )
-    .unwrap();
+    let r = place_with_prior(&ps, can, Relation::Inside, bowl);
     assert_eq!(r.status, PlaceStatus::Solved);
     for p in &r.placements {
         let off = (p.body.centre.xy() - ps.objects[bowl].body.centre.xy()).norm();
