@@ -787,8 +787,12 @@ impl Task {
             .unwrap_or(0)]
         .is_round()
             && rel != Relation::Inside;
+        // Any box as seen stands the same turned half round, with the hand on its other
+        // side: the way to set it down beside a neighbour that the fingers would touch.
         let turns: &[f64] = if round {
             &[0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5]
+        } else if rel != Relation::Inside {
+            &[0.0, std::f64::consts::PI]
         } else {
             &[0.0]
         };
