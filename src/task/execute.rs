@@ -580,14 +580,29 @@ impl Task {
                 Translation3::from(est_rect.centre),
                 UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est_rect.yaw),
             );
-        let looks = [(false, est, x_tool_est), (true, est_rect, x_tool_est_rect)];
+        // A held mug's handle turns with a yaw that is poorly seen, and its extent along
+        // the table's axes with it: beside a reference, first a look with the mug as the
+        // square around its turning box (the relation then holds at any yaw).
+        let held_mug = Category::ALL[(0..10)
+            .max_by(|&a, &b| view.category[a].total_cmp(&view.category[b]))
+            .unwrap_or(0)]
+            == Category::Mug
+            && !matches!(rel, Relation::Inside | Relation::OnTop);
+        let looks = [
+            (false, est, x_tool_est, true),
+            (false, est, x_tool_est, false),
+            (true, est_rect, x_tool_est_rect, false),
+        ];
         let popts = PlaceOptions {
             modes: 10,
             ..PlaceOptions::default()
         };
         let prior = GeometricPrior::default();
         let mut chosen = None;
-        for (tight, est, x_tool_est) in looks {
+        for (tight, est, x_tool_est, turning) in looks {
+            if turning && !held_mug {
+                continue;
+            }
             // The placement problem as perceived.
             let mut objs: Vec<PlaceObject> = Vec::new();
             let argmax =
@@ -601,6 +616,12 @@ impl Task {
                 } else {
                     let e = if tight { v.rect.extent } else { v.extent };
                     Vector3::new(e.x + grown, e.y + grown, v.height)
+                };
+                let (size, grown) = if k == target && turning {
+                    let d = size.x.hypot(size.y);
+                    (Vector3::new(d, d, size.z), grown + d - size.x.max(size.y))
+                } else {
+                    (size, grown)
                 };
                 let wall = match cat {
                     Category::Box => 0.006,
