@@ -102,6 +102,34 @@ fn a_block_released_over_a_box_ends_inside_it() {
     assert_eq!(bowl.support(1).unwrap(), Support::Inside(0));
 }
 
+/// A big ball set into a small bowl (the proportions of seeds 6000153 and 7000187): the
+/// bowl stays standing on the table and both come to rest. With the manifolds of the bowl
+/// and the table merged by normal, the foot's contacts gave way, the foot sank 9 mm into
+/// the table and the pair rocked for good.
+#[test]
+fn a_big_ball_in_a_small_bowl_comes_to_rest_and_the_bowl_stays_on_the_table() {
+    for (dx, dz) in [(0.0, 0.0), (-0.006, 0.0), (0.004, 0.02)] {
+        let mut scene = Scene::from_json(
+            r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]},
+            "objects": [
+              {"id": "bowl", "category": "bowl", "color": "yellow", "size": [0.1275, 0.1275, 0.0595], "xyz": [0.65, -0.12, 0.74975], "yaw": 1.24},
+              {"id": "ball", "category": "ball", "color": "blue", "size": [0.079, 0.079, 0.079], "xyz": [0.6, 0.2, 0.7595]}],
+            "state": {}}"#,
+        )
+        .unwrap();
+        scene.objects[1].xyz = [0.65 + dx, -0.117, 0.775 + dz];
+        let (rest, poses) = settle_scene(&mut scene, &PhysicsOptions::default()).unwrap();
+        assert!(rest.settled, "{dx} {dz}: {rest:?}");
+        let bottom = scene.objects[0].xyz[2] - 0.0595 / 2.0;
+        assert!(
+            (bottom - 0.72).abs() < 0.002,
+            "{dx} {dz}: bowl bottom {bottom}"
+        );
+        assert!(tilt_of(&poses[0]) < 0.05, "{dx} {dz}: {poses:?}");
+        assert_eq!(scene.support(1).unwrap(), Support::Inside(0), "{dx} {dz}");
+    }
+}
+
 #[test]
 fn bad_input_is_a_typed_error() {
     let mut scene = single_object_scene(Category::Can, 3);

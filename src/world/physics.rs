@@ -386,6 +386,11 @@ impl Physics {
         let mut world = PhysicsWorld::new();
         world.gravity = vec_to_parry(&Vector3::new(0.0, 0.0, -9.81));
         world.integration_parameters.dt = opts.dt as f32;
+        // No merging of a pair's manifolds that share a normal: a bowl's compound meets the
+        // table with its foot and, within the prediction distance, its lowest shell band;
+        // merged, the foot's contacts gave way under a ball set into it, the foot sank 9 mm
+        // into the table and the pair never came to rest (seeds 6000153, 7000187).
+        world.integration_parameters.contact_clustering = false;
         let t = &scene.table;
         let table = RigidBodyBuilder::fixed().translation(vec_to_parry(&Vector3::from(t.xyz)));
         let table_collider = ColliderBuilder::cuboid(
