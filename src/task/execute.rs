@@ -423,11 +423,34 @@ impl Task {
                         })
                 })
             };
+            // Beside its reference, a side-held object brings the hand down to the
+            // height it is held at: a hand lower than a neighbour of the goal's touches it
+            // there (a bottle held at mid-height beside a box). Such grasps come later.
+            let side = place_req
+                .is_some_and(|(rel, _)| !matches!(rel, Relation::Inside | Relation::OnTop));
+            let neighbour_top = p
+                .views
+                .iter()
+                .enumerate()
+                .filter(|&(k, v)| {
+                    k != target && goals.iter().any(|c| (v.centre.xy() - c.xy()).norm() < 0.25)
+                })
+                .map(|(_, v)| v.height)
+                .fold(0.0, f64::max);
+            let hand_clear = |g: &Grasp| {
+                !side || {
+                    let x_obj_tool = x_world_est.inverse() * g.pose;
+                    hand_low(&x_obj_tool, g.width) + est.size.z / 2.0 > neighbour_top + 0.005
+                }
+            };
             if goals.is_empty() {
                 grasps
             } else {
-                let (mut first, rest): (Vec<Grasp>, Vec<Grasp>) =
+                let (ok, rest): (Vec<Grasp>, Vec<Grasp>) =
                     grasps.into_iter().partition(|g| place_ok(g));
+                let (mut first, later): (Vec<Grasp>, Vec<Grasp>) =
+                    ok.into_iter().partition(|g| hand_clear(g));
+                first.extend(later);
                 first.extend(rest);
                 first
             }
@@ -1107,22 +1130,41 @@ impl Task {
     }
 }
 
-/// How far the hand reaches beyond the held object's box on each side, along the object's
-/// x and y (m, at most 6 cm): the corners of the fingers and the palm (boxes in the tool
-/// frame: +x approach, closing along y) below the object's top plus 2 cm.
-fn hand_protrusion(x_obj_tool: &Isometry3<f64>, size: &Vector3<f64>, width: f64) -> Vector2<f64> {
-    let boxes = [
-        // Fingers, open to the grasp's width.
+/// The lowest point of the hand (the corners of [`hand_boxes`]) in the held object's
+/// frame (m).
+fn hand_low(x_obj_tool: &Isometry3<f64>, width: f64) -> f64 {
+    let mut low = f64::INFINITY;
+    for (bx, by, bz) in hand_boxes(width) {
+        for &x in &bx {
+            for &y in &by {
+                for &z in &bz {
+                    low = low.min((x_obj_tool * Point3::new(x, y, z)).z);
+                }
+            }
+        }
+    }
+    low
+}
+
+/// The fingers, open to the grasp's `width`, and the palm, as boxes in the tool frame
+/// (+x approach, closing along y): their x, y and z ranges (m).
+fn hand_boxes(width: f64) -> [([f64; 2], [f64; 2], [f64; 2]); 2] {
+    [
         (
             [-0.05, 0.005],
             [-(width / 2.0 + 0.015), width / 2.0 + 0.015],
             [-0.012, 0.012],
         ),
-        // Palm.
         ([-0.16, -0.05], [-0.045, 0.045], [-0.03, 0.03]),
-    ];
+    ]
+}
+
+/// How far the hand reaches beyond the held object's box on each side, along the object's
+/// x and y (m, at most 6 cm): the corners of the fingers and the palm (boxes in the tool
+/// frame: +x approach, closing along y) below the object's top plus 2 cm.
+fn hand_protrusion(x_obj_tool: &Isometry3<f64>, size: &Vector3<f64>, width: f64) -> Vector2<f64> {
     let mut out = Vector2::<f64>::zeros();
-    for (bx, by, bz) in boxes {
+    for (bx, by, bz) in hand_boxes(width) {
         for &x in &bx {
             for &y in &by {
                 for &z in &bz {
