@@ -936,7 +936,11 @@ impl Task {
                     why[1] += 1;
                     continue;
                 };
-                if !place_validator.edge_valid(&q_pre, &q_place) {
+                // Straight down in joint space, else planned: between two free ends the
+                // straight edge can swing a link into a neighbour (seed 6000086).
+                if !place_validator.edge_valid(&q_pre, &q_place)
+                    && self.motion(&placing, &q_pre, &q_place, report).is_err()
+                {
                     why[2] += 1;
                     continue;
                 }
