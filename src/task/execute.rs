@@ -426,8 +426,7 @@ impl Task {
             // Beside its reference, a side-held object brings the hand down to the
             // height it is held at: a hand lower than a neighbour of the goal's touches it
             // there (a bottle held at mid-height beside a box). Such grasps come later.
-            let side = place_req
-                .is_some_and(|(rel, _)| !matches!(rel, Relation::Inside | Relation::OnTop));
+            let side = place_req.is_some_and(|(rel, _)| rel.direction().is_some());
             let neighbour_top = p
                 .views
                 .iter()
@@ -606,11 +605,8 @@ impl Task {
         // A held mug's handle turns with a yaw that is poorly seen, and its extent along
         // the table's axes with it: beside a reference, first a look with the mug as the
         // square around its turning box (the relation then holds at any yaw).
-        let held_mug = Category::ALL[(0..10)
-            .max_by(|&a, &b| view.category[a].total_cmp(&view.category[b]))
-            .unwrap_or(0)]
-            == Category::Mug
-            && !matches!(rel, Relation::Inside | Relation::OnTop);
+        let held_cat = most_likely(&view.category);
+        let held_mug = held_cat == Category::Mug && rel.direction().is_some();
         let looks = [
             (false, est, x_tool_est, true),
             (false, est, x_tool_est, false),
@@ -628,10 +624,8 @@ impl Task {
             }
             // The placement problem as perceived.
             let mut objs: Vec<PlaceObject> = Vec::new();
-            let argmax =
-                |v: &[f64; 10]| (0..10).max_by(|&a, &b| v[a].total_cmp(&v[b])).expect("ten");
             for (k, v) in p.views.iter().enumerate() {
-                let cat = Category::ALL[argmax(&v.category)];
+                let cat = most_likely(&v.category);
                 // A little larger than seen: the far side is hidden and depth is noisy.
                 let grown = if k == target { 0.01 } else { 0.02 };
                 let size = if k == target {
@@ -675,7 +669,7 @@ impl Task {
             // mug's box (its handle) turns with a yaw that is poorly seen: keep its corners on
             // the table at any yaw.
             let (mut tmin, mut tmax) = table_extent(p, table_z);
-            if Category::ALL[argmax(&p.views[target].category)] == Category::Mug {
+            if held_cat == Category::Mug {
                 let r = 0.5 * est.size.x.max(est.size.y);
                 let extra = (std::f64::consts::SQRT_2 - 1.0) * r;
                 tmin += Vector2::repeat(extra);
@@ -825,12 +819,7 @@ impl Task {
         order[hand_first..].sort_by(|a, b| key(b).total_cmp(&key(a)));
         // A round object (as seen) stands the same at any yaw: the hand may turn about its
         // axis to find an arm pose clear of the neighbours (first the yaw as held).
-        let seen = &view.category;
-        let round = Category::ALL[(0..10)
-            .max_by(|&a, &b| seen[a].total_cmp(&seen[b]))
-            .unwrap_or(0)]
-        .is_round()
-            && rel != Relation::Inside;
+        let round = held_cat.is_round() && rel != Relation::Inside;
         // Any box as seen stands the same turned half round, with the hand on its other
         // side: the way to set it down beside a neighbour that the fingers would touch.
         let turns: &[f64] = if round {
@@ -1134,55 +1123,47 @@ impl Task {
     }
 }
 
-/// The lowest point of the hand (the corners of [`hand_boxes`]) in the held object's
-/// frame (m).
+/// The height of the hand's lowest point in the held object's frame (m).
 fn hand_low(x_obj_tool: &Isometry3<f64>, width: f64) -> f64 {
-    let mut low = f64::INFINITY;
-    for (bx, by, bz) in hand_boxes(width) {
-        for &x in &bx {
-            for &y in &by {
-                for &z in &bz {
-                    low = low.min((x_obj_tool * Point3::new(x, y, z)).z);
-                }
-            }
-        }
-    }
-    low
+    hand_corners(x_obj_tool, width)
+        .map(|c| c.z)
+        .fold(f64::INFINITY, f64::min)
 }
 
-/// The fingers, open to the grasp's `width`, and the palm, as boxes in the tool frame
-/// (+x approach, closing along y): their x, y and z ranges (m).
-fn hand_boxes(width: f64) -> [([f64; 2], [f64; 2], [f64; 2]); 2] {
-    [
+/// The corners of the fingers, open to the grasp's `width`, and of the palm (boxes in the
+/// tool frame: +x approach, closing along y), posed by `x_obj_tool`.
+fn hand_corners(x_obj_tool: &Isometry3<f64>, width: f64) -> impl Iterator<Item = Point3<f64>> {
+    let boxes = [
         (
             [-0.05, 0.005],
             [-(width / 2.0 + 0.015), width / 2.0 + 0.015],
             [-0.012, 0.012],
         ),
         ([-0.16, -0.05], [-0.045, 0.045], [-0.03, 0.03]),
-    ]
+    ];
+    let x = *x_obj_tool;
+    boxes.into_iter().flat_map(move |(bx, by, bz)| {
+        (0..8).map(move |k| x * Point3::new(bx[k & 1], by[(k >> 1) & 1], bz[k >> 2]))
+    })
 }
 
 /// How far the hand reaches beyond the held object's box on each side, along the object's
-/// x and y (m, at most 6 cm): the corners of the fingers and the palm (boxes in the tool
-/// frame: +x approach, closing along y) below the object's top plus 2 cm.
+/// x and y (m, at most 6 cm): the corners of [`hand_corners`] below the object's top plus
+/// 2 cm.
 fn hand_protrusion(x_obj_tool: &Isometry3<f64>, size: &Vector3<f64>, width: f64) -> Vector2<f64> {
     let mut out = Vector2::<f64>::zeros();
-    for (bx, by, bz) in hand_boxes(width) {
-        for &x in &bx {
-            for &y in &by {
-                for &z in &bz {
-                    let c = x_obj_tool * Point3::new(x, y, z);
-                    if c.z > size.z / 2.0 + 0.02 {
-                        continue;
-                    }
-                    out.x = out.x.max(c.x.abs() - size.x / 2.0);
-                    out.y = out.y.max(c.y.abs() - size.y / 2.0);
-                }
-            }
-        }
+    for c in hand_corners(x_obj_tool, width).filter(|c| c.z <= size.z / 2.0 + 0.02) {
+        out.x = out.x.max(c.x.abs() - size.x / 2.0);
+        out.y = out.y.max(c.y.abs() - size.y / 2.0);
     }
     out.map(|v| v.clamp(0.0, 0.06))
+}
+
+/// The most likely category of a segment's scores.
+fn most_likely(scores: &[f64; 10]) -> Category {
+    Category::ALL[(0..10)
+        .max_by(|&a, &b| scores[a].total_cmp(&scores[b]))
+        .unwrap_or(0)]
 }
 
 /// The table's extent as seen, from the table-plane points.
@@ -1213,6 +1194,34 @@ fn table_extent(p: &Perception, table_z: f64) -> (Vector2<f64>, Vector2<f64>) {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// The hand's lowest point and its reach beyond the held box, for a level side grasp
+    /// (approach +x through the box's middle) and a top-down one.
+    #[test]
+    fn the_hand_s_extent_about_a_held_box() {
+        let size = Vector3::new(0.06, 0.06, 0.2);
+        // Level, closing along the object's y: the palm hangs 3 cm below the tool frame.
+        let side = Isometry3::translation(0.0, 0.0, 0.05);
+        assert!((hand_low(&side, 0.06) - 0.02).abs() < 1e-12);
+        let out = hand_protrusion(&side, &size, 0.06);
+        // The palm (16 cm behind the tool frame) sticks out along x, clamped at 6 cm;
+        // the open fingers by 1.5 cm along y.
+        assert!((out.x - 0.06).abs() < 1e-12, "{out:?}");
+        assert!((out.y - 0.015).abs() < 1e-12, "{out:?}");
+        // Top-down (approach -z) from 1 cm above the top: the fingertips are lowest, and
+        // nothing of the hand is below the top plus 2 cm but the fingers, within the box
+        // along x and 1.5 cm outside it along y.
+        let down = Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, 0.11),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2),
+        );
+        assert!((hand_low(&down, 0.06) - 0.105).abs() < 1e-9);
+        let out = hand_protrusion(&down, &size, 0.06);
+        assert!(
+            out.x.abs() < 1e-9 && (out.y - 0.015).abs() < 1e-9,
+            "{out:?}"
+        );
+    }
 
     #[test]
     fn every_tool_pose_the_arm_reaches_passes_the_wrist_test() {
