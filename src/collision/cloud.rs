@@ -82,6 +82,14 @@ fn err(m: impl Into<String>) -> CollisionError {
     CollisionError::MalformedCloud(m.into())
 }
 
+/// The positions of three named fields (as `find` looks them up), when all three exist.
+pub(crate) fn fields3(
+    find: impl Fn(&str) -> Option<usize>,
+    names: [&str; 3],
+) -> Option<[usize; 3]> {
+    Some([find(names[0])?, find(names[1])?, find(names[2])?])
+}
+
 impl PointCloud {
     /// Reads a PLY file (ASCII, binary little or big endian) with a `vertex` element having
     /// `x y z` and optionally `nx ny nz`, `red green blue`, `label`. Other elements after
@@ -154,18 +162,10 @@ impl PointCloud {
         }
         let (n, props) = (first.1, &first.2);
         let idx = |name: &str| props.iter().position(|p| p.0 == name);
-        let (ix, iy, iz) = match (idx("x"), idx("y"), idx("z")) {
-            (Some(a), Some(b), Some(c)) => (a, b, c),
-            _ => return Err(err("vertex lacks x, y or z")),
-        };
-        let normals = match (idx("nx"), idx("ny"), idx("nz")) {
-            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
-            _ => None,
-        };
-        let colors = match (idx("red"), idx("green"), idx("blue")) {
-            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
-            _ => None,
-        };
+        let [ix, iy, iz] =
+            fields3(idx, ["x", "y", "z"]).ok_or_else(|| err("vertex lacks x, y or z"))?;
+        let normals = fields3(idx, ["nx", "ny", "nz"]);
+        let colors = fields3(idx, ["red", "green", "blue"]);
         let label = idx("label");
         let mut rows: Vec<Vec<f64>> = Vec::with_capacity(n.min(1 << 24));
         match format.as_str() {

@@ -10,7 +10,7 @@ use std::io::Write;
 use nalgebra::{Point3, Vector3};
 
 use super::CollisionError;
-use super::cloud::PointCloud;
+use super::cloud::{PointCloud, fields3};
 
 fn err(m: impl Into<String>) -> CollisionError {
     CollisionError::MalformedCloud(format!("PCD: {}", m.into()))
@@ -227,14 +227,9 @@ impl PointCloud {
             return Err(err(format!("{n} points is more than this reader takes")));
         }
         let find = |name: &str| fields.iter().position(|f| f == name);
-        let (ix, iy, iz) = match (find("x"), find("y"), find("z")) {
-            (Some(a), Some(b), Some(c)) => (a, b, c),
-            _ => return Err(err("no x, y and z fields")),
-        };
-        let normal = match (find("normal_x"), find("normal_y"), find("normal_z")) {
-            (Some(a), Some(b), Some(c)) => Some([a, b, c]),
-            _ => None,
-        };
+        let [ix, iy, iz] =
+            fields3(find, ["x", "y", "z"]).ok_or_else(|| err("no x, y and z fields"))?;
+        let normal = fields3(find, ["normal_x", "normal_y", "normal_z"]);
         let color = find("rgb").or_else(|| find("rgba"));
         let label = find("label");
         // Each field's first value per point, as (value, bits).
