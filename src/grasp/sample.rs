@@ -215,15 +215,35 @@ impl Scratch {
     }
 }
 
+/// Points in blocks of this many, each block bounded by a sphere.
+const BLOCK: usize = 16;
+
 /// Points as three coordinate arrays in single precision, relative to an origin near
 /// them: the searches' inner loop reads them once per hand, and single precision halves
-/// what it reads (hand-frame coordinates need micrometres, not nanometres).
+/// what it reads (hand-frame coordinates need micrometres, not nanometres). The points
+/// are in Morton order of 4 mm cells and cut into blocks of [`BLOCK`], each bounded by a
+/// sphere: a hand's slab is a few centimetres thick, so most blocks are ruled out whole
+/// by their centre. The last block is filled up with points far away, which no test of
+/// a hand a metre across keeps, so every block is full and the loop over one has a fixed
+/// length (which the compiler vectorises).
 #[derive(Default)]
 struct Soa {
     origin: Vector3<f64>,
     x: Vec<f32>,
     y: Vec<f32>,
     z: Vec<f32>,
+    /// Per block: its bounding sphere's centre and radius.
+    blocks: Vec<[f32; 4]>,
+}
+
+/// Spreads the low 21 bits of `v` to every third bit.
+fn spread3(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | x << 32) & 0x1f00000000ffff;
+    x = (x | x << 16) & 0x1f0000ff0000ff;
+    x = (x | x << 8) & 0x100f00f00f00f00f;
+    x = (x | x << 4) & 0x10c30c30c30c30c3;
+    (x | x << 2) & 0x1249249249249249
 }
 
 impl Soa {
@@ -232,17 +252,45 @@ impl Soa {
             origin,
             ..Soa::default()
         };
-        for p in points {
-            let d = p.coords - origin;
+        let cell = |v: f64| (v / 0.004 + 1048576.0).clamp(0.0, 2097151.0) as u64;
+        let mut order: Vec<(u64, usize)> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let d = p.coords - origin;
+                let key = spread3(cell(d.x)) | spread3(cell(d.y)) << 1 | spread3(cell(d.z)) << 2;
+                (key, i)
+            })
+            .collect();
+        order.sort_unstable();
+        for &(_, i) in &order {
+            let d = points[i].coords - origin;
             s.x.push(d.x as f32);
             s.y.push(d.y as f32);
             s.z.push(d.z as f32);
         }
+        let n = s.x.len();
+        for b in (0..n).step_by(BLOCK) {
+            let e = (b + BLOCK).min(n);
+            let m = (e - b) as f32;
+            let c = [
+                s.x[b..e].iter().sum::<f32>() / m,
+                s.y[b..e].iter().sum::<f32>() / m,
+                s.z[b..e].iter().sum::<f32>() / m,
+            ];
+            let r2 = (b..e)
+                .map(|i| {
+                    (s.x[i] - c[0]).powi(2) + (s.y[i] - c[1]).powi(2) + (s.z[i] - c[2]).powi(2)
+                })
+                .fold(0.0f32, f32::max);
+            // A little slack for the rounding of the centre's hand-frame coordinates.
+            s.blocks.push([c[0], c[1], c[2], r2.sqrt() + 1e-4]);
+        }
+        let padded = s.blocks.len() * BLOCK;
+        for v in [&mut s.x, &mut s.y, &mut s.z] {
+            v.resize(padded, 1.0e4);
+        }
         s
-    }
-
-    fn len(&self) -> usize {
-        self.x.len()
     }
 }
 
@@ -278,9 +326,8 @@ enum Outcome {
     TooWide,
     Collides,
     TooFew,
-    /// The placements, and the target's points near the pads' slab in the hand frame
-    /// about the sampled point (what the contact test looks at, for any placement).
-    Found(Vec<Placement>, Vec<Vector3<f64>>),
+    /// The placements, each with its contact test ([`Scene::antipodal`]).
+    Found(Vec<(Placement, (f64, usize))>),
 }
 
 impl Scene<'_> {
@@ -314,10 +361,9 @@ impl Scene<'_> {
         let (last_row, last_col) = (rows - 1, cols - 1);
         // The window of cells that points fell in: only it is summed and emptied again.
         let mut win = (usize::MAX, 0usize, usize::MAX, 0usize);
-        // Eight points at a time into hand-frame coordinates and through the grid's slab
-        // test (arithmetic the compiler vectorises); a chunk with no point inside is
-        // skipped whole (the points are in voxel order, so many are), the others' points
-        // inside are counted into their cells.
+        // A block at a time: its bounding sphere against the grid's slab first, then its
+        // points into hand-frame coordinates and through the same test (arithmetic the
+        // compiler vectorises), the points inside counted into their cells.
         let mut bin = |pts: &Soa, solid: bool, scratch: &mut Scratch| {
             let o = p.coords - pts.origin;
             let (px, py, pz) = (o.x as f32, o.y as f32, o.z as f32);
@@ -328,19 +374,25 @@ impl Scene<'_> {
                 slab,
                 ..
             } = scratch;
-            let n = pts.len();
-            const CHUNK: usize = 8;
-            let (mut hx, mut hy, mut hz) = ([0f32; CHUNK], [0f32; CHUNK], [0f32; CHUNK]);
-            let mut keep = [false; CHUNK];
-            for base in (0..n).step_by(CHUNK) {
-                let m = CHUNK.min(n - base);
+            let (mut hx, mut hy, mut hz) = ([0f32; BLOCK], [0f32; BLOCK], [0f32; BLOCK]);
+            let mut keep = [false; BLOCK];
+            for (bi, b) in pts.blocks.iter().enumerate() {
+                let d = [b[0] - px, b[1] - py, b[2] - pz];
+                let bz = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
+                let bx = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
+                let by = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
+                let r = b[3];
+                if bz.abs() > palm_z + r || bx < gx0 - r || bx >= gx1 + r || by.abs() >= gy + r {
+                    continue;
+                }
+                let base = bi * BLOCK;
                 let (xs, ys, zs) = (
-                    &pts.x[base..base + m],
-                    &pts.y[base..base + m],
-                    &pts.z[base..base + m],
+                    &pts.x[base..base + BLOCK],
+                    &pts.y[base..base + BLOCK],
+                    &pts.z[base..base + BLOCK],
                 );
                 let mut any = false;
-                for l in 0..m {
+                for l in 0..BLOCK {
                     let d = [xs[l] - px, ys[l] - py, zs[l] - pz];
                     hz[l] = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
                     hx[l] = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
@@ -354,7 +406,7 @@ impl Scene<'_> {
                 if !any {
                     continue;
                 }
-                for l in 0..m {
+                for l in 0..BLOCK {
                     if !keep[l] {
                         continue;
                     }
@@ -547,17 +599,18 @@ impl Scene<'_> {
                 all.extend(found);
             }
         }
-        let found = (!all.is_empty()).then(|| {
-            scratch
-                .slab
-                .iter()
-                .map(|&[x, y, z]| Vector3::new(x as f64, y as f64, z as f64))
-                .collect()
-        });
+        // The contact tests, on the slab's points while they are at hand.
+        let found: Vec<(Placement, (f64, usize))> = all
+            .into_iter()
+            .map(|pl| {
+                let t = self.antipodal(&pl, &scratch.slab);
+                (pl, t)
+            })
+            .collect();
         scratch.clear(cols, wr, wc);
         SCRATCH.with(|s| s.replace(scratch));
-        if let Some(slab) = found {
-            return Outcome::Found(all, slab);
+        if !found.is_empty() {
+            return Outcome::Found(found);
         }
         if !any_points {
             Outcome::TooFew
@@ -581,7 +634,7 @@ impl Scene<'_> {
     /// `slab` holds the target's points in the hand frame about the sampled point, as
     /// [`Scene::search`] gathered them: a placement's frame is that one shifted by
     /// [`Placement::shift`].
-    fn antipodal(&self, pl: &Placement, slab: &[Vector3<f64>]) -> (f64, usize) {
+    fn antipodal(&self, pl: &Placement, slab: &[[f32; 3]]) -> (f64, usize) {
         let g = self.gripper;
         const BIN: f64 = 0.004;
         const EXT: f64 = CONTACT_EXT;
@@ -593,8 +646,8 @@ impl Scene<'_> {
         let mut lo = vec![f64::INFINITY; nr * nz];
         let mut n = 0;
         let shift = Vector3::new(pl.shift.0, pl.shift.1, 0.0);
-        for q in slab {
-            let h = q - shift;
+        for &[x, y, z] in slab {
+            let h = Vector3::new(f64::from(x), f64::from(y), f64::from(z)) - shift;
             if h.x < x0 || h.x >= x1 || h.z < z0 || h.z >= z1 || h.y.abs() > pl.opening / 2.0 {
                 continue;
             }
@@ -1551,27 +1604,15 @@ pub fn sample_grasps(
         }
     }
     // The searches are independent: in parallel, merged in job order (deterministic).
-    let results: Vec<(Outcome, Vec<(f64, usize)>)> = jobs
-        .par_iter()
-        .map(|(p, r)| {
-            let oc = scene.search(p, r);
-            let tests = match &oc {
-                Outcome::Found(pls, slab) => {
-                    pls.iter().map(|pl| scene.antipodal(pl, slab)).collect()
-                }
-                _ => Vec::new(),
-            };
-            (oc, tests)
-        })
-        .collect();
-    for (oc, tests) in results {
+    let results: Vec<Outcome> = jobs.par_iter().map(|(p, r)| scene.search(p, r)).collect();
+    for oc in results {
         stats.orientations += 1;
         match oc {
             Outcome::TooWide => stats.too_wide += 1,
             Outcome::Collides => stats.collisions += 1,
             Outcome::TooFew => stats.too_few_points += 1,
-            Outcome::Found(pls, _) => {
-                for (pl, (angle, npts)) in pls.into_iter().zip(tests) {
+            Outcome::Found(pls) => {
+                for (pl, (angle, npts)) in pls {
                     candidates += 1;
                     if npts < opts.min_points || angle > 1.75 * friction {
                         stats.not_antipodal += 1;
@@ -1666,6 +1707,7 @@ pub fn sample_grasps(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::Rng;
 
     #[test]
     fn fast_floor_matches_floor() {
@@ -1679,6 +1721,62 @@ mod tests {
             assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
             x += 0.0137;
         }
+    }
+
+    #[test]
+    fn every_point_lies_in_its_block_s_sphere_and_the_filling_is_far() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let origin = Vector3::new(0.6, -0.1, 0.75);
+        let pts: Vec<Point3<f64>> = (0..8003)
+            .map(|_| {
+                Point3::from(
+                    origin
+                        + Vector3::new(
+                            rng.random_range(-0.05..0.05),
+                            rng.random_range(-0.05..0.05),
+                            rng.random_range(-0.05..0.05),
+                        ),
+                )
+            })
+            .collect();
+        let s = Soa::new(&pts, origin);
+        assert_eq!(s.x.len(), s.blocks.len() * BLOCK);
+        assert_eq!(s.blocks.len(), 8003usize.div_ceil(BLOCK));
+        let mut seen = Vec::new();
+        for (b, c) in s.blocks.iter().enumerate() {
+            for i in b * BLOCK..(b + 1) * BLOCK {
+                let (x, y, z) = (s.x[i], s.y[i], s.z[i]);
+                if x == 1.0e4 {
+                    // Filling only at the end of the last block.
+                    assert_eq!(b, s.blocks.len() - 1);
+                    continue;
+                }
+                let d = ((x - c[0]).powi(2) + (y - c[1]).powi(2) + (z - c[2]).powi(2)).sqrt();
+                assert!(
+                    d <= c[3],
+                    "point {i} is {d} from its block's centre, radius {}",
+                    c[3]
+                );
+                seen.push([x, y, z]);
+            }
+        }
+        // The same points, reordered.
+        assert_eq!(seen.len(), pts.len());
+        let mut want: Vec<[f32; 3]> = pts
+            .iter()
+            .map(|p| {
+                let d = p.coords - origin;
+                [d.x as f32, d.y as f32, d.z as f32]
+            })
+            .collect();
+        let key = |a: &[f32; 3]| (a[0].to_bits(), a[1].to_bits(), a[2].to_bits());
+        want.sort_by_key(key);
+        seen.sort_by_key(key);
+        assert_eq!(want, seen);
+        // Morton order keeps blocks compact: 16 of these points fill a cube of 1.26 cm
+        // (in the order given, a block would span the whole 10 cm box).
+        let mean_r = s.blocks.iter().map(|b| b[3]).sum::<f32>() / s.blocks.len() as f32;
+        assert!(mean_r < 0.02, "mean block radius {mean_r}");
     }
 
     #[test]
