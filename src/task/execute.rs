@@ -820,6 +820,7 @@ impl Task {
         // A round object (as seen) stands the same at any yaw: the hand may turn about its
         // axis to find an arm pose clear of the neighbours (first the yaw as held).
         let round = held_cat.is_round() && rel != Relation::Inside;
+        let held_ball = held_cat == Category::Ball && rel != Relation::Inside;
         // Any box as seen stands the same turned half round, with the hand on its other
         // side: the way to set it down beside a neighbour that the fingers would touch.
         let turns: &[f64] = if round {
@@ -888,11 +889,20 @@ impl Task {
                 // Free by the descent's own (padded) checker: the descent ends there, and a pose
                 // free only by the exact geometry left the forearm within the padding of a
                 // neighbour, so that every such descent was refused.
-                let found = turns.iter().find_map(|&d| {
-                    let x = turned(d);
-                    self.ik_free(&ik, place_validator.checker(), &x, &q_lift)
-                        .map(|q| (q, x))
-                });
+                // A ball has no up: held from the side at the far edge of the table, the
+                // hand may also tip towards straight down about the ball's centre, which
+                // lifts the forearm clear of the neighbours it would sweep over.
+                let tips: &[f64] = if held_ball { &[0.7, 0.9, 1.0] } else { &[] };
+                let centre = Point3::from(x_world_obj.translation.vector);
+                let found = turns
+                    .iter()
+                    .map(|&d| Some(turned(d)))
+                    .chain(tips.iter().map(|&t| tipped(&turned(0.0), &centre, t)))
+                    .flatten()
+                    .find_map(|x| {
+                        self.ik_free(&ik, place_validator.checker(), &x, &q_lift)
+                            .map(|q| (q, x))
+                    });
                 if let Some((_, x)) = &found {
                     x_place = *x;
                 }
@@ -951,8 +961,9 @@ impl Task {
                 ];
                 let (roll, pitch, yaw) = x_obj_true.rotation.euler_angles();
                 o.yaw = yaw;
-                let mut upright =
-                    roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
+                // A ball has no up to keep.
+                let mut upright = o.category == Category::Ball
+                    || roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
                 // Released just above what it lands on, then physics: it must come to rest
                 // there, upright, and what it touched with it.
                 let t_sim = Instant::now();
@@ -1123,6 +1134,17 @@ impl Task {
     }
 }
 
+/// Tool pose `x` turned about `centre` so that its approach (+x) leans down by `down`
+/// (the sine of its angle below level) with the same heading; `None` when it leans down
+/// that much already (or points straight up or down).
+fn tipped(x: &Isometry3<f64>, centre: &Point3<f64>, down: f64) -> Option<Isometry3<f64>> {
+    let a = x.rotation * Vector3::x();
+    let heading = Vector3::new(a.x, a.y, 0.0).try_normalize(1e-9)?;
+    let want = heading * (1.0 - down * down).max(0.0).sqrt() - Vector3::z() * down;
+    let tip = UnitQuaternion::rotation_between(&a, &want.normalize())?;
+    (a.z > -down + 0.05).then(|| Isometry3::rotation_wrt_point(tip, *centre) * x)
+}
+
 /// The height of the hand's lowest point in the held object's frame (m).
 fn hand_low(x_obj_tool: &Isometry3<f64>, width: f64) -> f64 {
     hand_corners(x_obj_tool, width)
@@ -1221,6 +1243,30 @@ mod tests {
             out.x.abs() < 1e-9 && (out.y - 0.015).abs() < 1e-9,
             "{out:?}"
         );
+    }
+
+    #[test]
+    fn a_tipped_hand_keeps_its_hold_about_the_ball_s_centre() {
+        // Leaning 27 degrees down towards +x+y, 2 cm above and 4 cm before the centre.
+        let centre = Point3::new(0.8, -0.4, 0.75);
+        let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.6)
+            * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.47);
+        let x = Isometry3::from_parts(Translation3::new(0.77, -0.42, 0.77), rot);
+        let held = x.inverse() * centre;
+        for down in [0.7, 0.9, 1.0] {
+            let t = tipped(&x, &centre, down).expect("leans less than that");
+            let a = t.rotation * Vector3::x();
+            assert!((a.z + down).abs() < 1e-9, "{a:?}");
+            // The centre stays where the hand holds it.
+            assert!((t.inverse() * centre - held).norm() < 1e-9);
+            // The heading is kept (a straight-down hand has none).
+            if down < 1.0 {
+                let h0 = (x.rotation * Vector3::x()).xy().normalize();
+                assert!((a.xy().normalize() - h0).norm() < 1e-9);
+            }
+        }
+        // Already leaning that far: nothing to do.
+        assert!(tipped(&x, &centre, 0.3).is_none());
     }
 
     #[test]
