@@ -835,7 +835,11 @@ impl Task {
         let mut last_plan = String::new();
         'placements: for pl0 in order.into_iter().take(3 * self.opts.place_attempts) {
             // Reaching fails at the edge of the arm's reach: the placement, then the same
-            // nudged 1.5 and 3 cm towards the shoulder where that still satisfies the relation.
+            // nudged 1.5 and 3 cm towards the shoulder where that still satisfies the relation
+            // (inside, within the container's walls as seen: its grown box is larger within
+            // too, and a block nudged towards a wall by that landed on it, seed 7000039).
+            let container = &ps.objects[ref_view];
+            let seen_container = container.body.shrunk(container.grown);
             let towards = (SHOULDER - pl0.body.centre.xy())
                 .try_normalize(1e-9)
                 .unwrap_or_else(Vector2::zeros);
@@ -843,7 +847,11 @@ impl Task {
                 let mut moved = pl0.clone();
                 moved.body.centre += Vector3::new(towards.x, towards.y, 0.0) * nudge;
                 if nudge > 0.0
-                    && !crate::place::placement_valid(&ps, target, rel, ref_view, &moved.body)
+                    && (!crate::place::placement_valid(&ps, target, rel, ref_view, &moved.body)
+                        || rel == Relation::Inside
+                            && !moved.body.corners().iter().all(|c| {
+                                seen_container.footprint_contains(c.x, c.y, container.wall)
+                            }))
                 {
                     continue;
                 }
