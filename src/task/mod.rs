@@ -31,7 +31,7 @@ use crate::lang::ground::{GroundOptions, Reading, describe, question, readings};
 use crate::lang::parse::{Expr, Reply, parse_instruction, parse_reply};
 use crate::world::camera::{Frame, Intrinsics, render};
 use crate::world::segment::{Plane, SegmentOptions, labelled_cloud, segment_frame};
-use crate::world::{Scene, SceneError};
+use crate::world::{Category, Scene, SceneError};
 
 pub use execute::{Execution, settle};
 pub use report::{draw_camera_view, draw_top_view};
@@ -372,7 +372,7 @@ impl Task {
 
     fn resolve(
         &self,
-        p: &Perception,
+        views: &[SegmentView],
         e: &Expr,
         referent: Option<usize>,
         role: Role,
@@ -385,7 +385,7 @@ impl Task {
             Role::Target => Vec::new(),
             Role::Reference => referent.into_iter().collect(),
         };
-        let (mut d, mut turn) = Dialogue::start_excluding(&p.views, e, referent, opts, &exclude);
+        let (mut d, mut turn) = Dialogue::start_excluding(views, e, referent, opts, &exclude);
         let mut asked = 0;
         let out = loop {
             match turn {
@@ -486,16 +486,17 @@ impl Task {
                 pick = 1;
             }
             let (target_e, mut place) = (rs[pick].target.clone(), rs[pick].place.clone());
-            let target = match self.resolve(&p, &target_e, referent, Role::Target, op, &mut report)
-            {
-                Ok(k) => k,
-                Err(why) => {
-                    report.failure = Some(format!("grounding: {why}"));
-                    report.total_us = report.perceive_us + t_compute.elapsed().as_secs_f64() * 1e6;
-                    out.push(report);
-                    continue;
-                }
-            };
+            let target =
+                match self.resolve(&p.views, &target_e, referent, Role::Target, op, &mut report) {
+                    Ok(k) => k,
+                    Err(why) => {
+                        report.failure = Some(format!("grounding: {why}"));
+                        report.total_us =
+                            report.perceive_us + t_compute.elapsed().as_secs_f64() * 1e6;
+                        out.push(report);
+                        continue;
+                    }
+                };
             report.target_id = self.object_of(&p.views[target]);
             if tied && rs[0].target_view == rs[1].target_view && rs[0].target_view == Some(target) {
                 // The readings that move this object alike well, each to a place of its
@@ -532,7 +533,15 @@ impl Task {
                 None => None,
                 Some((rel, rexpr)) => {
                     report.relation = Some(rel.name().to_owned());
-                    match self.resolve(&p, &rexpr, Some(target), Role::Reference, op, &mut report) {
+                    let views = named_as(&p.views, target, &target_e);
+                    match self.resolve(
+                        &views,
+                        &rexpr,
+                        Some(target),
+                        Role::Reference,
+                        op,
+                        &mut report,
+                    ) {
                         Ok(r) if r == target => {
                             report.failure =
                                 Some("grounding: the reference is the object to move".into());
@@ -784,4 +793,64 @@ pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point
         .into_iter()
         .map(|(k, c)| (views[k].centroid, views[c].centroid))
         .collect())
+}
+
+/// The views with `target`'s category what expression `e` called it, where it named one:
+/// the object in hand is what the person's words said, so "the middle bottle" counts the
+/// purple bottle in hand among the bottles, however poorly it is seen (cut off at the
+/// image's edge, seed 6000131).
+fn named_as(views: &[SegmentView], target: usize, e: &Expr) -> Vec<SegmentView> {
+    let mut out = views.to_vec();
+    if let [c] = e.categories[..]
+        && let Some(k) = Category::ALL.iter().position(|&a| a == c)
+        && let Some(v) = out.get_mut(target)
+    {
+        v.category = [0.0; 10];
+        v.category[k] = 1.0;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lang::parse::parse_expression;
+
+    #[test]
+    fn the_object_in_hand_counts_among_what_the_target_s_words_called_it() {
+        let scene = crate::world::scenes::random_scene(1, 0.03);
+        let one = crate::lang::features::truth_views(&scene)[0].clone();
+        let mut bottle = [0.0; 10];
+        bottle[Category::Bottle as usize] = 1.0;
+        let at = |y: f64, category: [f64; 10]| SegmentView {
+            centre: nalgebra::Vector2::new(0.7, y),
+            centroid: Point3::new(0.7, y, 0.82),
+            category,
+            ..one.clone()
+        };
+        // The bottle in hand (2) is cut off by the image's edge and looks more like a can.
+        let mut unsure = [0.0; 10];
+        unsure[Category::Can as usize] = 0.7;
+        unsure[Category::Bottle as usize] = 0.3;
+        let views = vec![at(0.05, bottle), at(-0.30, bottle), at(-0.45, unsure)];
+        let middle = |views: &[SegmentView]| {
+            let e = parse_expression("the middle bottle").expect("parses");
+            let (_, turn) =
+                Dialogue::start_excluding(views, &e, Some(2), GroundOptions::default(), &[2]);
+            match turn {
+                Turn::Resolved(k) => k,
+                t => panic!("{t:?}"),
+            }
+        };
+        // Two bottles seen: "middle" is the one nearer the table's centre line.
+        assert_eq!(middle(&views), 0);
+        // Called a bottle, the one in hand counts: the middle of three.
+        let held = parse_expression("the purple bottle").expect("parses");
+        let named = named_as(&views, 2, &held);
+        assert_eq!(named[2].category, bottle);
+        assert_eq!(middle(&named), 1);
+        // Words that name no one category leave the views as seen.
+        let thing = parse_expression("the purple thing").expect("parses");
+        assert_eq!(named_as(&views, 2, &thing), views);
+    }
 }
