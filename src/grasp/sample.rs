@@ -218,6 +218,10 @@ impl Scratch {
 /// Points in blocks of this many, each block bounded by a sphere.
 const BLOCK: usize = 16;
 
+/// The coordinate (m, each axis) of the points that fill up the last block: far beyond
+/// any hand's grid.
+const FILL: f32 = 1.0e4;
+
 /// Points as three coordinate arrays in single precision, relative to an origin near
 /// them: the searches' inner loop reads them once per hand, and single precision halves
 /// what it reads (hand-frame coordinates need micrometres, not nanometres). The points
@@ -252,6 +256,7 @@ impl Soa {
             origin,
             ..Soa::default()
         };
+        // 4 mm cells, offset by 2^20 so that every index is positive in its 21 bits.
         let cell = |v: f64| (v / 0.004 + 1048576.0).clamp(0.0, 2097151.0) as u64;
         let mut order: Vec<(u64, usize)> = points
             .iter()
@@ -288,7 +293,7 @@ impl Soa {
         }
         let padded = s.blocks.len() * BLOCK;
         for v in [&mut s.x, &mut s.y, &mut s.z] {
-            v.resize(padded, 1.0e4);
+            v.resize(padded, FILL);
         }
         s
     }
@@ -1746,7 +1751,7 @@ mod tests {
         for (b, c) in s.blocks.iter().enumerate() {
             for i in b * BLOCK..(b + 1) * BLOCK {
                 let (x, y, z) = (s.x[i], s.y[i], s.z[i]);
-                if x == 1.0e4 {
+                if x == FILL {
                     // Filling only at the end of the last block.
                     assert_eq!(b, s.blocks.len() - 1);
                     continue;
