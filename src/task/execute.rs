@@ -833,13 +833,14 @@ impl Task {
         let mut done = false;
         let mut why = [0usize; 4];
         let mut last_plan = String::new();
+        // Inside, a nudge keeps within the container's walls as seen (below).
+        let container = &ps.objects[ref_view];
+        let seen_container = container.body.shrunk(container.grown);
         'placements: for pl0 in order.into_iter().take(3 * self.opts.place_attempts) {
             // Reaching fails at the edge of the arm's reach: the placement, then the same
             // nudged 1.5 and 3 cm towards the shoulder where that still satisfies the relation
             // (inside, within the container's walls as seen: its grown box is larger within
             // too, and a block nudged towards a wall by that landed on it, seed 7000039).
-            let container = &ps.objects[ref_view];
-            let seen_container = container.body.shrunk(container.grown);
             let towards = (SHOULDER - pl0.body.centre.xy())
                 .try_normalize(1e-9)
                 .unwrap_or_else(Vector2::zeros);
