@@ -31,7 +31,7 @@ use crate::lang::ground::{GroundOptions, Reading, describe, question, readings};
 use crate::lang::parse::{Expr, Reply, parse_instruction, parse_reply};
 use crate::world::camera::{Frame, Intrinsics, render};
 use crate::world::segment::{Plane, SegmentOptions, labelled_cloud, segment_frame};
-use crate::world::{Category, Scene, SceneError};
+use crate::world::{Scene, SceneError};
 
 pub use execute::{Execution, settle};
 pub use report::{draw_camera_view, draw_top_view};
@@ -802,11 +802,10 @@ pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point
 fn named_as(views: &[SegmentView], target: usize, e: &Expr) -> Vec<SegmentView> {
     let mut out = views.to_vec();
     if let [c] = e.categories[..]
-        && let Some(k) = Category::ALL.iter().position(|&a| a == c)
         && let Some(v) = out.get_mut(target)
     {
         v.category = [0.0; 10];
-        v.category[k] = 1.0;
+        v.category[c as usize] = 1.0;
     }
     out
 }
@@ -815,6 +814,7 @@ fn named_as(views: &[SegmentView], target: usize, e: &Expr) -> Vec<SegmentView> 
 mod tests {
     use super::*;
     use crate::lang::parse::parse_expression;
+    use crate::world::Category;
 
     #[test]
     fn the_object_in_hand_counts_among_what_the_target_s_words_called_it() {
