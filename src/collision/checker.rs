@@ -20,6 +20,7 @@ use super::shapes::{
     kernel_hits, kernel_radius, obb_overlap,
 };
 use super::spheres::{LinkSpheres, RobotSpheres};
+use crate::kinematics::sin_cos;
 use crate::kinematics::{Chain, DisableReason, FkWorkspace, JointId, LinkId, Robot};
 
 /// Options of [`GroupChecker`]. Defaults in brackets.
@@ -113,6 +114,9 @@ struct MovingBody {
     offset_t: Vector3<f64>,
     /// Whether `offset_r` is the identity (most bodies are their joint's child link).
     offset_ident: bool,
+    /// Whether every shape has a primitive (`prims[k]` is `shapes[k]`): self-collision then
+    /// tests the primitives as oriented boxes instead of the spheres.
+    exact_prims: bool,
     spheres: LinkSpheres,
     /// Obstacles it may touch.
     allowed_obstacles: Vec<bool>,
@@ -132,6 +136,9 @@ struct StaticBody {
     prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)>,
     /// The same primitives as world poses.
     prim_poses: Vec<(Kernel, Isometry3<f64>)>,
+    /// The same as oriented boxes (exact for box kernels, bounding for the others) with
+    /// their bound radii, when every shape has a primitive (else empty).
+    obbs: Vec<(Kernel, Obb, f64)>,
     bound_centre: Vector3<f64>,
     bound_radius: f64,
 }
@@ -150,6 +157,9 @@ struct Scratch {
     prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)>,
     /// One body's primitive bounds in the world: (centre, padded radius).
     bounds: Vec<(Vector3<f64>, f64)>,
+    /// Each moving body's primitives as world boxes with bound radii, posed when first
+    /// needed in a check.
+    obbs: Vec<Vec<(Kernel, Obb, f64)>>,
 }
 
 thread_local! {
@@ -163,7 +173,18 @@ struct MatChain {
     /// `fixed[k]`: rotation (None when the identity) and translation.
     fixed: Vec<(Option<Matrix3<f64>>, Vector3<f64>)>,
     axes: Vec<Vector3<f64>>,
+    /// Each joint's axis as a coordinate axis of its frame and a sign, when it is one (the
+    /// PR2's arm joints all are): its rotation then mixes two columns only.
+    unit_axes: Vec<Option<(usize, f64)>>,
     prismatic: Vec<bool>,
+}
+
+/// The coordinate axis `u` lies along, and its sign.
+fn unit_axis(u: &Vector3<f64>) -> Option<(usize, f64)> {
+    (0..3).find_map(|k| {
+        let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+        (u[a] == 0.0 && u[b] == 0.0 && u[k].abs() == 1.0).then_some((k, u[k]))
+    })
 }
 
 impl MatChain {
@@ -179,13 +200,15 @@ impl MatChain {
                 })
                 .collect(),
             axes: chain.axes().iter().map(|a| a.into_inner()).collect(),
+            unit_axes: chain.axes().iter().map(|a| unit_axis(a)).collect(),
             prismatic: chain.prismatic().to_vec(),
         }
     }
 
-    /// `x_world_child_k` of each joint after its motion, as (rotation, translation).
+    /// `x_world_child_k` of each joint after its motion, as (rotation, translation), handed
+    /// to `out(k, rotation, translation)` in joint order.
     #[inline]
-    fn frames(&self, q: &[f64], out: &mut [(Matrix3<f64>, Vector3<f64>)]) {
+    fn frames(&self, q: &[f64], mut out: impl FnMut(usize, &Matrix3<f64>, &Vector3<f64>)) {
         let (mut r, mut t) = (Matrix3::identity(), Vector3::zeros());
         let compose = |r: &mut Matrix3<f64>,
                        t: &mut Vector3<f64>,
@@ -200,9 +223,17 @@ impl MatChain {
             let u = &self.axes[i];
             if self.prismatic[i] {
                 t += r * (u * q[i]);
+            } else if let Some((k, sign)) = self.unit_axes[i] {
+                // A rotation about coordinate axis k: columns a and b turn, k stays.
+                let (s, c) = sin_cos(q[i]);
+                let s = s * sign;
+                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+                let (ca, cb) = (r.column(a).into_owned(), r.column(b).into_owned());
+                r.set_column(a, &(ca * c + cb * s));
+                r.set_column(b, &(cb * c - ca * s));
             } else {
                 // Rodrigues: cos I + sin [u]x + (1 - cos) u u^T.
-                let (s, c) = q[i].sin_cos();
+                let (s, c) = sin_cos(q[i]);
                 let v = 1.0 - c;
                 let m = Matrix3::new(
                     c + v * u.x * u.x,
@@ -217,7 +248,7 @@ impl MatChain {
                 );
                 r *= m;
             }
-            out[i] = (r, t);
+            out(i, &r, &t);
             compose(&mut r, &mut t, &self.fixed[i + 1]);
         }
     }
@@ -268,6 +299,8 @@ pub struct GroupChecker {
     link_names: Vec<String>,
     cloud: Option<PointGrid>,
     moving_pairs: Vec<(usize, usize)>,
+    /// The moving bodies each active joint carries.
+    joint_bodies: Vec<Vec<usize>>,
     padding: f64,
 }
 
@@ -365,6 +398,72 @@ fn prims_collide(
                 return true;
             }
             if shapes_within(&a_shapes[ia..=ia], xa, &b_shapes[ib..=ib], xb, pad) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// A primitive posed at `x` as an oriented box (exact for boxes, bounding for the others).
+fn obb_of(k: Kernel, x: &Isometry3<f64>) -> Obb {
+    Obb {
+        c: x.translation.vector,
+        r: *x.rotation.to_rotation_matrix().matrix(),
+        h: kernel_box(k),
+    }
+}
+
+/// A body's primitives (`prims_mat`, in its frame) posed by its world rotation `r` and
+/// translation `t` as oriented boxes with bound radii.
+fn pose_obbs(
+    out: &mut Vec<(Kernel, Obb, f64)>,
+    prims: &[(Kernel, Matrix3<f64>, Vector3<f64>, f64)],
+    r: &Matrix3<f64>,
+    t: &Vector3<f64>,
+) {
+    out.clear();
+    out.extend(prims.iter().map(|(k, lr, lt, kr)| {
+        (
+            *k,
+            Obb {
+                c: r * lt + t,
+                r: r * lr,
+                h: kernel_box(*k),
+            },
+            *kr,
+        )
+    }));
+}
+
+/// Whether two bodies' posed primitives come within `pad`: bound spheres, then separating
+/// axes with each box grown by half the pad (exact for box pairs, and conservative: two
+/// shapes within `pad` share the midpoint of their closest points), then `exact(ia, ib)`
+/// for pairs with another kernel.
+fn obbs_within(
+    a: &[(Kernel, Obb, f64)],
+    b: &[(Kernel, Obb, f64)],
+    pad: f64,
+    mut exact: impl FnMut(usize, usize) -> bool,
+) -> bool {
+    for (ia, (ka, oa, ra)) in a.iter().enumerate() {
+        for (ib, (kb, ob, rb)) in b.iter().enumerate() {
+            let rr = ra + rb + pad;
+            let d = ob.c - oa.c;
+            if d.norm_squared() > rr * rr {
+                continue;
+            }
+            // Each box against the other's bound sphere first (a few products), then the
+            // full separating-axis test.
+            let h = 0.5 * pad;
+            let (ta, tb) = (oa.r.tr_mul(&d), ob.r.tr_mul(&d));
+            let (sa, sb) = (rb + h, ra + h);
+            if (0..3).any(|k| ta[k].abs() > oa.h[k] + h + sa || tb[k].abs() > ob.h[k] + h + sb)
+                || !obb_overlap(oa, ob, h)
+            {
+                continue;
+            }
+            if matches!((ka, kb), (Kernel::Box(_), Kernel::Box(_))) || exact(ia, ib) {
                 return true;
             }
         }
@@ -522,6 +621,7 @@ impl GroupChecker {
                         offset_r: *offset.rotation.to_rotation_matrix().matrix(),
                         offset_t: offset.translation.vector,
                         offset_ident: offset.rotation.angle() == 0.0,
+                        exact_prims: false,
                         spheres: ls.clone(),
                         allowed_obstacles: obstacle_ids
                             .iter()
@@ -551,13 +651,20 @@ impl GroupChecker {
                         .into_iter()
                         .map(|(k, o)| (k, x * o))
                         .collect();
+                    let shapes = link_shapes(robot, link);
+                    let obbs = if prims.len() == shapes.len() {
+                        prim_poses
+                            .iter()
+                            .map(|(k, w)| (*k, obb_of(*k, w), kernel_radius(*k)))
+                            .collect()
+                    } else {
+                        Vec::new()
+                    };
                     statics.push(StaticBody {
+                        obbs,
                         prim_poses,
                         body: Body::Link(link),
-                        shapes: link_shapes(robot, link)
-                            .into_iter()
-                            .map(|(o, sh)| (x * o, sh))
-                            .collect(),
+                        shapes: shapes.into_iter().map(|(o, sh)| (x * o, sh)).collect(),
                         prims,
                         bound_centre: (x * nalgebra::Point3::from(ls.bound_centre)).coords,
                         bound_radius: ls.bound_radius,
@@ -661,6 +768,7 @@ impl GroupChecker {
                 offset_r: *offset.rotation.to_rotation_matrix().matrix(),
                 offset_t: offset.translation.vector,
                 offset_ident: offset.rotation.angle() == 0.0,
+                exact_prims: false,
                 spheres: ls,
                 allowed_obstacles: obstacle_ids
                     .iter()
@@ -689,6 +797,9 @@ impl GroupChecker {
                 }
             }
             moving.push(mb);
+        }
+        for m in moving.iter_mut() {
+            m.exact_prims = !m.prims.is_empty() && m.prims.len() == m.shapes.len();
         }
         if moving.len() > MAX_BODIES {
             return Err(CollisionError::InvalidState(format!(
@@ -795,6 +906,13 @@ impl GroupChecker {
         let world_chain = chain.rebased(&x_world_base);
         Ok(GroupChecker {
             mat_chain: MatChain::new(&world_chain),
+            joint_bodies: (0..chain.dof())
+                .map(|k| {
+                    (0..moving.len())
+                        .filter(|&i| moving[i].joint == k)
+                        .collect()
+                })
+                .collect(),
             world_chain,
             chain,
             moving,
@@ -841,17 +959,16 @@ impl GroupChecker {
 
     /// `x_world_body` for each moving body (by index) at `q`.
     fn body_poses(&self, q: &[f64], out: &mut [(Matrix3<f64>, Vector3<f64>)]) {
-        let n = self.world_chain.dof();
-        let mut frames = [(Matrix3::identity(), Vector3::zeros()); MAX_DOF];
-        self.mat_chain.frames(q, &mut frames[..n]);
-        for (i, m) in self.moving.iter().enumerate() {
-            let (rk, tk) = &frames[m.joint];
-            out[i] = if m.offset_ident {
-                (*rk, tk + rk * m.offset_t)
-            } else {
-                (rk * m.offset_r, rk * m.offset_t + tk)
-            };
-        }
+        self.mat_chain.frames(q, |k, rk, tk| {
+            for &i in &self.joint_bodies[k] {
+                let m = &self.moving[i];
+                out[i] = if m.offset_ident {
+                    (*rk, tk + rk * m.offset_t)
+                } else {
+                    (rk * m.offset_r, rk * m.offset_t + tk)
+                };
+            }
+        });
     }
 
     /// True when configuration `q` (chain order) collides with nothing.
@@ -966,9 +1083,16 @@ impl GroupChecker {
             centres,
             prims: wp,
             bounds: wbounds,
+            obbs,
         } = sc;
-        poses.clear();
-        poses.resize(nb, (Matrix3::zeros(), Vector3::zeros()));
+        if obbs.len() < nb {
+            obbs.resize(nb, Vec::new());
+        }
+        let mut obbs_posed: u32 = 0;
+        // (body_poses writes every entry: no clearing.)
+        if poses.len() != nb {
+            poses.resize(nb, (Matrix3::zeros(), Vector3::zeros()));
+        }
         self.body_poses(q, &mut poses[..nb]);
         let poses = &poses[..];
         let iso = |i: usize| to_isometry(&poses[i]);
@@ -1052,14 +1176,28 @@ impl GroupChecker {
                 }
             }
             // The rest of the robot.
-            for &si in m.static_groups.iter().flat_map(|(gc, gr, members)| {
-                let rr = br + gr;
-                let near = (bc - gc).norm_squared() <= rr * rr;
-                members.iter().filter(move |_| near)
-            }) {
+            // (Clusters whose bound misses the body's are skipped whole.)
+            for &si in m
+                .static_groups
+                .iter()
+                .filter(|(gc, gr, _)| (bc - gc).norm_squared() <= (br + gr) * (br + gr))
+                .flat_map(|(_, _, members)| members)
+            {
                 let s = &self.statics[si];
                 let rr = br + s.bound_radius;
                 if (bc - s.bound_centre).norm_squared() > rr * rr {
+                    continue;
+                }
+                if m.exact_prims && !s.obbs.is_empty() {
+                    if obbs_posed & (1 << i) == 0 {
+                        pose_obbs(&mut obbs[i], &m.prims_mat, r, t);
+                        obbs_posed |= 1 << i;
+                    }
+                    if obbs_within(&obbs[i], &s.obbs, pad, |ia, ib| {
+                        shapes_within(&m.shapes[ia..=ia], &iso(i), &s.shapes[ib..=ib], &ident, pad)
+                    }) {
+                        hit!(m.body, s.body);
+                    }
                     continue;
                 }
                 // The static body's primitives near the moving body's bound (a large body
@@ -1149,6 +1287,20 @@ impl GroupChecker {
             };
             let rr = a.spheres.bound_radius + b.spheres.bound_radius + pp;
             if (ca - cb).norm_squared() > rr * rr {
+                continue;
+            }
+            if a.exact_prims && b.exact_prims {
+                for (k, mk) in [(i, a), (j, b)] {
+                    if obbs_posed & (1 << k) == 0 {
+                        pose_obbs(&mut obbs[k], &mk.prims_mat, &poses[k].0, &poses[k].1);
+                        obbs_posed |= 1 << k;
+                    }
+                }
+                if obbs_within(&obbs[i], &obbs[j], pp, |ia, ib| {
+                    shapes_within(&a.shapes[ia..=ia], &iso(i), &b.shapes[ib..=ib], &iso(j), pp)
+                }) {
+                    hit!(a.body, b.body);
+                }
                 continue;
             }
             // a's spheres against b's primitives (or b's spheres when it has none).

@@ -26,6 +26,54 @@ impl FkWorkspace {
     }
 }
 
+/// `(sin x, cos x)` within an ulp or two of the library's, several times faster: the
+/// quadrant by `x * 2/pi` rounded, the remainder by a two-part `pi/2` (exact products for
+/// quadrants below 2^20), then the fdlibm kernel polynomials on `[-pi/4, pi/4]`. Values
+/// beyond 10^5 and non-finite ones go to `f64::sin_cos`.
+#[inline]
+#[allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    // (Fdlibm's kernels `__kernel_sin` / `__kernel_cos`, without the tail term.)
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // the first 33 bits of pi/2
+    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // pi/2 - PIO2_1
+    const S: [f64; 6] = [
+        -1.666_666_666_666_663_243_48e-1,
+        8.333_333_333_322_489_461_24e-3,
+        -1.984_126_982_985_794_931_34e-4,
+        2.755_731_370_707_006_767_89e-6,
+        -2.505_076_025_340_686_341_95e-8,
+        1.589_690_995_211_550_102_21e-10,
+    ];
+    const C: [f64; 6] = [
+        4.166_666_666_666_660_190_37e-2,
+        -1.388_888_888_887_410_957_49e-3,
+        2.480_158_728_947_672_941_78e-5,
+        -2.755_731_435_139_066_330_35e-7,
+        2.087_572_321_298_174_827_90e-9,
+        -1.135_964_755_778_819_482_65e-11,
+    ];
+    if x.is_nan() || x.abs() > 1e5 {
+        return x.sin_cos();
+    }
+    // (Rounding half away from zero by truncation: `f64::round` is a library call.)
+    let q = (x * std::f64::consts::FRAC_2_PI + 0.5f64.copysign(x)) as i64;
+    let k = q as f64;
+    let r = (x - k * PIO2_1) - k * PIO2_1T;
+    let z = r * r;
+    let ps = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5]))));
+    let pc = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5]))));
+    let sr = r + r * z * ps;
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let cr = w + (((1.0 - w) - hz) + z * z * pc);
+    match q & 3 {
+        0 => (sr, cr),
+        1 => (cr, -sr),
+        2 => (-sr, -cr),
+        _ => (-cr, sr),
+    }
+}
+
 impl Robot {
     /// Poses of all links for a full state, written into `ws` (no allocation).
     ///
@@ -334,4 +382,38 @@ pub fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
     let dp = (a.translation.vector - b.translation.vector).norm();
     let dr = a.rotation.angle_to(&b.rotation);
     (dp, dr)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sin_cos;
+
+    #[test]
+    fn the_fast_sine_and_cosine_agree_with_the_library_s() {
+        let mut worst: f64 = 0.0;
+        let mut x = -40.0;
+        while x < 40.0 {
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+            x += 0.000_937;
+        }
+        assert!(worst < 4e-16, "worst error {worst:e}");
+        // Quadrant boundaries, large and non-finite values.
+        for x in [
+            0.0,
+            -0.0,
+            1e-300,
+            std::f64::consts::FRAC_PI_2,
+            -std::f64::consts::PI,
+            9.9e4,
+            2e5,
+            1e300,
+        ] {
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            assert!((s - s0).abs() < 1e-11 && (c - c0).abs() < 1e-11, "{x}");
+        }
+        assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
+    }
 }

@@ -12,6 +12,7 @@ mod model;
 mod srdf;
 
 pub use error::KinematicsError;
+pub(crate) use fk::sin_cos;
 pub use fk::{Chain, FkWorkspace, pose_error};
 pub use ik::{IkMode, IkOptions, IkSolution, IkSolver, Seed};
 pub use model::{
