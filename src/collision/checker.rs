@@ -106,14 +106,9 @@ struct MovingBody {
     /// Spheres bounding each primitive (centre in the body frame, radius): the middle
     /// level between the body's bounding sphere and its covering spheres.
     prim_bounds: Vec<(Vector3<f64>, f64)>,
-    /// Index of the active joint whose frame carries it.
+    /// Index of the active joint whose frame carries it. Every frame-bound field is in
+    /// that joint's child frame (see [`MovingBody::on_joint`]).
     joint: usize,
-    offset: Isometry3<f64>,
-    /// `offset` as a rotation matrix and translation.
-    offset_r: Matrix3<f64>,
-    offset_t: Vector3<f64>,
-    /// Whether `offset_r` is the identity (most bodies are their joint's child link).
-    offset_ident: bool,
     /// Whether every shape has a primitive (`prims[k]` is `shapes[k]`): self-collision then
     /// tests the primitives as oriented boxes instead of the spheres.
     exact_prims: bool,
@@ -125,6 +120,28 @@ struct MovingBody {
     /// The same, grouped by static cluster: (cluster bound centre, radius, members).
     static_groups: Vec<(Vector3<f64>, f64, Vec<usize>)>,
     checks_cloud: bool,
+}
+
+impl MovingBody {
+    /// `body` with its data given in its own frame moved into the frame of the joint that
+    /// carries it, `offset` = `x_joint_body`: the joint's frame then poses it, with no
+    /// product per body in a check.
+    fn on_joint(offset: Isometry3<f64>, mut body: MovingBody) -> MovingBody {
+        let at = |c: &Vector3<f64>| (offset * nalgebra::Point3::from(*c)).coords;
+        for c in body.spheres.centres.iter_mut() {
+            *c = at(c);
+        }
+        body.spheres.bound_centre = at(&body.spheres.bound_centre);
+        for (o, _) in body.shapes.iter_mut() {
+            *o = offset * *o;
+        }
+        for (_, o) in body.prims.iter_mut() {
+            *o = offset * *o;
+        }
+        body.prim_bounds = prim_bounds(&body.prims);
+        body.prims_mat = prims_mat(&body.prims);
+        body
+    }
 }
 
 #[derive(Clone)]
@@ -610,27 +627,26 @@ impl GroupChecker {
                     let child = robot.joint(active_joints[k]).child;
                     let offset = ws.pose(child).inverse() * ws.pose(link);
                     let name = &robot.link(link).name;
-                    moving.push(MovingBody {
-                        body: Body::Link(link),
-                        shapes: link_shapes(robot, link),
-                        prims: link_prims(robot, link),
-                        prim_bounds: prim_bounds(&link_prims(robot, link)),
-                        prims_mat: prims_mat(&link_prims(robot, link)),
-                        joint: k,
+                    moving.push(MovingBody::on_joint(
                         offset,
-                        offset_r: *offset.rotation.to_rotation_matrix().matrix(),
-                        offset_t: offset.translation.vector,
-                        offset_ident: offset.rotation.angle() == 0.0,
-                        exact_prims: false,
-                        spheres: ls.clone(),
-                        allowed_obstacles: obstacle_ids
-                            .iter()
-                            .map(|o| allowed_pair(name, o))
-                            .collect(),
-                        static_pairs: Vec::new(),
-                        static_groups: Vec::new(),
-                        checks_cloud: true,
-                    });
+                        MovingBody {
+                            body: Body::Link(link),
+                            shapes: link_shapes(robot, link),
+                            prims: link_prims(robot, link),
+                            prim_bounds: prim_bounds(&link_prims(robot, link)),
+                            prims_mat: prims_mat(&link_prims(robot, link)),
+                            joint: k,
+                            exact_prims: false,
+                            spheres: ls.clone(),
+                            allowed_obstacles: obstacle_ids
+                                .iter()
+                                .map(|o| allowed_pair(name, o))
+                                .collect(),
+                            static_pairs: Vec::new(),
+                            static_groups: Vec::new(),
+                            checks_cloud: true,
+                        },
+                    ));
                 }
                 None => {
                     let x = ws.pose(link);
@@ -757,17 +773,13 @@ impl GroupChecker {
                 }
                 _ => None,
             };
-            let mut mb = MovingBody {
+            let mb = MovingBody {
                 body: Body::Attached(ai),
                 shapes: vec![(att_iso, ash)],
                 prims: att_kernel.map(|k| vec![(k, att.pose)]).unwrap_or_default(),
                 prim_bounds: Vec::new(),
                 prims_mat: Vec::new(),
                 joint: k,
-                offset,
-                offset_r: *offset.rotation.to_rotation_matrix().matrix(),
-                offset_t: offset.translation.vector,
-                offset_ident: offset.rotation.angle() == 0.0,
                 exact_prims: false,
                 spheres: ls,
                 allowed_obstacles: obstacle_ids
@@ -778,8 +790,7 @@ impl GroupChecker {
                 static_groups: Vec::new(),
                 checks_cloud: true,
             };
-            mb.prim_bounds = prim_bounds(&mb.prims);
-            mb.prims_mat = prims_mat(&mb.prims);
+            let mut mb = MovingBody::on_joint(offset, mb);
             for (si, s) in statics.iter().enumerate() {
                 if let Body::Link(b) = s.body
                     && !touch.contains(&b)
@@ -827,10 +838,7 @@ impl GroupChecker {
                 for k in 0..m.joint {
                     reach += (origins[k + 1] - origins[k]).norm();
                 }
-                reach += (m.offset * nalgebra::Point3::from(m.spheres.bound_centre))
-                    .coords
-                    .norm()
-                    + m.spheres.bound_radius;
+                reach += m.spheres.bound_centre.norm() + m.spheres.bound_radius;
                 let slack = 0.05;
                 m.static_pairs.retain(|&si| {
                     let s = &statics[si];
@@ -961,14 +969,15 @@ impl GroupChecker {
     fn body_poses(&self, q: &[f64], out: &mut [(Matrix3<f64>, Vector3<f64>)]) {
         self.mat_chain.frames(q, |k, rk, tk| {
             for &i in &self.joint_bodies[k] {
-                let m = &self.moving[i];
-                out[i] = if m.offset_ident {
-                    (*rk, tk + rk * m.offset_t)
-                } else {
-                    (rk * m.offset_r, rk * m.offset_t + tk)
-                };
+                out[i] = (*rk, *tk);
             }
         });
+    }
+
+    /// `x_world_child_k` of each active joint at `q`: the poses of the moving bodies.
+    #[inline]
+    fn joint_poses(&self, q: &[f64], out: &mut [(Matrix3<f64>, Vector3<f64>)]) {
+        self.mat_chain.frames(q, |k, rk, tk| out[k] = (*rk, *tk));
     }
 
     /// True when configuration `q` (chain order) collides with nothing.
@@ -1089,13 +1098,14 @@ impl GroupChecker {
             obbs.resize(nb, Vec::new());
         }
         let mut obbs_posed: u32 = 0;
-        // (body_poses writes every entry: no clearing.)
-        if poses.len() != nb {
-            poses.resize(nb, (Matrix3::zeros(), Vector3::zeros()));
+        // (joint_poses writes every entry: no clearing.)
+        let dof = self.chain.dof();
+        if poses.len() != dof {
+            poses.resize(dof, (Matrix3::zeros(), Vector3::zeros()));
         }
-        self.body_poses(q, &mut poses[..nb]);
+        self.joint_poses(q, &mut poses[..dof]);
         let poses = &poses[..];
-        let iso = |i: usize| to_isometry(&poses[i]);
+        let iso = |i: usize| to_isometry(&poses[self.moving[i].joint]);
         let ident = Isometry3::identity();
         let mut pad_of = [self.padding; MAX_BODIES];
         if let Some((p, _)) = pads {
@@ -1112,7 +1122,7 @@ impl GroupChecker {
             }};
         }
         for (i, m) in self.moving.iter().enumerate() {
-            let (r, t) = &poses[i];
+            let (r, t) = &poses[m.joint];
             let pad = pad_of[i];
             let bc = r * m.spheres.bound_centre + t;
             let br = m.spheres.bound_radius + pad;
@@ -1277,8 +1287,8 @@ impl GroupChecker {
         // Moving against moving.
         for (pi, &(i, j)) in self.moving_pairs.iter().enumerate() {
             let (a, b) = (&self.moving[i], &self.moving[j]);
-            let (ra, ta) = &poses[i];
-            let (rb, tb) = &poses[j];
+            let (ra, ta) = &poses[a.joint];
+            let (rb, tb) = &poses[b.joint];
             let ca = ra * a.spheres.bound_centre + ta;
             let cb = rb * b.spheres.bound_centre + tb;
             let pp = match pads {
@@ -1292,7 +1302,8 @@ impl GroupChecker {
             if a.exact_prims && b.exact_prims {
                 for (k, mk) in [(i, a), (j, b)] {
                     if obbs_posed & (1 << k) == 0 {
-                        pose_obbs(&mut obbs[k], &mk.prims_mat, &poses[k].0, &poses[k].1);
+                        let (r, t) = &poses[mk.joint];
+                        pose_obbs(&mut obbs[k], &mk.prims_mat, r, t);
                         obbs_posed |= 1 << k;
                     }
                 }
@@ -1401,9 +1412,7 @@ impl GroupChecker {
         self.world_chain.joint_frames(q, &mut frames[..n]);
         let mut centres = [Vector3::zeros(); MAX_BODIES];
         for (k, m) in self.moving.iter().enumerate() {
-            centres[k] =
-                (frames[m.joint] * m.offset * nalgebra::Point3::from(m.spheres.bound_centre))
-                    .coords;
+            centres[k] = (frames[m.joint] * nalgebra::Point3::from(m.spheres.bound_centre)).coords;
         }
         for i in 0..n {
             if self.world_chain.prismatic()[i] {
@@ -1458,11 +1467,7 @@ impl GroupChecker {
                                     - frames[k].translation.vector)
                                     .norm();
                             }
-                            reach
-                                + (m.offset * nalgebra::Point3::from(m.spheres.bound_centre))
-                                    .coords
-                                    .norm()
-                                + m.spheres.bound_radius
+                            reach + m.spheres.bound_centre.norm() + m.spheres.bound_radius
                         }
                     })
                     .collect()
