@@ -456,15 +456,20 @@ fn pose_obbs(
 /// Whether two bodies' posed primitives come within `pad`: bound spheres, then separating
 /// axes with each box grown by half the pad (exact for box pairs, and conservative: two
 /// shapes within `pad` share the midpoint of their closest points), then `exact(ia, ib)`
-/// for pairs with another kernel.
+/// for pairs with another kernel. Only the primitives of `b` whose bit is set in `of_b`
+/// (all from the 64th on) are tested.
 fn obbs_within(
     a: &[(Kernel, Obb, f64)],
     b: &[(Kernel, Obb, f64)],
+    of_b: u64,
     pad: f64,
     mut exact: impl FnMut(usize, usize) -> bool,
 ) -> bool {
     for (ia, (ka, oa, ra)) in a.iter().enumerate() {
         for (ib, (kb, ob, rb)) in b.iter().enumerate() {
+            if ib < 64 && of_b & (1 << ib) == 0 {
+                continue;
+            }
             let rr = ra + rb + pad;
             let d = ob.c - oa.c;
             if d.norm_squared() > rr * rr {
@@ -1199,11 +1204,25 @@ impl GroupChecker {
                     continue;
                 }
                 if m.exact_prims && !s.obbs.is_empty() {
+                    // The static primitives whose box, grown by the body's bound radius
+                    // (padded), holds the bound's centre: a static body's bound (the base's
+                    // is large) is met far more often than its boxes.
+                    let mut near = 0u64;
+                    for (k, (_, ob, _)) in s.obbs.iter().enumerate().take(64) {
+                        let d = ob.r.tr_mul(&(bc - ob.c));
+                        let inside = (d.x.abs() <= ob.h.x + br)
+                            & (d.y.abs() <= ob.h.y + br)
+                            & (d.z.abs() <= ob.h.z + br);
+                        near |= (inside as u64) << k;
+                    }
+                    if near == 0 && s.obbs.len() <= 64 {
+                        continue;
+                    }
                     if obbs_posed & (1 << i) == 0 {
                         pose_obbs(&mut obbs[i], &m.prims_mat, r, t);
                         obbs_posed |= 1 << i;
                     }
-                    if obbs_within(&obbs[i], &s.obbs, pad, |ia, ib| {
+                    if obbs_within(&obbs[i], &s.obbs, near, pad, |ia, ib| {
                         shapes_within(&m.shapes[ia..=ia], &iso(i), &s.shapes[ib..=ib], &ident, pad)
                     }) {
                         hit!(m.body, s.body);
@@ -1307,7 +1326,7 @@ impl GroupChecker {
                         obbs_posed |= 1 << k;
                     }
                 }
-                if obbs_within(&obbs[i], &obbs[j], pp, |ia, ib| {
+                if obbs_within(&obbs[i], &obbs[j], u64::MAX, pp, |ia, ib| {
                     shapes_within(&a.shapes[ia..=ia], &iso(i), &b.shapes[ib..=ib], &iso(j), pp)
                 }) {
                     hit!(a.body, b.body);
