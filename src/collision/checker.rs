@@ -911,10 +911,12 @@ impl GroupChecker {
             r
         };
         let moving: Vec<MovingBody> = order.iter().map(|&i| moving[i].clone()).collect();
-        let moving_pairs = moving_pairs
+        // Pairs fewer joints apart first (the forearm and the fingers touch most often).
+        let mut moving_pairs: Vec<(usize, usize)> = moving_pairs
             .into_iter()
             .map(|(a, b)| (remap[a], remap[b]))
             .collect();
+        moving_pairs.sort_by_key(|&(a, b)| moving[a].joint.abs_diff(moving[b].joint));
         let link_names = robot.links().iter().map(|l| l.name.clone()).collect();
         let world_chain = chain.rebased(&x_world_base);
         Ok(GroupChecker {
@@ -1126,6 +1128,82 @@ impl GroupChecker {
                 }
             }};
         }
+        // Moving against moving first: self-collisions are the most common, and these
+        // pairs are few.
+        for (pi, &(i, j)) in self.moving_pairs.iter().enumerate() {
+            let (a, b) = (&self.moving[i], &self.moving[j]);
+            let (ra, ta) = &poses[a.joint];
+            let (rb, tb) = &poses[b.joint];
+            let ca = ra * a.spheres.bound_centre + ta;
+            let cb = rb * b.spheres.bound_centre + tb;
+            let pp = match pads {
+                Some((_, pair)) => pair[pi],
+                None => 2.0 * self.padding,
+            };
+            let rr = a.spheres.bound_radius + b.spheres.bound_radius + pp;
+            if (ca - cb).norm_squared() > rr * rr {
+                continue;
+            }
+            if a.exact_prims && b.exact_prims {
+                for (k, mk) in [(i, a), (j, b)] {
+                    if obbs_posed & (1 << k) == 0 {
+                        let (r, t) = &poses[mk.joint];
+                        pose_obbs(&mut obbs[k], &mk.prims_mat, r, t);
+                        obbs_posed |= 1 << k;
+                    }
+                }
+                if obbs_within(&obbs[i], &obbs[j], u64::MAX, pp, |ia, ib| {
+                    shapes_within(&a.shapes[ia..=ia], &iso(i), &b.shapes[ib..=ib], &iso(j), pp)
+                }) {
+                    hit!(a.body, b.body);
+                }
+                continue;
+            }
+            // a's spheres against b's primitives (or b's spheres when it has none).
+            pose_prims(wp, &b.prims_mat, rb, tb);
+            let bprims = &wp[..];
+            let collides = a
+                .spheres
+                .centres
+                .iter()
+                .zip(&a.spheres.radii)
+                .any(|(c, r)| {
+                    let c = ra * c + ta;
+                    let r = r + pp;
+                    let rbb = r + b.spheres.bound_radius;
+                    if (c - cb).norm_squared() > rbb * rbb {
+                        return false;
+                    }
+                    if !bprims.is_empty() {
+                        bprims.iter().any(|(kind, ri, o, kr)| {
+                            (c - o).norm_squared() <= (r + kr).powi(2)
+                                && kernel_hits(*kind, ri, o, &c, r)
+                        })
+                    } else {
+                        b.spheres
+                            .centres
+                            .iter()
+                            .zip(&b.spheres.radii)
+                            .any(|(bc2, br2)| {
+                                let s = r + br2;
+                                (c - (rb * bc2 + tb)).norm_squared() <= s * s
+                            })
+                    }
+                });
+            if collides
+                && prims_collide(
+                    &a.prims,
+                    &iso(i),
+                    &a.shapes,
+                    &b.prims,
+                    &iso(j),
+                    &b.shapes,
+                    pp,
+                )
+            {
+                hit!(a.body, b.body);
+            }
+        }
         for (i, m) in self.moving.iter().enumerate() {
             let (r, t) = &poses[m.joint];
             let pad = pad_of[i];
@@ -1301,81 +1379,6 @@ impl GroupChecker {
                 {
                     hit!(m.body, s.body);
                 }
-            }
-        }
-        // Moving against moving.
-        for (pi, &(i, j)) in self.moving_pairs.iter().enumerate() {
-            let (a, b) = (&self.moving[i], &self.moving[j]);
-            let (ra, ta) = &poses[a.joint];
-            let (rb, tb) = &poses[b.joint];
-            let ca = ra * a.spheres.bound_centre + ta;
-            let cb = rb * b.spheres.bound_centre + tb;
-            let pp = match pads {
-                Some((_, pair)) => pair[pi],
-                None => 2.0 * self.padding,
-            };
-            let rr = a.spheres.bound_radius + b.spheres.bound_radius + pp;
-            if (ca - cb).norm_squared() > rr * rr {
-                continue;
-            }
-            if a.exact_prims && b.exact_prims {
-                for (k, mk) in [(i, a), (j, b)] {
-                    if obbs_posed & (1 << k) == 0 {
-                        let (r, t) = &poses[mk.joint];
-                        pose_obbs(&mut obbs[k], &mk.prims_mat, r, t);
-                        obbs_posed |= 1 << k;
-                    }
-                }
-                if obbs_within(&obbs[i], &obbs[j], u64::MAX, pp, |ia, ib| {
-                    shapes_within(&a.shapes[ia..=ia], &iso(i), &b.shapes[ib..=ib], &iso(j), pp)
-                }) {
-                    hit!(a.body, b.body);
-                }
-                continue;
-            }
-            // a's spheres against b's primitives (or b's spheres when it has none).
-            pose_prims(wp, &b.prims_mat, rb, tb);
-            let bprims = &wp[..];
-            let collides = a
-                .spheres
-                .centres
-                .iter()
-                .zip(&a.spheres.radii)
-                .any(|(c, r)| {
-                    let c = ra * c + ta;
-                    let r = r + pp;
-                    let rbb = r + b.spheres.bound_radius;
-                    if (c - cb).norm_squared() > rbb * rbb {
-                        return false;
-                    }
-                    if !bprims.is_empty() {
-                        bprims.iter().any(|(kind, ri, o, kr)| {
-                            (c - o).norm_squared() <= (r + kr).powi(2)
-                                && kernel_hits(*kind, ri, o, &c, r)
-                        })
-                    } else {
-                        b.spheres
-                            .centres
-                            .iter()
-                            .zip(&b.spheres.radii)
-                            .any(|(bc2, br2)| {
-                                let s = r + br2;
-                                (c - (rb * bc2 + tb)).norm_squared() <= s * s
-                            })
-                    }
-                });
-            if collides
-                && prims_collide(
-                    &a.prims,
-                    &iso(i),
-                    &a.shapes,
-                    &b.prims,
-                    &iso(j),
-                    &b.shapes,
-                    pp,
-                )
-            {
-                hit!(a.body, b.body);
             }
         }
         free
