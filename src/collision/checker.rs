@@ -1,7 +1,8 @@
 //! The fast configuration checker for one planning group: the group's links as covering
-//! spheres (a bounding sphere per link first, then the link's spheres), world obstacles
-//! through exact sphere-versus-primitive kernels, point clouds through a grid, the rest of
-//! the robot pre-posed, self-collision pairs from the SRDF, and attached objects.
+//! spheres (a bounding sphere per link first, then the link's spheres) against world
+//! obstacles through exact sphere-versus-primitive kernels and point clouds through a grid;
+//! against the rest of the robot (pre-posed) and each other (self-collision pairs from the
+//! SRDF, attached objects) as their primitives, oriented boxes under separating axes.
 //!
 //! Conservative by construction: the spheres cover the links' primitives, which cover the
 //! reference meshes, so "free" here implies free for the true geometry. `padding` inflates
