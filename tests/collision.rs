@@ -310,6 +310,69 @@ fn ply_round_trips_and_bad_files_are_errors() {
     assert!(PointCloud::from_ply(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\nnan 0 0\n").is_err());
 }
 
+/// With padding, a moving link within the padding of a still one, or two moving links
+/// within twice it (each is grown), must count as a collision: the motion validator's
+/// swept-volume argument rests on it.
+#[test]
+fn padded_self_collision_checks_are_conservative_against_parry() {
+    let robot = Robot::pr2();
+    let geom = RobotGeometry::new(&robot);
+    let state = tabletop_state(&robot);
+    let pad = 0.005;
+    let opts = CheckerOptions {
+        padding: pad,
+        ..CheckerOptions::default()
+    };
+    let c = checker(&robot, &state, &[], None, &[], &opts);
+    let active = c.chain().joints().to_vec();
+    let carrier = |l: pickplace::kinematics::LinkId| {
+        let path = robot.path(robot.root(), l).unwrap();
+        path.iter()
+            .rev()
+            .find_map(|j| active.iter().position(|a| a == j))
+    };
+    let links = geom.links_with_geometry();
+    let mut pairs = Vec::new();
+    for (i, &a) in links.iter().enumerate() {
+        for &b in &links[i + 1..] {
+            let (ca, cb) = (carrier(a), carrier(b));
+            if (ca.is_some() || cb.is_some()) && ca != cb && !robot.semantic().is_disabled(a, b) {
+                let margin = if ca.is_some() && cb.is_some() {
+                    2.0 * pad
+                } else {
+                    pad
+                };
+                pairs.push((a, b, margin));
+            }
+        }
+    }
+    let mut ws = FkWorkspace::new(&robot);
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (mut exact_hits, mut agree) = (0, 0);
+    let n = 2000;
+    for _ in 0..n {
+        let q = random_config(c.chain(), &mut rng);
+        let mut s = state.clone();
+        c.chain().insert(&q, &mut s);
+        robot.forward(&s, &mut ws);
+        let exact = pairs
+            .iter()
+            .any(|&(a, b, m)| geom.links_within(&ws, a, b, m));
+        let fast = !c.is_free(&q);
+        assert!(
+            !exact || fast,
+            "parry finds links within the padding that the checker misses at {q:?}"
+        );
+        exact_hits += exact as usize;
+        agree += (exact == fast) as usize;
+    }
+    assert!(exact_hits > 100);
+    // Grown along their axes, boxes are larger at edges and corners than the rounded
+    // padded shapes parry measures (about 88% agreement at 5 mm), but not everything near
+    // counts as a collision.
+    assert!(agree as f64 >= 0.8 * n as f64, "agreement {agree}/{n}");
+}
+
 #[test]
 fn self_collision_checks_are_conservative_against_parry() {
     let robot = Robot::pr2();
