@@ -310,21 +310,22 @@ fn ply_round_trips_and_bad_files_are_errors() {
     assert!(PointCloud::from_ply(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\nnan 0 0\n").is_err());
 }
 
-/// With padding, a moving link within the padding of a still one, or two moving links
-/// within twice it (each is grown), must count as a collision: the motion validator's
-/// swept-volume argument rests on it.
-#[test]
-fn padded_self_collision_checks_are_conservative_against_parry() {
+/// Checks `n` random right-arm configurations with `pad` against parry on every link pair
+/// the checker must test (a moving link and a still one, or two moving links on different
+/// joints, not disabled by the SRDF): the checker must report a collision wherever parry
+/// finds the pair intersecting (`pad` 0) or within the padding (twice it for two moving
+/// links, which are both grown). Returns (parry's hits, agreements).
+fn self_collision_against_parry(pad: f64, seed: u64, n: usize) -> (usize, usize) {
     let robot = Robot::pr2();
     let geom = RobotGeometry::new(&robot);
     let state = tabletop_state(&robot);
-    let pad = 0.005;
     let opts = CheckerOptions {
         padding: pad,
         ..CheckerOptions::default()
     };
     let c = checker(&robot, &state, &[], None, &[], &opts);
     let active = c.chain().joints().to_vec();
+    // The active joint carrying each link (None: static).
     let carrier = |l: pickplace::kinematics::LinkId| {
         let path = robot.path(robot.root(), l).unwrap();
         path.iter()
@@ -347,25 +348,38 @@ fn padded_self_collision_checks_are_conservative_against_parry() {
         }
     }
     let mut ws = FkWorkspace::new(&robot);
-    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut exact_hits, mut agree) = (0, 0);
-    let n = 2000;
     for _ in 0..n {
         let q = random_config(c.chain(), &mut rng);
         let mut s = state.clone();
         c.chain().insert(&q, &mut s);
         robot.forward(&s, &mut ws);
-        let exact = pairs
-            .iter()
-            .any(|&(a, b, m)| geom.links_within(&ws, a, b, m));
+        let exact = pairs.iter().any(|&(a, b, m)| {
+            if pad > 0.0 {
+                geom.links_within(&ws, a, b, m)
+            } else {
+                geom.links_intersect(&ws, a, b)
+            }
+        });
         let fast = !c.is_free(&q);
         assert!(
             !exact || fast,
-            "parry finds links within the padding that the checker misses at {q:?}"
+            "parry finds a self-collision (padding {pad}) the checker misses at {q:?}"
         );
         exact_hits += exact as usize;
         agree += (exact == fast) as usize;
     }
+    (exact_hits, agree)
+}
+
+/// With padding, a moving link within the padding of a still one, or two moving links
+/// within twice it, must count as a collision: the motion validator's swept-volume
+/// argument rests on it.
+#[test]
+fn padded_self_collision_checks_are_conservative_against_parry() {
+    let n = 2000;
+    let (exact_hits, agree) = self_collision_against_parry(0.005, 13, n);
     assert!(exact_hits > 100);
     // Grown along their axes, boxes are larger at edges and corners than the rounded
     // padded shapes parry measures (about 88% agreement at 5 mm), but not everything near
@@ -375,49 +389,8 @@ fn padded_self_collision_checks_are_conservative_against_parry() {
 
 #[test]
 fn self_collision_checks_are_conservative_against_parry() {
-    let robot = Robot::pr2();
-    let geom = RobotGeometry::new(&robot);
-    let state = tabletop_state(&robot);
-    let c = checker(&robot, &state, &[], None, &[], &CheckerOptions::default());
-    let active = c.chain().joints().to_vec();
-    // The active joint carrying each link (None: static).
-    let carrier = |l: usize| {
-        let path = robot
-            .path(robot.root(), pickplace::kinematics::LinkId(l as u16))
-            .unwrap();
-        path.iter()
-            .rev()
-            .find_map(|j| active.iter().position(|a| a == j))
-    };
-    let links = geom.links_with_geometry();
-    let mut pairs = Vec::new();
-    for (i, &a) in links.iter().enumerate() {
-        for &b in &links[i + 1..] {
-            let (ca, cb) = (carrier(a.0 as usize), carrier(b.0 as usize));
-            let moving = ca.is_some() || cb.is_some();
-            if moving && ca != cb && !robot.semantic().is_disabled(a, b) {
-                pairs.push((a, b));
-            }
-        }
-    }
-    let mut ws = FkWorkspace::new(&robot);
-    let mut rng = ChaCha8Rng::seed_from_u64(12);
-    let (mut exact_hits, mut agree) = (0, 0);
     let n = 3000;
-    for _ in 0..n {
-        let q = random_config(c.chain(), &mut rng);
-        let mut s = state.clone();
-        c.chain().insert(&q, &mut s);
-        robot.forward(&s, &mut ws);
-        let exact = pairs.iter().any(|&(a, b)| geom.links_intersect(&ws, a, b));
-        let fast = !c.is_free(&q);
-        assert!(
-            !exact || fast,
-            "parry finds a self-collision the checker misses at {q:?}"
-        );
-        exact_hits += exact as usize;
-        agree += (exact == fast) as usize;
-    }
+    let (exact_hits, agree) = self_collision_against_parry(0.0, 12, n);
     assert!(exact_hits > 100);
     assert!(agree as f64 >= 0.99 * n as f64, "agreement {agree}/{n}");
 }
