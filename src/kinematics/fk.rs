@@ -26,7 +26,7 @@ impl FkWorkspace {
     }
 }
 
-/// `(sin x, cos x)` within an ulp or two of the library's, several times faster: the
+/// `(sin x, cos x)` within an ulp or two of the library's, without its call: the
 /// quadrant by `x * 2/pi` rounded, the remainder by a two-part `pi/2` (exact products for
 /// quadrants below 2^20), then the fdlibm kernel polynomials on `[-pi/4, pi/4]`. Values
 /// beyond 10^5 and non-finite ones go to `f64::sin_cos`.
