@@ -1105,6 +1105,8 @@ impl GroupChecker {
         if obbs.len() < nb {
             obbs.resize(nb, Vec::new());
         }
+        // Which bodies' boxes are posed, one bit per moving body.
+        const _: () = assert!(MAX_BODIES <= u32::BITS as usize);
         let mut obbs_posed: u32 = 0;
         // (joint_poses writes every entry: no clearing.)
         let dof = self.chain.dof();
