@@ -10,7 +10,7 @@
 
 use std::time::{Duration, Instant};
 
-use nalgebra::{Isometry3, Matrix3, Rotation3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 
 use super::wrap_angle;
 use crate::kinematics::fk::Chain;
@@ -31,6 +31,9 @@ pub struct Pr2ArmAnalytic {
     tool_inv: Isometry3<f64>,
     /// Whether the tool's x axis is the wrist roll axis (needed for free approach rotation).
     tool_on_roll_axis: bool,
+    /// `(sin, cos)` of `k * ROLL_STEP` for every step the roll's range holds: the sweep's
+    /// roll values by the angle-sum formulas, one library `sin_cos` per solve.
+    roll_steps: Vec<(f64, f64)>,
 }
 
 fn is_x_translation(t: &Isometry3<f64>) -> Option<f64> {
@@ -79,6 +82,12 @@ impl Pr2ArmAnalytic {
                 && tool.translation.vector.y.abs() < TOL
                 && tool.translation.vector.z.abs() < TOL
         };
+        let span = chain.upper()[p + 2] - chain.lower()[p + 2];
+        let steps = if span.is_finite() {
+            ((span / ROLL_STEP).ceil() as usize) + 1
+        } else {
+            0
+        };
         Some(Pr2ArmAnalytic {
             prefix: p,
             l0,
@@ -86,6 +95,9 @@ impl Pr2ArmAnalytic {
             l2,
             tool_inv: tool.inverse(),
             tool_on_roll_axis,
+            roll_steps: (0..=steps)
+                .map(|k| (k as f64 * ROLL_STEP).sin_cos())
+                .collect(),
         })
     }
 
@@ -107,7 +119,7 @@ impl Pr2ArmAnalytic {
         &self,
         wrist: &Isometry3<f64>,
         rot: &Matrix3<f64>,
-        q2: f64,
+        (q2, s2, c2): (f64, f64, f64),
         lim: &[(f64, f64); 7],
         mut emit: impl FnMut(&[f64; 7]),
     ) {
@@ -118,7 +130,6 @@ impl Pr2ArmAnalytic {
         if rho2 < 1e-12 {
             return;
         }
-        let (s2, c2) = q2.sin_cos();
         let alpha = (d.norm_squared() + l0 * l0 - l1 * l1 - l2 * l2) / (2.0 * l0);
         let beta = l1 * l2 / l0;
         let qa = l2 * l2 * s2 * s2 - beta * beta;
@@ -176,18 +187,28 @@ impl Pr2ArmAnalytic {
                 if !ok(1, q1) {
                     continue;
                 }
-                let r03 = Rotation3::from_axis_angle(&Vector3::z_axis(), q0)
-                    * Rotation3::from_axis_angle(&Vector3::y_axis(), q1)
-                    * Rotation3::from_axis_angle(&Vector3::x_axis(), q2)
-                    * Rotation3::from_axis_angle(&Vector3::y_axis(), q3);
-                let m = r03.matrix().transpose() * rot;
+                // Rz(q0) Ry(q1) Rx(q2) Ry(q3) from the cosines and sines already at hand
+                // (normalised: those of the angles atan2 returned), with no trigonometry.
+                let unit = |c: f64, s: f64| {
+                    let n = (c * c + s * s).sqrt();
+                    (c / n, s / n)
+                };
+                let (k0, n0) = unit(c0, s0);
+                let (k1, n1) = unit(c1, s1);
+                let (k3, n3) = (c3, s3);
+                let rz = Matrix3::new(k0, -n0, 0.0, n0, k0, 0.0, 0.0, 0.0, 1.0);
+                let ry1 = Matrix3::new(k1, 0.0, n1, 0.0, 1.0, 0.0, -n1, 0.0, k1);
+                let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, c2, -s2, 0.0, s2, c2);
+                let ry3 = Matrix3::new(k3, 0.0, n3, 0.0, 1.0, 0.0, -n3, 0.0, k3);
+                let r03 = rz * ry1 * rx * ry3;
+                let m = r03.transpose() * rot;
                 let cb = m[(0, 0)].clamp(-1.0, 1.0);
                 let b0 = cb.acos();
-                for q5 in [-b0, b0] {
+                let sb0 = (1.0 - cb * cb).max(0.0).sqrt();
+                for (q5, sb) in [(-b0, -sb0), (b0, sb0)] {
                     if !ok(5, q5) {
                         continue;
                     }
-                    let sb = q5.sin();
                     let (q4, q6) = if sb.abs() < 1e-9 {
                         // Wrist singular: put all the rotation in the wrist roll.
                         (0.0, (m[(2, 1)]).atan2(m[(1, 1)]))
@@ -279,6 +300,7 @@ impl Pr2ArmAnalytic {
         };
         let (rlo, rhi) = (lo[p + 2], hi[p + 2]);
         let roll_seed = seed[p + 2].clamp(rlo, rhi);
+        let (seed_sin, seed_cos) = roll_seed.sin_cos();
         let max_k = (((rhi - rlo) / ROLL_STEP).ceil() as usize) + 1;
         let mut lim = [(f64::NEG_INFINITY, f64::INFINITY); 7];
         for (i, l) in lim.iter_mut().enumerate() {
@@ -286,6 +308,10 @@ impl Pr2ArmAnalytic {
                 *l = (lo[p + i], hi[p + i]);
             }
         }
+        let mut out: Vec<f64> = Vec::with_capacity(p + 7);
+        // At most 8 solutions per roll value (two elbow cosines, two elbow signs, two wrist
+        // flexes), reused from sample to sample.
+        let mut found = [([0.0; 7], 0.0); 8];
         for pv in &prefix_values {
             qp.clone_from(pv);
             let pan = self.pan_frame(chain, &qp);
@@ -300,6 +326,13 @@ impl Pr2ArmAnalytic {
                     if q2 < rlo || q2 > rhi {
                         continue;
                     }
+                    let (s2, c2) = match self.roll_steps.get(k) {
+                        Some(&(sk, ck)) => (
+                            seed_sin * ck + sgn * seed_cos * sk,
+                            seed_cos * ck - sgn * seed_sin * sk,
+                        ),
+                        None => q2.sin_cos(),
+                    };
                     if samples >= max_samples {
                         return (None, samples);
                     }
@@ -307,8 +340,8 @@ impl Pr2ArmAnalytic {
                     if samples.is_multiple_of(64) && start.elapsed() > timeout {
                         return (None, samples);
                     }
-                    let mut found: Vec<([f64; 7], f64)> = Vec::new();
-                    self.solve_roll(&wrist, &rot, q2, &lim, |q| {
+                    let mut nf = 0;
+                    self.solve_roll(&wrist, &rot, (q2, s2, c2), &lim, |q| {
                         let mut q = *q;
                         if free_rotation {
                             q[6] = seed[p + 6];
@@ -326,13 +359,17 @@ impl Pr2ArmAnalytic {
                                 dist += (q[i] - seed[j]).powi(2);
                             }
                         }
-                        found.push((q, dist));
+                        if nf < found.len() {
+                            found[nf] = (q, dist);
+                            nf += 1;
+                        }
                     });
                     // Nearest the seed first, the first that is accepted.
+                    let found = &mut found[..nf];
                     found.sort_by(|a, b| a.1.total_cmp(&b.1));
-                    let mut out = qp.clone();
-                    for (q, _) in &found {
-                        out.truncate(p);
+                    for (q, _) in found.iter() {
+                        out.clear();
+                        out.extend_from_slice(&qp);
                         out.extend_from_slice(q);
                         if accept(&out) {
                             return (Some(out), samples);

@@ -116,6 +116,10 @@ pub struct IkSolver {
 }
 
 pub(crate) fn wrap_angle(a: f64) -> f64 {
+    // Most angles are in range already (and stay exact that way).
+    if (-std::f64::consts::PI..std::f64::consts::PI).contains(&a) {
+        return a;
+    }
     let two_pi = std::f64::consts::TAU;
     let mut x = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
     if x < -std::f64::consts::PI {
@@ -437,4 +441,25 @@ pub fn pose_from_xyz_quat(
         nalgebra::Translation3::new(xyz[0], xyz[1], xyz[2]),
         nalgebra::UnitQuaternion::from_quaternion(q),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap_angle;
+    use std::f64::consts::{PI, TAU};
+
+    #[test]
+    fn wrap_angle_lands_in_range_and_keeps_angles_already_there() {
+        for a in [-PI, -3.0, -1e-300, 0.0, 1.0, 3.14159] {
+            assert_eq!(wrap_angle(a), a);
+        }
+        for k in -2000..=2000 {
+            let a = k as f64 * 0.0137;
+            let w = wrap_angle(a);
+            assert!((-PI..PI).contains(&w), "{a} -> {w}");
+            let turns = (a - w) / TAU;
+            assert!((turns - turns.round()).abs() < 1e-9, "{a} -> {w}");
+        }
+        assert_eq!(wrap_angle(PI), -PI);
+    }
 }
