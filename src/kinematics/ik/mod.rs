@@ -450,7 +450,7 @@ mod tests {
 
     #[test]
     fn wrap_angle_lands_in_range_and_keeps_angles_already_there() {
-        for a in [-PI, -3.0, -1e-300, 0.0, 1.0, 3.14159] {
+        for a in [-PI, -3.0, -1e-300, 0.0, 1.0, PI - 1e-12] {
             assert_eq!(wrap_angle(a), a);
         }
         for k in -2000..=2000 {
