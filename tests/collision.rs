@@ -172,6 +172,36 @@ fn point_cloud_wall_blocks_the_arm() {
 }
 
 #[test]
+fn cloud_points_at_the_arm_s_full_reach_count_beside_a_far_floor() {
+    // The checker keeps only the points its bodies can reach: a point at a finger tip of
+    // the arm stretched out must still collide, far floor points never.
+    let robot = Robot::pr2();
+    let state = tabletop_state(&robot);
+    let g = robot.group("right_arm").unwrap();
+    let stretched = [0.0, 0.0, 0.0, -0.15, 0.0, -0.1, 0.0];
+    let mut full = state.clone();
+    for (j, v) in g.joints.iter().zip(stretched) {
+        full[robot.joint(*j).variable.unwrap()] = v;
+    }
+    let mut ws = FkWorkspace::new(&robot);
+    robot.forward(&full, &mut ws);
+    let tip = ws
+        .pose(robot.link_id("r_gripper_l_finger_tip_link").unwrap())
+        .translation
+        .vector;
+    let floor: Vec<Point3<f64>> = (0..2000)
+        .map(|k| Point3::new(2.0 + 0.001 * k as f64, -1.0 + 0.001 * k as f64, 0.0))
+        .collect();
+    let mut with_tip = floor.clone();
+    with_tip.push(Point3::from(tip));
+    let opts = CheckerOptions::default();
+    let far = checker(&robot, &state, &[], Some(&floor), &[], &opts);
+    let near = checker(&robot, &state, &[], Some(&with_tip), &[], &opts);
+    assert!(far.is_free(&stretched));
+    assert!(!near.is_free(&stretched));
+}
+
+#[test]
 fn attached_object_collides_and_touch_links_do_not() {
     let robot = Robot::pr2();
     let state = tabletop_state(&robot);

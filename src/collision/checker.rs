@@ -298,6 +298,11 @@ fn to_isometry(p: &(Matrix3<f64>, Vector3<f64>)) -> Isometry3<f64> {
     )
 }
 const MAX_SPHERES: usize = 128;
+
+/// How far past its moving bodies' reach (and the padding) a checker keeps cloud points
+/// (m): more than the padding the motion validator adds per step (half a step's motion,
+/// centimetres).
+const CLOUD_SLACK: f64 = 0.3;
 const MAX_BODIES: usize = 32;
 
 /// A compiled checker for one group in one scene.
@@ -830,7 +835,7 @@ impl GroupChecker {
         }
         // Prune static pairs that no configuration can bring together: a body carried by
         // joint k stays within `reach` of the first active joint's origin.
-        {
+        let (x0, max_reach) = {
             let x0 = ws
                 .pose(robot.joint(active_joints[0]).child)
                 .translation
@@ -839,6 +844,7 @@ impl GroupChecker {
                 .iter()
                 .map(|&j| ws.pose(robot.joint(j).child).translation.vector)
                 .collect();
+            let mut max_reach: f64 = 0.0;
             for m in moving.iter_mut() {
                 let mut reach = 0.0;
                 for k in 0..m.joint {
@@ -850,8 +856,10 @@ impl GroupChecker {
                     let s = &statics[si];
                     (s.bound_centre - x0).norm() - s.bound_radius <= reach + slack
                 });
+                max_reach = f64::max(max_reach, reach);
             }
-        }
+            (x0, max_reach)
+        };
         // Cluster the static bodies (greedy, bound spheres merged while under 0.3 m) so that
         // a moving body tests a few cluster bounds before the bodies inside them.
         let mut clusters: Vec<(Vector3<f64>, f64, Vec<usize>)> = Vec::new();
@@ -938,9 +946,17 @@ impl GroupChecker {
             obstacle_ids,
             attached_ids,
             link_names,
-            cloud: cloud
-                .filter(|c| !c.is_empty())
-                .map(|c| PointGrid::new(c, opts.cloud_cell)),
+            cloud: cloud.and_then(|c| {
+                // Points no moving body can reach are dropped (a head camera's cloud holds
+                // the floor and walls: most of it, and a grid over all of it is large).
+                let keep = max_reach + opts.padding + CLOUD_SLACK;
+                let near: Vec<nalgebra::Point3<f64>> = c
+                    .iter()
+                    .filter(|p| (p.coords - x0).norm_squared() <= keep * keep)
+                    .copied()
+                    .collect();
+                (!near.is_empty()).then(|| PointGrid::new(&near, opts.cloud_cell))
+            }),
             moving_pairs,
             padding: opts.padding,
         })
@@ -1013,6 +1029,7 @@ impl GroupChecker {
     /// (indexed as [`body_levers`](Self::body_levers) orders the bodies) instead of the
     /// checker's: the motion validator pads each body by how far it moves per step.
     pub(crate) fn is_free_padded(&self, q: &[f64], pads: &[f64], pair_pads: &[f64]) -> bool {
+        debug_assert!(pads.iter().all(|&p| p <= self.padding + CLOUD_SLACK));
         debug_assert_eq!(pads.len(), self.moving.len());
         debug_assert_eq!(pair_pads.len(), self.moving_pairs.len());
         self.run(q, Some((pads, pair_pads)), None)
