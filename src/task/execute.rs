@@ -917,8 +917,15 @@ impl Task {
                 }
                 let Some(q_place) = found.map(|(q, _)| q) else {
                     why[0] += 1;
+                    // For the message only: the closed form's whole sweep, collisions
+                    // ignored (a numeric fallback spent its full time budget on every
+                    // unreachable candidate).
                     let o = IkOptions {
                         seed: Seed::Given(q_lift.clone()),
+                        max_attempts: 1,
+                        max_samples: 6000,
+                        timeout: Duration::from_secs(1),
+                        numeric_fallback: false,
                         ..IkOptions::default()
                     };
                     if last_plan.is_empty()
