@@ -116,6 +116,13 @@ pub fn draw_top_view(scene: &Scene, map: Option<&PlacementMap>) -> Result<Vec<u8
     let (w, h) = ((wy / px) as usize, (wx / px) as usize);
     let mut img = vec![TABLE_RGB; w * h];
     let top = map.map(|m| m.max()).unwrap_or(0.0);
+    // Each footprint's circumscribed circle (squared radius): pixels outside it skip the
+    // object's exact (rotated) test.
+    let reach: Vec<f64> = scene
+        .objects
+        .iter()
+        .map(|o| 0.25 * (o.size[0] * o.size[0] + o.size[1] * o.size[1]))
+        .collect();
     for r in 0..h {
         for c in 0..w {
             let x = t.xyz[0] + wx / 2.0 - (r as f64 + 0.5) * px;
@@ -129,7 +136,11 @@ pub fn draw_top_view(scene: &Scene, map: Option<&PlacementMap>) -> Result<Vec<u8
                 pix = [mix(pix[0], 255), mix(pix[1], 0), mix(pix[2], 40)];
             }
             let mut best = f64::NEG_INFINITY;
-            for o in &scene.objects {
+            for (o, r2) in scene.objects.iter().zip(&reach) {
+                let (dx, dy) = (x - o.xyz[0], y - o.xyz[1]);
+                if dx * dx + dy * dy > *r2 {
+                    continue;
+                }
                 if o.footprint_contains(x, y, 0.0) && o.top() > best {
                     best = o.top();
                     let c = o.color.rgb();
