@@ -188,10 +188,11 @@ impl Pr2ArmAnalytic {
                     continue;
                 }
                 // Rz(q0) Ry(q1) Rx(q2) Ry(q3) from the cosines and sines already at hand
-                // (normalised: those of the angles atan2 returned), with no trigonometry.
+                // (normalised: those of the angles atan2 returned, and atan2(0, 0) = 0),
+                // with no trigonometry.
                 let unit = |c: f64, s: f64| {
                     let n = (c * c + s * s).sqrt();
-                    (c / n, s / n)
+                    if n > 0.0 { (c / n, s / n) } else { (1.0, 0.0) }
                 };
                 let (k0, n0) = unit(c0, s0);
                 let (k1, n1) = unit(c1, s1);
