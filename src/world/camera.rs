@@ -812,17 +812,45 @@ impl Frame {
         }
     }
 
+    /// Every pixel's [`Frame::point`], row by row (`None` where the depth is missing).
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::kinematics::Robot;
+    /// use pickplace::world::camera::{Intrinsics, render};
+    /// use pickplace::world::scenes::random_scene;
+    /// let robot = Robot::pr2();
+    /// let f = render(&random_scene(1, 0.03), &robot, Intrinsics::default()).unwrap();
+    /// let pts = f.points();
+    /// assert_eq!(pts.len(), f.depth.len());
+    /// assert_eq!(pts[1000], f.point(1000 % f.intrinsics.width, 1000 / f.intrinsics.width));
+    /// ```
+    pub fn points(&self) -> Vec<Option<Point3<f64>>> {
+        let w = self.intrinsics.width;
+        (0..self.depth.len())
+            .map(|i| self.point(i % w, i / w))
+            .collect()
+    }
+
     /// Unit normals per pixel from neighbouring depth points, facing the camera (zero
     /// where a neighbour is missing).
     pub fn normals(&self) -> Vec<Vector3<f64>> {
+        self.normals_of(&self.points())
+    }
+
+    /// [`Frame::normals`] from the frame's [`Frame::points`], computed once.
+    ///
+    /// # Panics
+    /// When `points` is not one entry per pixel.
+    pub fn normals_of(&self, points: &[Option<Point3<f64>>]) -> Vec<Vector3<f64>> {
         let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        assert_eq!(points.len(), w * h, "one point per pixel");
         let mut out = vec![Vector3::zeros(); w * h];
         let cam = self.pose.translation.vector;
         for v in 0..h.saturating_sub(1) {
             for u in 0..w.saturating_sub(1) {
-                let (Some(p), Some(r), Some(d)) =
-                    (self.point(u, v), self.point(u + 1, v), self.point(u, v + 1))
-                else {
+                let i = v * w + u;
+                let (Some(p), Some(r), Some(d)) = (points[i], points[i + 1], points[i + w]) else {
                     continue;
                 };
                 let n = (r - p).cross(&(d - p));

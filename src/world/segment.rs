@@ -350,10 +350,11 @@ pub fn labelled_cloud(
             label[i] = s.label;
         }
     }
-    let normals = frame.normals();
+    let all = frame.points();
+    let normals = frame.normals_of(&all);
     let (mut points, mut ns, mut colors, mut labels) = (vec![], vec![], vec![], vec![]);
-    for i in 0..w * h {
-        if let Some(p) = frame.point(i % w, i / w) {
+    for (i, p) in all.into_iter().enumerate().take(w * h) {
+        if let Some(p) = p {
             points.push(p);
             ns.push(normals[i]);
             colors.push(frame.rgb[i]);
