@@ -30,7 +30,7 @@ use crate::lang::features::{CategoryModel, SegmentView, view_segments};
 use crate::lang::ground::{GroundOptions, Reading, describe, question, readings};
 use crate::lang::parse::{Expr, Reply, parse_instruction, parse_reply};
 use crate::world::camera::{Frame, Intrinsics, render};
-use crate::world::segment::{Plane, SegmentOptions, labelled_cloud, segment_frame};
+use crate::world::segment::{Plane, SegmentOptions, labelled_cloud_of, segment_frame_points};
 use crate::world::{Scene, SceneError};
 
 pub use execute::{Execution, settle};
@@ -229,9 +229,11 @@ pub struct Perception {
 
 /// Perceives a frame: segments, views, cloud.
 pub fn perceive_frame(frame: Frame, model: &CategoryModel) -> Perception {
-    let (plane, segs) = segment_frame(&frame, &SegmentOptions::default());
+    // The frame's points once, for the segmentation and the cloud.
+    let points = frame.points();
+    let (plane, segs) = segment_frame_points(&frame, &points, &SegmentOptions::default());
     let views = view_segments(&frame, plane.as_ref(), &segs, model);
-    let cloud = labelled_cloud(&frame, &segs);
+    let cloud = labelled_cloud_of(&frame, &segs, points);
     let coarse = crate::collision::voxel_filter_labelled(&cloud, COARSE_VOXEL);
     Perception {
         coarse,

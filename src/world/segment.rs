@@ -189,7 +189,31 @@ pub fn segment(
     x_world_cam: &Isometry3<f64>,
     opts: &SegmentOptions,
 ) -> (Option<Plane>, Vec<Segment>) {
-    let pts = depth_to_points(depth, intr, x_world_cam);
+    segment_points(depth_to_points(depth, intr, x_world_cam), rgb, intr, opts)
+}
+
+/// [`segment_frame`] from the frame's [`Frame::points`](super::camera::Frame::points),
+/// already computed (as [`depth_to_points`] would give them).
+pub(crate) fn segment_frame_points(
+    frame: &super::camera::Frame,
+    points: &[Option<Point3<f64>>],
+    opts: &SegmentOptions,
+) -> (Option<Plane>, Vec<Segment>) {
+    let pts: Vec<(usize, Point3<f64>)> = points
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| frame.depth[i].is_finite())
+        .filter_map(|(i, p)| p.map(|p| (i, p)))
+        .collect();
+    segment_points(pts, &frame.rgb, &frame.intrinsics, opts)
+}
+
+fn segment_points(
+    pts: Vec<(usize, Point3<f64>)>,
+    rgb: &[[u8; 3]],
+    intr: &Intrinsics,
+    opts: &SegmentOptions,
+) -> (Option<Plane>, Vec<Segment>) {
     let Some(plane) = find_table(&pts, opts) else {
         return (None, Vec::new());
     };
@@ -343,6 +367,16 @@ pub fn labelled_cloud(
     frame: &super::camera::Frame,
     segments: &[Segment],
 ) -> crate::collision::PointCloud {
+    labelled_cloud_of(frame, segments, frame.points())
+}
+
+/// [`labelled_cloud`] from the frame's [`Frame::points`](super::camera::Frame::points),
+/// already computed.
+pub(crate) fn labelled_cloud_of(
+    frame: &super::camera::Frame,
+    segments: &[Segment],
+    all: Vec<Option<Point3<f64>>>,
+) -> crate::collision::PointCloud {
     let (w, h) = (frame.intrinsics.width, frame.intrinsics.height);
     let mut label = vec![0u32; w * h];
     for s in segments {
@@ -350,7 +384,6 @@ pub fn labelled_cloud(
             label[i] = s.label;
         }
     }
-    let all = frame.points();
     let normals = frame.normals_of(&all);
     let (mut points, mut ns, mut colors, mut labels) = (vec![], vec![], vec![], vec![]);
     for (i, p) in all.into_iter().enumerate().take(w * h) {
