@@ -840,6 +840,20 @@ impl Frame {
 
     /// [`Frame::normals`] from the frame's [`Frame::points`], computed once.
     ///
+    /// # Examples
+    /// ```
+    /// use pickplace::kinematics::Robot;
+    /// use pickplace::world::camera::{Intrinsics, render};
+    /// use pickplace::world::scenes::random_scene;
+    /// let robot = Robot::pr2();
+    /// let f = render(&random_scene(2, 0.03), &robot, Intrinsics::default()).unwrap();
+    /// let pts = f.points();
+    /// let n = f.normals_of(&pts);
+    /// assert_eq!(n, f.normals());
+    /// // Unit where the pixel and its right and lower neighbours have depth, else zero.
+    /// assert!(n.iter().all(|v| v.norm() == 0.0 || (v.norm() - 1.0).abs() < 1e-9));
+    /// ```
+    ///
     /// # Panics
     /// When `points` is not one entry per pixel.
     pub fn normals_of(&self, points: &[Option<Point3<f64>>]) -> Vec<Vector3<f64>> {

@@ -386,7 +386,7 @@ pub(crate) fn labelled_cloud_of(
     }
     let normals = frame.normals_of(&all);
     let (mut points, mut ns, mut colors, mut labels) = (vec![], vec![], vec![], vec![]);
-    for (i, p) in all.into_iter().enumerate().take(w * h) {
+    for (i, p) in all.into_iter().enumerate() {
         if let Some(p) = p {
             points.push(p);
             ns.push(normals[i]);
