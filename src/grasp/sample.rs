@@ -1479,16 +1479,6 @@ pub fn sample_grasps(
         table_z,
         centre,
     };
-    let vis_grid = PointGrid::new(&vis, 0.03);
-    let local_centre = |i: usize| -> Point3<f64> {
-        let (mut sum, mut n) = (Vector3::zeros(), 0usize);
-        vis_grid.any_within_where(&vis[i].coords, 0.03, |q| {
-            sum += q;
-            n += 1;
-            false
-        });
-        Point3::from(sum / n.max(1) as f64)
-    };
     let mut order: Vec<usize> = (0..vis.len()).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     order.shuffle(&mut rng);
@@ -1505,7 +1495,8 @@ pub fn sample_grasps(
         let p = vis[i];
         let (n, a) = frames.at(&vis, i);
         let b = a.cross(&n);
-        let mut rots: Vec<Rotation3<f64>> = Vec::new();
+        // Each with whether it also slides to the centre (below).
+        let mut rots: Vec<(Rotation3<f64>, bool)> = Vec::new();
         let k = opts.rotations.max(1);
         for j in 0..k {
             let th =
@@ -1513,11 +1504,11 @@ pub fn sample_grasps(
             let x = -(n * th.cos() + b * th.sin());
             // GPD's hand: fingers' height along the curvature axis, closing across it ...
             if let Some(r) = frame(x, a.cross(&x)) {
-                rots.push(r);
+                rots.push((r, false));
             }
             // ... and the hand turned a quarter about the approach, closing along the axis.
             if let Some(r) = frame(x, a) {
-                rots.push(r);
+                rots.push((r, true));
             }
         }
         // Top-down hands closing along the footprint's axes and radially (rims).
@@ -1530,28 +1521,31 @@ pub fn sample_grasps(
             (minor - major) * 0.5f64.sqrt(),
         ] {
             if let Some(r) = frame(down, y) {
-                rots.push(r);
+                rots.push((r, true));
             }
         }
-        for r in rots {
+        for (r, slide) in rots {
             let x = r * Vector3::x();
             // The PR2 cannot approach from below the table or from behind the object.
             if x.z > 0.35 || x.x < -0.25 {
                 continue;
             }
-            // The hand slides along its height axis (z) so that the pads straddle the
-            // object's widest chord: through the segment's centre, or the local one.
-            let z = r * Vector3::z();
+            // The top-down hands and the hand turned a quarter also slide along their height
+            // axis (z) so that the pads straddle the object's widest chord through the
+            // segment's centre. (Sliding the hand closing across the curvature axis too, or
+            // to the local centre of the points within 3 cm, cost a fifth of the search and
+            // changed no evaluated figure by more than an episode.)
             let mut origins = vec![p];
-            for c in [centre, local_centre(i)] {
-                let q = p + z * z.dot(&(c - p));
-                if (q - p).norm() > 0.003 && origins.iter().all(|o| (o - q).norm() > 0.003) {
+            if slide {
+                let z = r * Vector3::z();
+                let q = p + z * z.dot(&(centre - p));
+                if (q - p).norm() > 0.003 {
                     origins.push(q);
                 }
             }
             for p in origins {
-                // Neighbouring samples often give the same hand (the top-down ones slide
-                // to the same centre): search each once.
+                // Neighbouring samples can give the same hand (slid to the same centre, or
+                // sampled twice within 3 mm): search each once.
                 let q = |v: f64, s: f64| (v / s).round() as i64;
                 let (xa, ya) = (r * Vector3::x(), r * Vector3::y());
                 let key = [
