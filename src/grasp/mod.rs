@@ -245,7 +245,8 @@ pub struct GraspStats {
     pub orientations: usize,
     /// Orientations where the object was too wide at every depth.
     pub too_wide: usize,
-    /// Orientations where every fitting placement collided.
+    /// Orientations where every fitting placement collided (or every placement would have
+    /// reached below the table's clearance, which is not searched).
     pub collisions: usize,
     /// Orientations with too few points between the pads.
     pub too_few_points: usize,

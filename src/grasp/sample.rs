@@ -313,6 +313,9 @@ struct Scene<'a> {
     table_z: f64,
     /// Segment's centroid.
     centre: Point3<f64>,
+    /// A sphere holding every solid point: its centre and radius.
+    solid_centre: Point3<f64>,
+    solid_radius: f64,
 }
 
 /// One hand placement that passed the fit and collision tests.
@@ -336,6 +339,49 @@ enum Outcome {
 }
 
 impl Scene<'_> {
+    /// Whether some placement [`Scene::search`] could find for hand rotation `r` at `p`
+    /// might clear the table: false when even the highest of them (over the depths and the
+    /// finger centres that can hold a target point) has its palm or a finger below the
+    /// table clearance, which the search would reject one by one after binning every point.
+    ///
+    /// A placement is `p` moved by `r * (s, cy, 0)` with the depth `s` in `[0, MAX_DEPTH]`
+    /// and the pads about points of the target (within its bounding sphere); its lowest
+    /// point is no higher than its palm's lowest corner, nor than the lower of each pair of
+    /// finger corners facing each other across the opening (their mean does not depend on
+    /// the opening).
+    fn may_clear_table(&self, p: &Point3<f64>, r: &Rotation3<f64>) -> bool {
+        let g = self.gripper;
+        let m = r.matrix();
+        let (xz, yz, zz) = (m[(2, 0)], m[(2, 1)], m[(2, 2)]);
+        let mut low = f64::INFINITY;
+        for x in g.palm_x {
+            for y in [-g.palm_half_y, g.palm_half_y] {
+                for z in [-g.palm_half_z, g.palm_half_z] {
+                    low = low.min(xz * x + yz * y + zz * z);
+                }
+            }
+        }
+        for x in g.finger_x {
+            for z in [-g.finger_half_z, g.finger_half_z] {
+                low = low.min(xz * x + zz * z);
+            }
+        }
+        // The target's bounding sphere in the hand frame about `p`.
+        let c = r.inverse() * (self.solid_centre - p);
+        let rad = self.solid_radius;
+        let (s0, s1) = (
+            (c.x - rad - g.pad_x[1]).max(0.0),
+            (c.x + rad - g.pad_x[0]).min(MAX_DEPTH),
+        );
+        let (y0, y1) = ((c.y - rad).max(-GY), (c.y + rad).min(GY));
+        if s0 > s1 || y0 > y1 {
+            // No target point between the pads at any depth: the search decides (too few).
+            return true;
+        }
+        let top = p.z + (s0 * xz).max(s1 * xz) + (y0 * yz).max(y1 * yz) + low;
+        top >= self.table_z + self.opts.table_clearance
+    }
+
     /// Searches depth and finger placements for hand rotation `r` at surface point `p`.
     fn search(&self, p: &Point3<f64>, r: &Rotation3<f64>) -> Outcome {
         let g = self.gripper;
@@ -1471,9 +1517,23 @@ pub fn sample_grasps(
     let major = Vector3::new(major2.x, major2.y, 0.0);
     let minor = Vector3::new(-major2.y, major2.x, 0.0);
 
+    let (lo, hi) = solid.iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), q| (lo.inf(&q.coords), hi.sup(&q.coords)),
+    );
+    let solid_centre = Point3::from((lo + hi) / 2.0);
+    let solid_radius = solid
+        .iter()
+        .map(|q| (q - solid_centre).norm())
+        .fold(0.0, f64::max);
     let scene = Scene {
         gripper,
         opts,
+        solid_centre,
+        solid_radius,
         solid: Soa::new(&solid, centre.coords),
         obstacles: Soa::new(&obstacles, centre.coords),
         table_z,
@@ -1603,7 +1663,17 @@ pub fn sample_grasps(
         }
     }
     // The searches are independent: in parallel, merged in job order (deterministic).
-    let results: Vec<Outcome> = jobs.par_iter().map(|(p, r)| scene.search(p, r)).collect();
+    // Hands that cannot clear the table at any depth collide without a search.
+    let results: Vec<Outcome> = jobs
+        .par_iter()
+        .map(|(p, r)| {
+            if scene.may_clear_table(p, r) {
+                scene.search(p, r)
+            } else {
+                Outcome::Collides
+            }
+        })
+        .collect();
     for oc in results {
         stats.orientations += 1;
         match oc {
@@ -1720,6 +1790,82 @@ mod tests {
             assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
             x += 0.0137;
         }
+    }
+
+    #[test]
+    fn hands_skipped_for_the_table_would_have_found_nothing() {
+        // A low box (6 x 4 x 3 cm) on a table at 0.72 m, solid at 3 mm: hands at random
+        // rotations about random points of it. Every hand `may_clear_table` rules out must
+        // find no placement when searched; some must be ruled out, some must find one.
+        let gripper = GripperModel::pr2();
+        let opts = GraspOptions::default();
+        let table_z = 0.72;
+        let mut solid = Vec::new();
+        for i in 0..=20 {
+            for j in 0..=13 {
+                for k in 0..=10 {
+                    let q = Point3::new(
+                        0.6 + 0.003 * i as f64 - 0.03,
+                        0.003 * j as f64 - 0.02,
+                        table_z + 0.003 * k as f64,
+                    );
+                    solid.push(q);
+                }
+            }
+        }
+        let centre = Point3::new(0.6, 0.0, table_z + 0.015);
+        let solid_centre = Point3::new(0.6, -0.0005, table_z + 0.015);
+        let solid_radius = solid
+            .iter()
+            .map(|q| (q - solid_centre).norm())
+            .fold(0.0, f64::max);
+        let scene = Scene {
+            gripper: &gripper,
+            opts: &opts,
+            solid: Soa::new(&solid, centre.coords),
+            obstacles: Soa::new(&[], centre.coords),
+            table_z,
+            centre,
+            solid_centre,
+            solid_radius,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (mut skipped, mut found) = (0, 0);
+        for _ in 0..1500 {
+            // A point on its top face or one of its sides.
+            let p = loop {
+                let q = solid[rng.random_range(0..solid.len())];
+                let d = q - solid_centre;
+                if d.z > 0.014 || d.x.abs() > 0.029 || d.y.abs() > 0.019 {
+                    break q;
+                }
+            };
+            // Approaches from above and from the sides, turned at random about themselves.
+            let (az, yaw) = (
+                rng.random_range(-1.0..0.3f64),
+                rng.random_range(0.0..std::f64::consts::TAU),
+            );
+            let h = (1.0 - az * az).sqrt();
+            let x = Vector3::new(h * yaw.cos(), h * yaw.sin(), az);
+            let side = x.cross(&Vector3::new(0.3, -0.5, 0.8)).normalize();
+            let roll = rng.random_range(0.0..std::f64::consts::PI);
+            let y = side * roll.cos() + x.cross(&side) * roll.sin();
+            let r = Rotation3::from_basis_unchecked(&[x, y, x.cross(&y)]);
+            let searched = scene.search(&p, &r);
+            if !scene.may_clear_table(&p, &r) {
+                skipped += 1;
+                assert!(
+                    !matches!(searched, Outcome::Found(_)),
+                    "a skipped hand at {p:?} finds a placement"
+                );
+            } else if matches!(searched, Outcome::Found(_)) {
+                found += 1;
+            }
+        }
+        assert!(
+            skipped > 100 && found > 10,
+            "skipped {skipped} found {found}"
+        );
     }
 
     #[test]
