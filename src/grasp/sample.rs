@@ -346,9 +346,9 @@ impl Scene<'_> {
     ///
     /// A placement is `p` moved by `r * (s, cy, 0)` with the depth `s` in `[0, MAX_DEPTH]`
     /// and the pads about points of the target (within its bounding sphere); its lowest
-    /// point is no higher than its palm's lowest corner, nor than the lower of each pair of
-    /// finger corners facing each other across the opening (their mean does not depend on
-    /// the opening).
+    /// point is no higher than its palm's lowest corner, nor than the mean of each pair of
+    /// finger corners facing each other across the opening (which does not depend on the
+    /// opening).
     fn may_clear_table(&self, p: &Point3<f64>, r: &Rotation3<f64>) -> bool {
         let g = self.gripper;
         let m = r.matrix();
@@ -1794,9 +1794,10 @@ mod tests {
 
     #[test]
     fn hands_skipped_for_the_table_would_have_found_nothing() {
-        // A low box (6 x 4 x 3 cm) on a table at 0.72 m, solid at 3 mm: hands at random
-        // rotations about random points of it. Every hand `may_clear_table` rules out must
-        // find no placement when searched; some must be ruled out, some must find one.
+        // A low box (6 x 4 x 3 cm) on a table at 0.72 m, solid at 3 mm: hands approaching
+        // from above and the sides, turned at random, about random points of its top and
+        // sides. Every hand `may_clear_table` rules out must find no placement when
+        // searched; some must be ruled out, some must find one.
         let gripper = GripperModel::pr2();
         let opts = GraspOptions::default();
         let table_z = 0.72;
