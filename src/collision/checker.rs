@@ -118,8 +118,14 @@ struct MovingBody {
     allowed_obstacles: Vec<bool>,
     /// Static bodies to test.
     static_pairs: Vec<usize>,
-    /// The same, grouped by static cluster: (cluster bound centre, radius, members).
-    static_groups: Vec<(Vector3<f64>, f64, Vec<usize>)>,
+    /// The same, grouped by static cluster: (cluster bound centre, radius, members with
+    /// [`ANYWHERE`]).
+    static_groups: Vec<(Vector3<f64>, f64, Vec<(usize, Hull)>)>,
+    /// The static bodies this body may come within `far_pad` of over the ranges of the
+    /// joints that carry it, each with where it may (see [`near_hull`]), grouped the same
+    /// way: checks padded by no more than `far_pad`, within those ranges, test only these.
+    close_groups: Vec<(Vector3<f64>, f64, Vec<(usize, Hull)>)>,
+    far_pad: f64,
     checks_cloud: bool,
 }
 
@@ -226,7 +232,18 @@ impl MatChain {
     /// `x_world_child_k` of each joint after its motion, as (rotation, translation), handed
     /// to `out(k, rotation, translation)` in joint order.
     #[inline]
-    fn frames(&self, q: &[f64], mut out: impl FnMut(usize, &Matrix3<f64>, &Vector3<f64>)) {
+    fn frames(&self, q: &[f64], out: impl FnMut(usize, &Matrix3<f64>, &Vector3<f64>)) {
+        self.frames_to(q, self.axes.len(), out)
+    }
+
+    /// [`frames`](Self::frames) of the first `joints` joints only.
+    #[inline]
+    fn frames_to(
+        &self,
+        q: &[f64],
+        joints: usize,
+        mut out: impl FnMut(usize, &Matrix3<f64>, &Vector3<f64>),
+    ) {
         let (mut r, mut t) = (Matrix3::identity(), Vector3::zeros());
         let compose = |r: &mut Matrix3<f64>,
                        t: &mut Vector3<f64>,
@@ -237,7 +254,7 @@ impl MatChain {
             }
         };
         compose(&mut r, &mut t, &self.fixed[0]);
-        for i in 0..self.axes.len() {
+        for i in 0..joints.min(self.axes.len()) {
             let u = &self.axes[i];
             if self.prismatic[i] {
                 t += r * (u * q[i]);
@@ -322,6 +339,9 @@ pub struct GroupChecker {
     link_names: Vec<String>,
     cloud: Option<PointGrid>,
     moving_pairs: Vec<(usize, usize)>,
+    /// The limits of the first joints, within which the moving bodies' `close_groups`
+    /// hold.
+    far_box: Vec<(f64, f64)>,
     /// The moving bodies each active joint carries.
     joint_bodies: Vec<Vec<usize>>,
     padding: f64,
@@ -340,6 +360,14 @@ impl std::fmt::Debug for GroupChecker {
                     .moving
                     .iter()
                     .map(|m| m.static_pairs.len())
+                    .sum::<usize>(),
+            )
+            .field(
+                "close_static_pairs",
+                &self
+                    .moving
+                    .iter()
+                    .map(|m| m.close_groups.iter().map(|g| g.2.len()).sum::<usize>())
                     .sum::<usize>(),
             )
             .field("moving_pairs", &self.moving_pairs.len())
@@ -572,6 +600,219 @@ fn attached_spheres(shape: &ObstacleShape) -> Result<Vec<(Vector3<f64>, f64)>, C
         .collect())
 }
 
+/// Per moving body, per active joint of `chain`: see [`GroupChecker::body_levers`].
+fn levers_of(chain: &Chain, moving: &[MovingBody]) -> Vec<Vec<f64>> {
+    let n = chain.dof();
+    let q0: Vec<f64> = (0..n)
+        .map(|i| {
+            if chain.continuous()[i] {
+                0.0
+            } else {
+                0.5 * (chain.lower()[i] + chain.upper()[i])
+            }
+        })
+        .collect();
+    let mut frames = [Isometry3::identity(); MAX_DOF];
+    chain.joint_frames(&q0, &mut frames[..n]);
+    moving
+        .iter()
+        .map(|m| {
+            (0..n)
+                .map(|i| {
+                    if m.joint < i {
+                        0.0
+                    } else if chain.prismatic()[i] {
+                        1.0
+                    } else {
+                        let mut reach = 0.0;
+                        for k in i..m.joint {
+                            reach += (frames[k + 1].translation.vector
+                                - frames[k].translation.vector)
+                                .norm();
+                        }
+                        reach + m.spheres.bound_centre.norm() + m.spheres.bound_radius
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Static pairs are proven apart for checks padded up to the checker's padding plus this
+/// (m): the motion validator's per-step pads of the shoulder's links stay under it.
+const FAR_MARGIN: f64 = 0.01;
+/// Bodies carried by at most this many joints of the chain (plus one) get the proof: their
+/// poses span few dimensions.
+const FAR_MAX_JOINT: usize = 2;
+/// The proof's finest cell: how far the body may move within it (m).
+const FAR_RESOLUTION: f64 = 0.01;
+/// Cells a proof may test before it gives up (and the pair stays).
+const FAR_BUDGET: usize = 3000;
+
+/// The joint values (of the first [`FAR_DIMS`] joints) within which a moving body may come
+/// near a static one: outside it, every value within the joints' limits keeps them apart.
+type Hull = [(f64, f64); FAR_DIMS];
+const FAR_DIMS: usize = FAR_MAX_JOINT + 1;
+const ANYWHERE: Hull = [(f64::NEG_INFINITY, f64::INFINITY); FAR_DIMS];
+
+/// Where moving body `m` may come within `pad` of the static boxes `b` (world frame) as
+/// the joints that carry it move within their limits: the hull of the joint values where
+/// that is not ruled out ([`ANYWHERE`] when the proof gives up; empty, `lo > hi`, when
+/// it never does).
+///
+/// The joints' box of values is split in halves, along the joint that moves the body most,
+/// until each cell is proven clear or the body moves less than [`FAR_RESOLUTION`] within it
+/// (that cell joins the hull). Within a cell every point of the body stays within
+/// `e = sum_j lever_j * halfwidth_j` of where the cell's centre puts it (`levers` as
+/// [`GroupChecker::body_levers`] gives them). A check padded by `pad` finds a pair only
+/// when the body's boxes and the static ones, each grown by `pad / 2` along its own axes,
+/// overlap, so within `sqrt(3) pad` of each other: at the centre, within
+/// `sqrt(3) pad + e`. The cell is clear when the boxes grown by half that along their axes
+/// (which holds every point that near) are apart.
+fn near_hull(
+    chain: &Chain,
+    mc: &MatChain,
+    levers: &[f64],
+    m: &MovingBody,
+    b: &[(Kernel, Obb, f64)],
+    pad: f64,
+) -> Hull {
+    let k = m.joint;
+    let n = chain.dof();
+    if k >= FAR_DIMS
+        || b.is_empty()
+        || m.prims_mat.is_empty()
+        || m.prims_mat.iter().any(|p| matches!(p.0, Kernel::Parry))
+        || b.iter().any(|p| matches!(p.0, Kernel::Parry))
+        || (0..=k).any(|j| chain.continuous()[j])
+    {
+        return ANYWHERE;
+    }
+    let mut stack: Vec<Hull> = vec![{
+        let mut c = ANYWHERE;
+        for (j, r) in c.iter_mut().enumerate().take(k + 1) {
+            *r = (chain.lower()[j], chain.upper()[j]);
+        }
+        c
+    }];
+    let mut q = vec![0.0; n];
+    let mut boxes: Vec<(Kernel, Obb, f64)> = Vec::new();
+    let mut hull = [(f64::INFINITY, f64::NEG_INFINITY); FAR_DIMS];
+    let mut tests = 0;
+    while let Some(cell) = stack.pop() {
+        tests += 1;
+        if tests > FAR_BUDGET {
+            return ANYWHERE;
+        }
+        let mut e = 0.0;
+        for (j, &(lo, hi)) in cell.iter().enumerate().take(k + 1) {
+            q[j] = 0.5 * (lo + hi);
+            e += levers[j] * 0.5 * (hi - lo);
+        }
+        let mut pose = None;
+        mc.frames_to(&q, k + 1, |j, r, t| {
+            if j == k {
+                pose = Some((*r, *t));
+            }
+        });
+        let Some((r, t)) = pose else {
+            return ANYWHERE;
+        };
+        pose_obbs(&mut boxes, &m.prims_mat, &r, &t);
+        let grow = 0.5 * (3f64.sqrt() * pad + e) + 1e-9;
+        let near = boxes
+            .iter()
+            .any(|(_, oa, _)| b.iter().any(|(_, ob, _)| obb_overlap(oa, ob, grow)));
+        if !near {
+            continue;
+        }
+        if e < FAR_RESOLUTION {
+            for (h, c) in hull.iter_mut().zip(&cell).take(k + 1) {
+                h.0 = h.0.min(c.0);
+                h.1 = h.1.max(c.1);
+            }
+            continue;
+        }
+        let split = (0..=k)
+            .max_by(|&i, &j| {
+                let w = |c: usize| levers[c] * (cell[c].1 - cell[c].0);
+                w(i).total_cmp(&w(j))
+            })
+            .unwrap_or(0);
+        let (lo, hi) = cell[split];
+        let mid = 0.5 * (lo + hi);
+        let mut a = cell;
+        a[split].1 = mid;
+        let mut c = cell;
+        c[split].0 = mid;
+        stack.push(c);
+        stack.push(a);
+    }
+    // Joints the body does not ride on are free.
+    for h in hull.iter_mut().skip(k + 1) {
+        *h = (f64::NEG_INFINITY, f64::INFINITY);
+    }
+    hull
+}
+
+/// [`near_hull`], remembered across checkers (process-wide): the answer depends on the
+/// body's boxes, the chain up to its joint, the static boxes and the pad only, which every
+/// checker of a planning session shares.
+fn near_hull_cached(
+    chain: &Chain,
+    mc: &MatChain,
+    levers: &[f64],
+    m: &MovingBody,
+    b: &[(Kernel, Obb, f64)],
+    pad: f64,
+) -> Hull {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static CACHE: OnceLock<Mutex<HashMap<Vec<u64>, Hull>>> = OnceLock::new();
+    let k = m.joint;
+    if k >= FAR_DIMS || k >= chain.dof() {
+        return ANYWHERE;
+    }
+    let mut key: Vec<u64> = vec![pad.to_bits(), k as u64];
+    let mut put = |v: &[f64]| key.extend(v.iter().map(|x| x.to_bits()));
+    for j in 0..=k {
+        let f = &chain.fixed()[j];
+        put(f.translation.vector.as_slice());
+        put(f.rotation.coords.as_slice());
+        put(chain.axes()[j].as_slice());
+        put(&[
+            chain.lower()[j],
+            chain.upper()[j],
+            chain.continuous()[j] as u8 as f64,
+            chain.prismatic()[j] as u8 as f64,
+            levers[j],
+        ]);
+    }
+    for (kind, r, t, _) in &m.prims_mat {
+        put(kernel_box(*kind).as_slice());
+        put(r.as_slice());
+        put(t.as_slice());
+    }
+    put(&[f64::NAN]);
+    for (_, o, _) in b {
+        put(o.c.as_slice());
+        put(o.r.as_slice());
+        put(o.h.as_slice());
+    }
+    let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(h) = cache.lock().ok().and_then(|c| c.get(&key).copied()) {
+        return h;
+    }
+    let h = near_hull(chain, mc, levers, m, b, pad);
+    if let Ok(mut c) = cache.lock() {
+        if c.len() >= 4096 {
+            c.clear();
+        }
+        c.insert(key, h);
+    }
+    h
+}
+
 impl GroupChecker {
     /// Compiles a checker for `active` joints on `base` -> `tip` (the group's chain), the
     /// rest of the robot at `state`, the world `obstacles`, an optional point cloud (world
@@ -655,6 +896,8 @@ impl GroupChecker {
                                 .collect(),
                             static_pairs: Vec::new(),
                             static_groups: Vec::new(),
+                            close_groups: Vec::new(),
+                            far_pad: f64::NEG_INFINITY,
                             checks_cloud: true,
                         },
                     ));
@@ -799,6 +1042,8 @@ impl GroupChecker {
                     .collect(),
                 static_pairs: Vec::new(),
                 static_groups: Vec::new(),
+                close_groups: Vec::new(),
+                far_pad: f64::NEG_INFINITY,
                 checks_cloud: true,
             };
             let mut mb = MovingBody::on_joint(offset, mb);
@@ -893,18 +1138,42 @@ impl GroupChecker {
                 clusters.push((s.bound_centre, s.bound_radius, vec![si]));
             }
         }
-        for m in moving.iter_mut() {
-            m.static_groups = clusters
+        // Static bodies that the first joints' bodies can never come near (the shoulder's
+        // links sit beside the torso and the other arm, and their bounds always meet).
+        let world_chain = chain.rebased(&x_world_base);
+        let mat_chain = MatChain::new(&world_chain);
+        let levers = levers_of(&chain, &moving);
+        let far_pad = opts.padding + FAR_MARGIN;
+        for (m, lever) in moving.iter_mut().zip(&levers) {
+            let group = |hull: &dyn Fn(usize) -> Option<Hull>| {
+                clusters
+                    .iter()
+                    .filter_map(|(c, r, members)| {
+                        let mine: Vec<(usize, Hull)> = members
+                            .iter()
+                            .filter_map(|&si| hull(si).map(|h| (si, h)))
+                            .collect();
+                        (!mine.is_empty()).then_some((*c, *r, mine))
+                    })
+                    .collect::<Vec<_>>()
+            };
+            m.static_groups = group(&|si| m.static_pairs.contains(&si).then_some(ANYWHERE));
+            let hulls: Vec<Hull> = statics
                 .iter()
-                .filter_map(|(c, r, members)| {
-                    let mine: Vec<usize> = members
-                        .iter()
-                        .copied()
-                        .filter(|si| m.static_pairs.contains(si))
-                        .collect();
-                    (!mine.is_empty()).then_some((*c, *r, mine))
+                .enumerate()
+                .map(|(si, s)| {
+                    if m.static_pairs.contains(&si) && m.exact_prims {
+                        near_hull_cached(&world_chain, &mat_chain, lever, m, &s.obbs, far_pad)
+                    } else {
+                        ANYWHERE
+                    }
                 })
                 .collect();
+            m.close_groups = group(&|si| {
+                let h = hulls[si];
+                (m.static_pairs.contains(&si) && h.iter().all(|(lo, hi)| lo <= hi)).then_some(h)
+            });
+            m.far_pad = far_pad;
         }
         // Gripper links first: they collide most often, so early exits come sooner.
         let order: Vec<usize> = {
@@ -927,9 +1196,11 @@ impl GroupChecker {
             .collect();
         moving_pairs.sort_by_key(|&(a, b)| moving[a].joint.abs_diff(moving[b].joint));
         let link_names = robot.links().iter().map(|l| l.name.clone()).collect();
-        let world_chain = chain.rebased(&x_world_base);
+        let far_box = (0..chain.dof().min(FAR_DIMS))
+            .map(|j| (chain.lower()[j], chain.upper()[j]))
+            .collect();
         Ok(GroupChecker {
-            mat_chain: MatChain::new(&world_chain),
+            mat_chain,
             joint_bodies: (0..chain.dof())
                 .map(|k| {
                     (0..moving.len())
@@ -958,6 +1229,7 @@ impl GroupChecker {
                 (!near.is_empty()).then(|| PointGrid::new(&near, opts.cloud_cell))
             }),
             moving_pairs,
+            far_box,
             padding: opts.padding,
         })
     }
@@ -1134,10 +1406,22 @@ impl GroupChecker {
         let poses = &poses[..];
         let iso = |i: usize| to_isometry(&poses[self.moving[i].joint]);
         let ident = Isometry3::identity();
+        // Each body's bound centre in the world, once: the pairs and the body loop share it.
+        let mut bound_at = [Vector3::zeros(); MAX_BODIES];
+        for (c, m) in bound_at.iter_mut().zip(&self.moving) {
+            let (r, t) = &poses[m.joint];
+            *c = r * m.spheres.bound_centre + t;
+        }
         let mut pad_of = [self.padding; MAX_BODIES];
         if let Some((p, _)) = pads {
             pad_of[..nb].copy_from_slice(&p[..nb]);
         }
+        // The pairs ruled out by `near_hull` hold within the joints' limits.
+        let in_far_box = self
+            .far_box
+            .iter()
+            .zip(q)
+            .all(|(h, x)| *x >= h.0 && *x <= h.1);
         let mut free = true;
         macro_rules! hit {
             ($a:expr, $b:expr) => {{
@@ -1154,8 +1438,7 @@ impl GroupChecker {
             let (a, b) = (&self.moving[i], &self.moving[j]);
             let (ra, ta) = &poses[a.joint];
             let (rb, tb) = &poses[b.joint];
-            let ca = ra * a.spheres.bound_centre + ta;
-            let cb = rb * b.spheres.bound_centre + tb;
+            let (ca, cb) = (bound_at[i], bound_at[j]);
             let pp = match pads {
                 Some((_, pair)) => pair[pi],
                 None => 2.0 * self.padding,
@@ -1227,7 +1510,7 @@ impl GroupChecker {
         for (i, m) in self.moving.iter().enumerate() {
             let (r, t) = &poses[m.joint];
             let pad = pad_of[i];
-            let bc = r * m.spheres.bound_centre + t;
+            let bc = bound_at[i];
             let br = m.spheres.bound_radius + pad;
             let n = m.spheres.len().min(MAX_SPHERES);
             let mut posed = false;
@@ -1290,12 +1573,19 @@ impl GroupChecker {
             }
             // The rest of the robot.
             // (Clusters whose bound misses the body's are skipped whole.)
-            for &si in m
-                .static_groups
+            let groups = if in_far_box && pad <= m.far_pad {
+                &m.close_groups
+            } else {
+                &m.static_groups
+            };
+            for &(si, ref hull) in groups
                 .iter()
                 .filter(|(gc, gr, _)| (bc - gc).norm_squared() <= (br + gr) * (br + gr))
                 .flat_map(|(_, _, members)| members)
             {
+                if !hull.iter().zip(q).all(|(h, x)| *x >= h.0 && *x <= h.1) {
+                    continue;
+                }
                 let s = &self.statics[si];
                 let rr = br + s.bound_radius;
                 if (bc - s.bound_centre).norm_squared() > rr * rr {
@@ -1481,40 +1771,7 @@ impl GroupChecker {
     /// the joint's origin to the body plus the body's bounding radius, whatever the later
     /// joints do; prismatic: 1; 0 for joints that do not carry the body).
     pub(crate) fn body_levers(&self) -> Vec<Vec<f64>> {
-        let n = self.chain.dof();
-        let q0: Vec<f64> = (0..n)
-            .map(|i| {
-                if self.chain.continuous()[i] {
-                    0.0
-                } else {
-                    0.5 * (self.chain.lower()[i] + self.chain.upper()[i])
-                }
-            })
-            .collect();
-        let mut frames = [Isometry3::identity(); MAX_DOF];
-        self.chain.joint_frames(&q0, &mut frames[..n]);
-        self.moving
-            .iter()
-            .map(|m| {
-                (0..n)
-                    .map(|i| {
-                        if m.joint < i {
-                            0.0
-                        } else if self.chain.prismatic()[i] {
-                            1.0
-                        } else {
-                            let mut reach = 0.0;
-                            for k in i..m.joint {
-                                reach += (frames[k + 1].translation.vector
-                                    - frames[k].translation.vector)
-                                    .norm();
-                            }
-                            reach + m.spheres.bound_centre.norm() + m.spheres.bound_radius
-                        }
-                    })
-                    .collect()
-            })
-            .collect()
+        levers_of(&self.chain, &self.moving)
     }
 
     /// Largest distance any robot sphere centre can move per unit change of each joint,
@@ -1535,5 +1792,66 @@ impl GroupChecker {
                 }
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::RobotSpheres;
+    use crate::kinematics::ik::random_config;
+    use crate::plan::scenarios::{right_arm_checker, tabletop_problem};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// The static pairs `near_hull` rules out change no answer: every configuration within
+    /// the limits, at the checker's padding and at the largest padding the proofs cover,
+    /// gives the same contacts as the checker that tests every pair. (Proofs that ignored
+    /// how far a cell lets the body move rule out the shoulder's pairs with the tilting
+    /// laser's mount, which the arm meets in about 2% of these configurations.)
+    #[test]
+    fn ruled_out_static_pairs_change_no_contact() {
+        let robot = Robot::pr2();
+        let spheres = RobotSpheres::pr2(&robot).unwrap();
+        let p = tabletop_problem(&robot, &spheres, 3);
+        let c = right_arm_checker(&robot, &spheres, &p.state, &p.obstacles);
+        let ruled_out: usize = c
+            .moving
+            .iter()
+            .map(|m| {
+                let all: usize = m.static_groups.iter().map(|g| g.2.len()).sum();
+                let close: usize = m.close_groups.iter().map(|g| g.2.len()).sum();
+                all - close
+            })
+            .sum();
+        let narrowed = c
+            .moving
+            .iter()
+            .flat_map(|m| &m.close_groups)
+            .flat_map(|g| &g.2)
+            .filter(|(_, h)| h.iter().any(|r| r.0.is_finite() || r.1.is_finite()))
+            .count();
+        let mut every = c.clone();
+        for m in every.moving.iter_mut() {
+            m.far_pad = f64::NEG_INFINITY;
+        }
+        let far_pad = c.moving[0].far_pad;
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let mut contacts = 0;
+        for pad in [c.padding(), far_pad] {
+            let (a, b) = (c.with_padding(pad), every.with_padding(pad));
+            for _ in 0..6000 {
+                let q = random_config(c.chain(), &mut rng);
+                let (x, y) = (a.contacts(&q), b.contacts(&q));
+                assert_eq!(x, y, "padding {pad} at {q:?}");
+                contacts += x.len();
+            }
+        }
+        assert!(contacts > 1000);
+        assert!(ruled_out >= 10, "{ruled_out} static pairs ruled out");
+        assert!(
+            narrowed >= 1,
+            "no static pair narrowed to part of the joint space"
+        );
     }
 }
