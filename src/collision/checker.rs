@@ -339,6 +339,8 @@ pub struct GroupChecker {
     link_names: Vec<String>,
     cloud: Option<PointGrid>,
     moving_pairs: Vec<(usize, usize)>,
+    /// The world box around every obstacle's box (empty when there are none).
+    obstacles_box: (Vector3<f64>, Vector3<f64>),
     /// The limits of the first joints, within which the moving bodies' `close_groups`
     /// hold.
     far_box: Vec<(f64, f64)>,
@@ -1199,7 +1201,16 @@ impl GroupChecker {
         let far_box = (0..chain.dof().min(FAR_DIMS))
             .map(|j| (chain.lower()[j], chain.upper()[j]))
             .collect();
+        let compiled: Vec<CompiledObstacle> = obstacles.iter().map(CompiledObstacle::new).collect();
+        let obstacles_box = compiled.iter().fold(
+            (
+                Vector3::repeat(f64::INFINITY),
+                Vector3::repeat(f64::NEG_INFINITY),
+            ),
+            |(lo, hi), o| (lo.inf(&o.lo), hi.sup(&o.hi)),
+        );
         Ok(GroupChecker {
+            obstacles_box,
             mat_chain,
             joint_bodies: (0..chain.dof())
                 .map(|k| {
@@ -1212,7 +1223,7 @@ impl GroupChecker {
             chain,
             moving,
             statics,
-            obstacles: obstacles.iter().map(CompiledObstacle::new).collect(),
+            obstacles: compiled,
             obstacle_exact: obstacles.iter().map(|o| vec![o.exact_shape()]).collect(),
             obstacle_ids,
             attached_ids,
@@ -1515,8 +1526,15 @@ impl GroupChecker {
             let n = m.spheres.len().min(MAX_SPHERES);
             let mut posed = false;
             let mut bounds_posed = false;
-            // Obstacles.
-            for (oi, o) in self.obstacles.iter().enumerate() {
+            // Obstacles (none when the body's bound misses the box around them all).
+            let (lo, hi) = &self.obstacles_box;
+            let near_obstacles = (0..3).all(|k| bc[k] + br >= lo[k] && bc[k] - br <= hi[k]);
+            for (oi, o) in
+                self.obstacles
+                    .iter()
+                    .enumerate()
+                    .take(if near_obstacles { usize::MAX } else { 0 })
+            {
                 if m.allowed_obstacles[oi] || !o.sphere_hits(&bc, br) {
                     continue;
                 }
