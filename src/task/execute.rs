@@ -790,6 +790,30 @@ impl Task {
             let v = Vector2::new(o.x, o.y);
             (v.norm() < 0.03).then_some(v)
         });
+        // A mug's footprint is off its body's axis towards the handle: set into a bowl, the
+        // footprint's middle goes where the box's centre was planned (with the body's axis
+        // there, the handle meets the bowl's wall and the mug tips, 21-26 degrees; with the
+        // footprint's middle, 4-8).
+        let axis_obj = if held_cat == Category::Mug && rel == Relation::Inside {
+            body_axis.and_then(|[ax, ay, r]| {
+                let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
+                let seen = p
+                    .cloud
+                    .points
+                    .iter()
+                    .zip(labels)
+                    .filter(|(_, l)| **l as usize == label as usize)
+                    .map(|(q, _)| q.coords.xy());
+                let camera = p.frame.pose.translation.vector.xy();
+                let f = mug_footprint_centre(seen, Vector2::new(ax, ay), r, camera);
+                let x_obj = x_grasp * x_tool_est;
+                let o = x_obj.inverse_transform_point(&Point3::new(f.x, f.y, x_obj.translation.z));
+                let v = Vector2::new(o.x, o.y);
+                (v.norm() < 0.04).then_some(v)
+            })
+        } else {
+            axis_obj
+        };
         exec.map = Some(result.map.clone());
         if result.placements.is_empty() {
             // Room on the table but none within the arm's reach is a different failure.
@@ -1198,6 +1222,42 @@ fn hand_protrusion(x_obj_tool: &Isometry3<f64>, size: &Vector3<f64>, width: f64)
 }
 
 /// The most likely category of a segment's scores.
+/// The middle of a mug's footprint (handle included, world xy), from its segment's points
+/// (xy), its body's fitted axis and radius and the camera's position: the handle lies
+/// towards the points beyond the body's radius, or, when none are seen, right behind the
+/// body as the camera looks (anywhere else it would show). The world's mugs reach from
+/// their axis to 1.7 radii on the handle's side: the middle is a third of a radius out.
+fn mug_footprint_centre(
+    seen: impl Iterator<Item = Vector2<f64>>,
+    axis: Vector2<f64>,
+    radius: f64,
+    camera: Vector2<f64>,
+) -> Vector2<f64> {
+    let (mut sum, mut n) = (Vector2::zeros(), 0);
+    for q in seen {
+        let d = q - axis;
+        let norm = d.norm();
+        if norm > radius + 0.008 {
+            sum += d / norm;
+            n += 1;
+        }
+    }
+    let away = axis - camera;
+    let dir = if n >= 5 && sum.norm() > 1e-9 {
+        sum.normalize()
+    } else if away.norm() > 1e-9 {
+        away.normalize()
+    } else {
+        return axis;
+    };
+    axis + dir * (MUG_FOOTPRINT_SHIFT * radius)
+}
+
+/// How far the middle of a mug's footprint is from its body's axis, in body radii: the
+/// world's mug model ([`crate::world::models::object_mesh`]) has a body of radius 0.04 and a handle
+/// out to 0.067.
+const MUG_FOOTPRINT_SHIFT: f64 = 0.0135 / 0.04;
+
 fn most_likely(scores: &[f64; 10]) -> Category {
     Category::ALL[(0..10)
         .max_by(|&a, &b| scores[a].total_cmp(&scores[b]))
@@ -1232,6 +1292,32 @@ fn table_extent(p: &Perception, table_z: f64) -> (Vector2<f64>, Vector2<f64>) {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// A seen handle sets the direction; an unseen one is behind the body as the camera
+    /// looks; either way the middle is a third of a radius from the axis.
+    #[test]
+    fn mug_footprints_lean_towards_the_seen_or_hidden_handle() {
+        let axis = Vector2::new(0.7, -0.1);
+        let camera = Vector2::new(0.0, -0.1);
+        let r = 0.04;
+        // The body's rim all round, and a handle's points on +y.
+        let rim = (0..36).map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / 36.0;
+            axis + Vector2::new(a.cos(), a.sin()) * r
+        });
+        let handle = (0..10).map(|k| axis + Vector2::new(0.002 * k as f64 - 0.01, r + 0.02));
+        let f = mug_footprint_centre(rim.clone().chain(handle), axis, r, camera);
+        assert!(
+            (f - (axis + Vector2::new(0.0, MUG_FOOTPRINT_SHIFT * r))).norm() < 2e-3,
+            "{f:?}"
+        );
+        // Hidden: behind the body, away from the camera (+x here).
+        let f = mug_footprint_centre(rim, axis, r, camera);
+        assert!(
+            (f - (axis + Vector2::new(MUG_FOOTPRINT_SHIFT * r, 0.0))).norm() < 1e-9,
+            "{f:?}"
+        );
+    }
 
     /// The hand's lowest point and its reach beyond the held box, for a level side grasp
     /// (approach +x through the box's middle) and a top-down one.
