@@ -341,8 +341,8 @@ pub struct GroupChecker {
     moving_pairs: Vec<(usize, usize)>,
     /// The world box around every obstacle's box (empty when there are none).
     obstacles_box: (Vector3<f64>, Vector3<f64>),
-    /// The limits of the first joints, within which the moving bodies' `close_groups`
-    /// hold.
+    /// The limits of the first [`FAR_DIMS`] joints (unbounded for continuous ones), within
+    /// which the moving bodies' `close_groups` hold.
     far_box: Vec<(f64, f64)>,
     /// The moving bodies each active joint carries.
     joint_bodies: Vec<Vec<usize>>,
@@ -1198,8 +1198,15 @@ impl GroupChecker {
             .collect();
         moving_pairs.sort_by_key(|&(a, b)| moving[a].joint.abs_diff(moving[b].joint));
         let link_names = robot.links().iter().map(|l| l.name.clone()).collect();
+        // (No proof moves a continuous joint, whose URDF limits may be anything.)
         let far_box = (0..chain.dof().min(FAR_DIMS))
-            .map(|j| (chain.lower()[j], chain.upper()[j]))
+            .map(|j| {
+                if chain.continuous()[j] {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                } else {
+                    (chain.lower()[j], chain.upper()[j])
+                }
+            })
             .collect();
         let compiled: Vec<CompiledObstacle> = obstacles.iter().map(CompiledObstacle::new).collect();
         let obstacles_box = compiled.iter().fold(
