@@ -783,19 +783,14 @@ impl Task {
         // A round body's axis in the perceived object's frame (a mug's box is off its body
         // by half the handle; a round body's visible half pulls its box towards the camera):
         // set into a container, the body's axis goes where the box's centre was planned, as
-        // a body off the middle of a bowl's curved floor tips over.
-        let axis_obj = body_axis.and_then(|[ax, ay, _]| {
-            let x_obj = x_grasp * x_tool_est;
-            let o = x_obj.inverse_transform_point(&Point3::new(ax, ay, x_obj.translation.z));
-            let v = Vector2::new(o.x, o.y);
-            (v.norm() < 0.03).then_some(v)
-        });
-        // A mug's footprint is off its body's axis towards the handle: set into a bowl, the
-        // footprint's middle goes where the box's centre was planned (with the body's axis
-        // there, the handle meets the bowl's wall and the mug tips, 21-26 degrees; with the
-        // footprint's middle, 4-8).
-        let axis_obj = if held_cat == Category::Mug && rel == Relation::Inside {
-            body_axis.and_then(|[ax, ay, r]| {
+        // a body off the middle of a bowl's curved floor tips over. A mug's footprint is off
+        // its body's axis towards the handle: set into a bowl, the footprint's middle goes
+        // there instead (with the body's axis there, the handle meets the bowl's wall and
+        // the mug tips, 21-26 degrees; with the footprint's middle, 4-8).
+        let mug_inside = held_cat == Category::Mug && rel == Relation::Inside;
+        let axis_obj = body_axis.and_then(|[ax, ay, r]| {
+            let axis = Vector2::new(ax, ay);
+            let (f, limit) = if mug_inside {
                 let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
                 let seen = p
                     .cloud
@@ -805,15 +800,15 @@ impl Task {
                     .filter(|(_, l)| **l as usize == label as usize)
                     .map(|(q, _)| q.coords.xy());
                 let camera = p.frame.pose.translation.vector.xy();
-                let f = mug_footprint_centre(seen, Vector2::new(ax, ay), r, camera);
-                let x_obj = x_grasp * x_tool_est;
-                let o = x_obj.inverse_transform_point(&Point3::new(f.x, f.y, x_obj.translation.z));
-                let v = Vector2::new(o.x, o.y);
-                (v.norm() < 0.04).then_some(v)
-            })
-        } else {
-            axis_obj
-        };
+                (mug_footprint_centre(seen, axis, r, camera), 0.04)
+            } else {
+                (axis, 0.03)
+            };
+            let x_obj = x_grasp * x_tool_est;
+            let o = x_obj.inverse_transform_point(&Point3::new(f.x, f.y, x_obj.translation.z));
+            let v = Vector2::new(o.x, o.y);
+            (v.norm() < limit).then_some(v)
+        });
         exec.map = Some(result.map.clone());
         if result.placements.is_empty() {
             // Room on the table but none within the arm's reach is a different failure.
