@@ -504,6 +504,13 @@ fn tidy(n: u64, first: u64, noise: bool) {
             let (mut actions, mut us) = (0, 0.0);
             for _ in 0..3 {
                 let reports = task.run_tidy_up(request);
+                if args_verbose() {
+                    for r in &reports {
+                        if let Some(why) = &r.failure {
+                            eprintln!("tidy seed {seed}: {why}");
+                        }
+                    }
+                }
                 let acted: usize = reports.iter().map(|r| r.actions).sum();
                 actions += acted;
                 us += reports.iter().map(|r| r.total_us).sum::<f64>();

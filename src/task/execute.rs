@@ -1004,6 +1004,7 @@ impl Task {
                 let t_sim = Instant::now();
                 let mut stable = settle(&mut self.scene, oi);
                 let mut settled_by_physics = false;
+                let mut rest_poses = Vec::new();
                 if self.opts.physics {
                     self.scene.objects[oi].xyz[2] += 0.005;
                     match crate::world::physics::settle_scene(
@@ -1035,6 +1036,7 @@ impl Task {
                             upright &= o.category == Category::Ball
                                 || tilt[oi] - natural < 15f64.to_radians();
                             settled_by_physics = rest.settled;
+                            rest_poses = poses;
                         }
                         Err(_) => stable = false,
                     }
@@ -1042,8 +1044,20 @@ impl Task {
                 report.simulate_us += t_sim.elapsed().as_secs_f64() * 1e6;
                 report.placement = Some([pl.body.centre.x, pl.body.centre.y, pl.body.centre.z]);
                 // What physics brought to rest is supported, though a scene's upright boxes
-                // cannot show how (a bottle leaning in a bowl "floats" as a box).
-                let validity = match self.scene.validate() {
+                // cannot show how (a bottle leaning in a bowl "floats" as a box), and
+                // clear of what it leans on or touches unless their true shapes meet (two
+                // balls side by side in a box overlap as boxes).
+                let scene = &self.scene;
+                let meet = |i: usize, j: usize| {
+                    !settled_by_physics
+                        || crate::world::physics::penetration(
+                            &scene.objects[i],
+                            &rest_poses[i],
+                            &scene.objects[j],
+                            &rest_poses[j],
+                        ) > REST_PENETRATION
+                };
+                let validity = match scene.validate_with(meet) {
                     Err(crate::world::SceneError::Floating { .. }) if settled_by_physics => Ok(()),
                     v => v,
                 };
@@ -1247,6 +1261,10 @@ fn mug_footprint_centre(
     };
     axis + dir * (MUG_FOOTPRINT_SHIFT * radius)
 }
+
+/// How deep two objects' shapes may meet after physics has brought them to rest and still
+/// count as clear of each other (m): the solver's resting contacts sink about a millimetre.
+const REST_PENETRATION: f64 = 0.003;
 
 /// How far the middle of a mug's footprint is from its body's axis, in body radii: the
 /// world's mug model ([`crate::world::models::object_mesh`]) has a body of radius 0.04 and a handle

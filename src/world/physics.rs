@@ -34,7 +34,7 @@ use rapier3d::prelude::{
 use thiserror::Error;
 
 use super::models::object_mesh;
-use super::{Category, Scene};
+use super::{Category, Scene, SceneObject};
 use crate::collision::convert::{pose_from_parry, pose_to_parry, vec_from_parry, vec_to_parry};
 
 /// Why a physics world could not be built.
@@ -549,6 +549,53 @@ pub fn settle_scene(
     let rest = p.settle();
     p.apply(scene);
     Ok((rest, (0..scene.objects.len()).map(|i| p.pose(i)).collect()))
+}
+
+/// How deep the collision shapes of `a` and `b` (objects as [`Physics`] shapes them, which
+/// cover their models) interpenetrate when posed at `pa` and `pb` (m; 0 when apart or
+/// touching; infinite when the shapes cannot be compared).
+///
+/// Physics keeps bodies apart, so after it has brought them to rest the upright boxes of
+/// [`Scene::validate`] may overlap where the shapes only lean on each other; this says
+/// whether they truly meet.
+///
+/// # Examples
+/// ```
+/// use nalgebra::Isometry3;
+/// use pickplace::world::{Category, Color, SceneObject, physics::penetration};
+/// let ball = SceneObject {
+///     id: "b".into(), category: Category::Ball, color: Color::Red,
+///     size: [0.06; 3], xyz: [0.0; 3], yaw: 0.0,
+/// };
+/// let at = |x: f64, z: f64| Isometry3::translation(x, 0.0, z);
+/// // Stacked diagonally, touching: their boxes overlap, the spheres do not meet.
+/// let d = 0.06 / 2f64.sqrt();
+/// assert!(penetration(&ball, &at(0.0, 0.0), &ball, &at(d, d)) < 1e-4);
+/// assert!((penetration(&ball, &at(0.0, 0.0), &ball, &at(0.05, 0.0)) - 0.01).abs() < 1e-4);
+/// ```
+pub fn penetration(
+    a: &SceneObject,
+    pa: &Isometry3<f64>,
+    b: &SceneObject,
+    pb: &Isometry3<f64>,
+) -> f64 {
+    let (Some(sa), Some(sb)) = (
+        object_shape(a.category, a.size),
+        object_shape(b.category, b.size),
+    ) else {
+        return f64::INFINITY;
+    };
+    match parry3d::query::contact(
+        &pose_to_parry(pa),
+        sa.as_ref(),
+        &pose_to_parry(pb),
+        sb.as_ref(),
+        0.0,
+    ) {
+        Ok(Some(c)) => (-c.dist as f64).max(0.0),
+        Ok(None) => 0.0,
+        Err(_) => f64::INFINITY,
+    }
 }
 
 /// The tilt of `pose` from upright (rad).

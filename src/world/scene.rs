@@ -595,6 +595,14 @@ impl Scene {
     /// Checks finiteness, sizes, unique ids, support (table, on top, inside), the table's
     /// extent and overlaps.
     pub fn validate(&self) -> Result<(), SceneError> {
+        self.validate_with(|_, _| true)
+    }
+
+    /// [`validate`](Self::validate), where two objects whose upright boxes (discs for round
+    /// ones) overlap are reported only if `overlap(i, j)` confirms it: after physics has
+    /// brought them to rest, leaning or touching, their true shapes decide
+    /// ([`super::models::shapes_intersect`]).
+    pub fn validate_with(&self, overlap: impl Fn(usize, usize) -> bool) -> Result<(), SceneError> {
         let finite = |v: &[f64], what: &str| {
             if v.iter().all(|x| x.is_finite()) {
                 Ok(())
@@ -656,7 +664,7 @@ impl Scene {
                 }
                 let z_overlap =
                     a.bottom() < b.top() - SUPPORT_TOL && b.bottom() < a.top() - SUPPORT_TOL;
-                if z_overlap && footprints_overlap(a, b, 1e-4) {
+                if z_overlap && footprints_overlap(a, b, 1e-4) && overlap(i, j) {
                     return Err(SceneError::Overlap(a.id.clone(), b.id.clone()));
                 }
             }
