@@ -625,7 +625,24 @@ impl Task {
             // The placement problem as perceived.
             let mut objs: Vec<PlaceObject> = Vec::new();
             for (k, v) in p.views.iter().enumerate() {
-                let cat = most_likely(&v.category);
+                let cat = match most_likely(&v.category) {
+                    // To go inside what is as large as only a container is, though the
+                    // category model names something else (a box half out of the camera's
+                    // view, or filled): the likelier container.
+                    c if k == ref_view
+                        && rel == Relation::Inside
+                        && !c.is_container()
+                        && super::container_like(v) =>
+                    {
+                        if v.category[Category::Box as usize] >= v.category[Category::Bowl as usize]
+                        {
+                            Category::Box
+                        } else {
+                            Category::Bowl
+                        }
+                    }
+                    c => c,
+                };
                 // A little larger than seen: the far side is hidden and depth is noisy.
                 let grown = if k == target { 0.01 } else { 0.02 };
                 let size = if k == target {

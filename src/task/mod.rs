@@ -346,9 +346,19 @@ impl Task {
             .iter()
             .filter(|o| o.footprint_contains(v.centroid.x, v.centroid.y, -0.01))
             .collect();
+        // Within several footprints (a box and what was put in it): the one whose size the
+        // segment's extent matches.
+        let misfit = |o: &crate::world::SceneObject| {
+            let (l, w) = (o.size[0].max(o.size[1]), o.size[0].min(o.size[1]));
+            (l - v.extent.x).abs() + (w - v.extent.y).abs()
+        };
         match inside.as_slice() {
             [o] => Some(o.id.clone()),
-            _ => self
+            [_, _, ..] => inside
+                .iter()
+                .min_by(|a, b| misfit(a).total_cmp(&misfit(b)))
+                .map(|o| o.id.clone()),
+            [] => self
                 .scene
                 .objects
                 .iter()
@@ -619,19 +629,13 @@ impl Task {
             };
             // The container: the nearest segment that looks like one (what was put in it
             // before lies nearer its centre).
-            let container_like = |k: usize| {
-                let c = p.views[k].category;
-                c[crate::world::Category::Bowl as usize] + c[crate::world::Category::Box as usize]
-                    > 0.5
-            };
-            let nearest_container =
-                (0..p.views.len())
-                    .filter(|&k| container_like(k))
-                    .min_by(|&a, &b| {
-                        (p.views[a].centroid - container)
-                            .norm()
-                            .total_cmp(&(p.views[b].centroid - container).norm())
-                    });
+            let nearest_container = (0..p.views.len())
+                .filter(|&k| container_like(&p.views[k]))
+                .min_by(|&a, &b| {
+                    (p.views[a].centroid - container)
+                        .norm()
+                        .total_cmp(&(p.views[b].centroid - container).norm())
+                });
             match (nearest(&obj), nearest_container) {
                 (Some(k), Some(c)) if k != c && (p.views[k].centroid - obj).norm() < 0.05 => {
                     report.target_id = self.object_of(&p.views[k]);
@@ -684,6 +688,15 @@ impl Task {
     }
 }
 
+/// Whether a segment looks like a container: a bowl or a box to the category model, or, as
+/// no graspable object is, wider than 12 cm every way and 5 cm tall (a box half out of the
+/// camera's view or filled with what was put in it may look like something else).
+pub(crate) fn container_like(v: &SegmentView) -> bool {
+    let c = v.category;
+    c[crate::world::Category::Bowl as usize] + c[crate::world::Category::Box as usize] > 0.5
+        || v.extent.x.min(v.extent.y) > 0.12 && v.height > 0.05
+}
+
 /// A tidy-up request decomposed into moves (where the object is, where its container is),
 /// from one look. `coloured` objects are those whose colour is not white, black or brown.
 ///
@@ -700,10 +713,7 @@ pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point
     let views = &p.views;
     // The two containers: "left" and "right" (or the first two containers named).
     let mut containers: Vec<usize> = (0..views.len())
-        .filter(|&k| {
-            let c = views[k].category;
-            c[crate::world::Category::Bowl as usize] + c[crate::world::Category::Box as usize] > 0.5
-        })
+        .filter(|&k| container_like(&views[k]))
         .collect();
     if containers.len() < 2 && task.bins.len() == 2 {
         // Filled, they may look like something else: where they stood before.
