@@ -275,6 +275,13 @@ pub struct Task {
     /// Where the tidy-up's two containers stood when last recognised (a filled box may
     /// no longer look like one).
     pub(crate) bins: Vec<Point3<f64>>,
+    /// Tidy-up moves that found no room: where the object stood, where its container
+    /// stood, and how many objects had been put away then. Asked again with nothing put
+    /// away since, the move is not tried again (it would grasp, find no room and put the
+    /// object back).
+    pub(crate) no_room: Vec<(Point3<f64>, Point3<f64>, usize)>,
+    /// Objects the tidy-up has put away.
+    pub(crate) put_away: usize,
 }
 
 impl Task {
@@ -293,6 +300,8 @@ impl Task {
             scene,
             home: state.clone(),
             bins: Vec::new(),
+            no_room: Vec::new(),
+            put_away: 0,
             state,
             last: None,
             opts,
@@ -636,7 +645,17 @@ impl Task {
                         .norm()
                         .total_cmp(&(p.views[b].centroid - container).norm())
                 });
+            let tried = self.no_room.iter().any(|(o, c, n)| {
+                *n == self.put_away && (o - obj).norm() < 0.03 && (c - container).norm() < 0.05
+            });
             match (nearest(&obj), nearest_container) {
+                _ if tried => {
+                    report.failure = Some(
+                        "place: no_room in the container (found before, and nothing was put \
+                         away since)"
+                            .into(),
+                    )
+                }
                 (Some(k), Some(c)) if k != c && (p.views[k].centroid - obj).norm() < 0.05 => {
                     report.target_id = self.object_of(&p.views[k]);
                     report.reference_id = self.object_of(&p.views[c]);
@@ -646,6 +665,17 @@ impl Task {
                         Some((crate::place::Relation::Inside, c)),
                         &mut report,
                     );
+                    // Released into the container (what the robot knows; whether it
+                    // stands there is the simulator's reading).
+                    if report.placement.is_some() {
+                        self.put_away += 1;
+                    } else if report
+                        .failure
+                        .as_deref()
+                        .is_some_and(|f| f.starts_with("place: no_room"))
+                    {
+                        self.no_room.push((obj, container, self.put_away));
+                    }
                     let t_pic = Instant::now();
                     if let Some(m) = &exec.map
                         && let Ok(png) = draw_top_view(&self.scene, Some(m))
