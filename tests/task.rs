@@ -106,3 +106,36 @@ fn a_sentence_that_reads_two_ways_is_asked_about() {
     assert_eq!(r.questions.len(), 1);
     assert!(r.reference_id.is_some() && r.failure.is_none(), "{r:?}");
 }
+
+#[test]
+fn tidy_up_finds_a_box_the_category_model_misreads() {
+    // Seed 8,000,000's right box stands half out of the camera's view, and the category
+    // model reads it as a mug: its size says container.
+    let scene = pickplace::world::scenes::tidy_scene(8_000_000, 0.04);
+    let boxes: Vec<[f64; 3]> = scene
+        .objects
+        .iter()
+        .filter(|o| o.category.is_container())
+        .map(|o| o.xyz)
+        .collect();
+    assert_eq!(boxes.len(), 2);
+    let mut task = Task::new(scene, TaskOptions::default()).unwrap();
+    let moves = pickplace::task::tidy_up(
+        &mut task,
+        "put the coloured objects in the left box and the rest in the right one",
+    )
+    .expect("two containers");
+    // Every object is coloured: all go to the left box (the larger y).
+    let left = if boxes[0][1] > boxes[1][1] {
+        boxes[0]
+    } else {
+        boxes[1]
+    };
+    assert_eq!(moves.len(), 4);
+    for (_, c) in &moves {
+        assert!(
+            (c.x - left[0]).hypot(c.y - left[1]) < 0.05,
+            "{c:?} vs {left:?}"
+        );
+    }
+}

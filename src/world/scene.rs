@@ -601,7 +601,21 @@ impl Scene {
     /// [`validate`](Self::validate), where two objects whose upright boxes (discs for round
     /// ones) overlap are reported only if `overlap(i, j)` confirms it: after physics has
     /// brought them to rest, leaning or touching, their true shapes decide
-    /// ([`super::models::shapes_intersect`]).
+    /// ([`super::physics::penetration`]).
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::world::{Category, Color, SceneError, SceneObject};
+    /// use pickplace::world::scenes::single_object_scene;
+    /// let mut scene = single_object_scene(Category::Ball, 1);
+    /// let mut other = scene.objects[0].clone();
+    /// other.id = "ball2".into();
+    /// // Side by side, 1 cm closer than their diameters: their boxes overlap.
+    /// other.xyz[1] += other.size[0] - 0.01;
+    /// scene.objects.push(other);
+    /// assert!(matches!(scene.validate(), Err(SceneError::Overlap(..))));
+    /// assert!(scene.validate_with(|_, _| false).is_ok());
+    /// ```
     pub fn validate_with(&self, overlap: impl Fn(usize, usize) -> bool) -> Result<(), SceneError> {
         let finite = |v: &[f64], what: &str| {
             if v.iter().all(|x| x.is_finite()) {
