@@ -471,6 +471,8 @@ impl Task {
     /// Runs an instruction: one report per step (a parse failure gives one failed report).
     pub fn run(&mut self, instruction: &str, op: &mut dyn Operator) -> Vec<StepReport> {
         let t0 = Instant::now();
+        // Whatever it moves may make room where a tidy-up found none.
+        self.no_room.clear();
         let parsed = match parse_instruction(instruction) {
             Ok(p) => p,
             Err(e) => {
