@@ -167,6 +167,19 @@ fn rough_goal(
         .collect()
 }
 
+/// A solution of `pose` under `o` that `checker` finds free: the closed form sweeps on
+/// through the arm's redundancy past colliding ones.
+fn free_solution(
+    ik: &IkSolver,
+    checker: &GroupChecker,
+    pose: &Isometry3<f64>,
+    o: &IkOptions,
+) -> Option<Vec<f64>> {
+    ik.solve_accepting(pose, o, &mut |q| checker.is_free(q))
+        .ok()
+        .map(|sol| sol.q)
+}
+
 fn up(x: &Isometry3<f64>, dz: f64) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::from(x.translation.vector + Vector3::new(0.0, 0.0, dz)),
@@ -183,32 +196,14 @@ impl Task {
         pose: &Isometry3<f64>,
         seed: &[f64],
     ) -> Option<Vec<f64>> {
-        for s in 0..6 {
-            let o = IkOptions {
-                mode: IkMode::Pose,
-                seed: if s == 0 {
-                    Seed::Given(seed.to_vec())
-                } else {
-                    Seed::Random
-                },
-                rng_seed: self.opts.seed.wrapping_add(s),
-                // A budget of samples, not of time, so that the answer does not depend on
-                // the machine's load; the timeout is a safety net far beyond the budget
-                // (20 ms was reached when collision checks filled the sweep on a loaded
-                // machine, and episodes came out differently run alone and in a batch).
-                max_samples: 600,
-                timeout: Duration::from_secs(1),
-                max_attempts: 8,
-                numeric_fallback: false,
-                ..IkOptions::default()
+        (0..6).find_map(|s| {
+            let from = if s == 0 {
+                Seed::Given(seed.to_vec())
+            } else {
+                Seed::Random
             };
-            // Collision-free solutions only: the closed form sweeps on through the arm's
-            // redundancy past colliding ones.
-            if let Ok(sol) = ik.solve_accepting(pose, &o, &mut |q| checker.is_free(q)) {
-                return Some(sol.q);
-            }
-        }
-        None
+            free_solution(ik, checker, pose, &self.free_ik_options(from, s, 600, 8))
+        })
     }
 
     /// [`ik_free`](Self::ik_free) with ten times the samples of the arm's redundancy, from
@@ -224,20 +219,34 @@ impl Task {
         seed: &[f64],
     ) -> Option<Vec<f64>> {
         self.ik_free(ik, checker, pose, seed).or_else(|| {
-            let o = IkOptions {
-                mode: IkMode::Pose,
-                seed: Seed::Given(seed.to_vec()),
-                rng_seed: self.opts.seed,
-                max_samples: 6000,
-                timeout: Duration::from_secs(1),
-                max_attempts: 1,
-                numeric_fallback: false,
-                ..IkOptions::default()
-            };
-            ik.solve_accepting(pose, &o, &mut |q| checker.is_free(q))
-                .ok()
-                .map(|sol| sol.q)
+            let o = self.free_ik_options(Seed::Given(seed.to_vec()), 0, 6000, 1);
+            free_solution(ik, checker, pose, &o)
         })
+    }
+
+    /// The options of one try of [`ik_free`](Self::ik_free): the pose's closed form from
+    /// `from`, the `k`-th random stream, `max_samples` samples of the redundancy.
+    fn free_ik_options(
+        &self,
+        from: Seed,
+        k: u64,
+        max_samples: usize,
+        max_attempts: usize,
+    ) -> IkOptions {
+        IkOptions {
+            mode: IkMode::Pose,
+            seed: from,
+            rng_seed: self.opts.seed.wrapping_add(k),
+            // A budget of samples, not of time, so that the answer does not depend on the
+            // machine's load; the timeout is a safety net far beyond the budget (20 ms was
+            // reached when collision checks filled the sweep on a loaded machine, and
+            // episodes came out differently run alone and in a batch).
+            max_samples,
+            timeout: Duration::from_secs(1),
+            max_attempts,
+            numeric_fallback: false,
+            ..IkOptions::default()
+        }
     }
 
     /// The right arm and torso (from `base_footprint` to the tool frame) against
