@@ -4,14 +4,18 @@
 //! (collision-free, antipodal within the friction cone); time per object for candidates and
 //! ranking, and separately with reachability.
 //!
+//! Plates are scored apart: the contract's plate is a flat disc wider than the gripper
+//! opens, which no parallel grasp from above holds, so the right answer is no grasp with
+//! the reason `Flat`. The totals are over the other nine categories.
+//!
 //! `cargo run --release --example grasp_eval -- [PER_CATEGORY] [--first SEED] [--reachable] [--clean] [--only CATEGORY]`
 
 use std::time::Instant;
 
 use pickplace::collision::RobotSpheres;
 use pickplace::grasp::{
-    GraspOptions, GripperModel, HeuristicScorer, Reachability, ReachabilityOptions, check_on_shape,
-    sample_grasps,
+    GraspOptions, GripperModel, HeuristicScorer, NoGraspReason, Reachability, ReachabilityOptions,
+    check_on_shape, sample_grasps,
 };
 use pickplace::kinematics::Robot;
 use pickplace::world::Category;
@@ -39,7 +43,8 @@ fn main() {
     let opts = GraspOptions::default();
     let friction = opts.friction_deg.to_radians();
     let (mut n, mut top1, mut top5_ok, mut top5_n, mut none) = (0, 0, 0, 0, 0);
-    let (mut t_grasp, mut t_reach, mut n_reach) = (0.0, 0.0, 0);
+    let (mut t_grasp, mut t_reach, mut n_reach, mut n_timed) = (0.0, 0.0, 0, 0);
+    let (mut plates, mut plates_refused) = (0, 0);
     println!("category  objects  top1_ok  top5_ok  empty");
     let only = flag("--only");
     for c in Category::ALL {
@@ -70,6 +75,20 @@ fn main() {
             let mut r = sample_grasps(&cloud, seg.label, &gripper, &opts, &HeuristicScorer)
                 .expect("valid input");
             t_grasp += t.elapsed().as_secs_f64();
+            n_timed += 1;
+            if c == Category::Plate {
+                plates += 1;
+                if r.grasps.is_empty() && r.reason == Some(NoGraspReason::Flat) {
+                    plates_refused += 1;
+                } else {
+                    println!(
+                        "  plate seed {seed}: not refused as flat ({} grasps, {:?})",
+                        r.grasps.len(),
+                        r.reason
+                    );
+                }
+                continue;
+            }
             if reachable {
                 let state = robot
                     .state_from_map(scene.state.iter().map(|(k, v)| (k.as_str(), *v)))
@@ -167,6 +186,14 @@ fn main() {
                 }
             }
         }
+        if c == Category::Plate {
+            println!(
+                "{:<9} {:>7}  refused as flat: {plates_refused} of {plates}",
+                c.name(),
+                plates
+            );
+            continue;
+        }
         println!(
             "{:<9} {:>7}  {:>6.1}%  {:>6.1}%  {:>5}",
             c.name(),
@@ -188,12 +215,12 @@ fn main() {
     );
     println!(
         "candidates and ranking: {:.2} ms per object",
-        1e3 * t_grasp / n as f64
+        1e3 * t_grasp / n_timed.max(1) as f64
     );
     if reachable {
         println!(
             "reachability: {:.2} ms per object more; objects with a reachable grasp: {:.1}%",
-            1e3 * t_reach / n as f64,
+            1e3 * t_reach / (n_timed - plates).max(1) as f64,
             100.0 * n_reach as f64 / n as f64
         );
     }

@@ -323,6 +323,28 @@ fn an_object_wider_than_the_gripper_gets_no_grasp_and_a_reason() {
 }
 
 #[test]
+fn a_plate_is_refused_as_flat_and_a_banana_of_its_height_is_not() {
+    // The contract's plate is a flat disc 18 cm across: no antipodal pair a parallel
+    // gripper can reach from above. A banana is as low but narrower than the opening.
+    let g = GripperModel::pr2();
+    let o = GraspOptions::default();
+    for seed in 0..3 {
+        let (cloud, label) = seen(&single_object_scene(Category::Plate, 7000 + seed), true);
+        let r = sample_grasps(&cloud, label, &g, &o, &HeuristicScorer).unwrap();
+        assert!(
+            r.grasps.is_empty(),
+            "seed {seed}: {} grasps",
+            r.grasps.len()
+        );
+        assert_eq!(r.reason, Some(NoGraspReason::Flat), "seed {seed}");
+        assert!(NoGraspReason::Flat.explain().contains("flat"));
+        let (cloud, label) = seen(&single_object_scene(Category::Banana, 7000 + seed), true);
+        let r = sample_grasps(&cloud, label, &g, &o, &HeuristicScorer).unwrap();
+        assert!(!r.grasps.is_empty(), "banana seed {seed}: {:?}", r.reason);
+    }
+}
+
+#[test]
 fn the_true_shape_judge_tells_good_from_bad_grasps() {
     let g = GripperModel::pr2();
     let mesh = object_mesh(Category::Block, [0.06, 0.06, 0.06]);

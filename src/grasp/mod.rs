@@ -215,6 +215,10 @@ pub enum NoGraspReason {
     TooFewPoints,
     /// Grasps were found, but none was reachable.
     Unreachable,
+    /// A flat body (a plate) wider than the opening every way, too low to pinch from
+    /// the side: its only antipodal pair is top and bottom, and a finger cannot get under
+    /// it on the table.
+    Flat,
 }
 
 impl NoGraspReason {
@@ -233,6 +237,11 @@ impl NoGraspReason {
             NoGraspReason::TooFewPoints => "too few object points fall between the fingers",
             NoGraspReason::Unreachable => {
                 "grasps exist, but the arm cannot reach any of them without collision"
+            }
+            NoGraspReason::Flat => {
+                "the object is flat and wider than the gripper's 0.088 m opening every way: \
+                 its only antipodal faces are top and bottom, and the table blocks a finger \
+                 under it"
             }
         }
     }

@@ -30,6 +30,10 @@ const SILHOUETTE: f64 = 0.004;
 /// Least room between a finger and the object when the hand arrives (m).
 const MIN_CLEARANCE: f64 = 0.003;
 
+/// A body rising less than this above the table (m) and wider than the opening every way
+/// is flat: nothing a parallel gripper reaches from above holds it (a plate is 0.025 m).
+const FLAT_HEIGHT: f64 = 0.035;
+
 /// Voxel of the solid estimate (m).
 const SOLID_VOXEL: f64 = 0.003;
 /// Free room around the fingers measured up to this many grid cells.
@@ -1371,7 +1375,6 @@ pub fn sample_grasps(
     } else {
         min_z
     };
-    let frames = Frames::new(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre);
     // The visible footprint's principal-axes rectangle, shrunk by 3 mm.
     let rect = {
         let mut c = nalgebra::Matrix2::zeros();
@@ -1390,6 +1393,23 @@ pub fn sample_grasps(
         }
         (u, w, lo, hi)
     };
+    // A flat body wider than the opening every way (a plate, a disc): its only antipodal
+    // pairs are its top and bottom faces, and the table is in the way of a finger under it.
+    let top_z = vis.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
+    let narrowest = {
+        let (_, _, lo, hi) = &rect;
+        (hi[0] - lo[0]).min(hi[1] - lo[1])
+    };
+    if top_z - table_z < FLAT_HEIGHT && narrowest > gripper.max_opening - 2.0 * MIN_CLEARANCE {
+        return Ok(GraspResult {
+            grasps: Vec::new(),
+            candidates: 0,
+            stats: GraspStats::default(),
+            reason: Some(NoGraspReason::Flat),
+            body_axis: None,
+        });
+    }
+    let frames = Frames::new(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre);
     let in_rect = |q: &Point3<f64>| {
         let (u, w, lo, hi) = &rect;
         let d = q.xy() - centre.xy();
@@ -1423,7 +1443,6 @@ pub fn sample_grasps(
     // wall, closing radially and level (the wall is upright near the rim): the approach
     // leans along the rim's tangent, which keeps the closing level where a lean towards
     // the centre would tilt it.
-    let top_z = vis.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
     let rim = axis.filter(|&(a, r)| {
         let d = |p: &Point3<f64>| (p.xy().coords - a).norm();
         let highest = vis.iter().filter(|p| p.z > top_z - 0.01);
@@ -1744,11 +1763,7 @@ pub fn sample_grasps(
             }
         }
     }
-    // The footprint's narrowest extent: wider than the opening explains everything.
-    let narrowest = {
-        let (_, _, lo, hi) = &rect;
-        (hi[0] - lo[0]).min(hi[1] - lo[1])
-    };
+    // The footprint's narrowest extent (above): wider than the opening explains everything.
     let reason = if kept.is_empty() {
         Some(if narrowest > gripper.max_opening - 2.0 * MIN_CLEARANCE {
             NoGraspReason::TooWide
