@@ -1112,7 +1112,14 @@ impl Task {
                             &rest_poses[j],
                         ) > REST_PENETRATION
                 };
-                let validity = match scene.validate_with(meet) {
+                // At rest, what stands with its centre over the table top is on it, though
+                // a nudge has moved its footprint past the edge.
+                let validity = if settled_by_physics {
+                    scene.validate_at_rest(meet)
+                } else {
+                    scene.validate_with(meet)
+                };
+                let validity = match validity {
                     Err(crate::world::SceneError::Floating { .. }) if settled_by_physics => Ok(()),
                     v => v,
                 };

@@ -617,6 +617,41 @@ impl Scene {
     /// assert!(scene.validate_with(|_, _| false).is_ok());
     /// ```
     pub fn validate_with(&self, overlap: impl Fn(usize, usize) -> bool) -> Result<(), SceneError> {
+        self.check(overlap, false)
+    }
+
+    /// [`validate_with`](Self::validate_with) for a scene that physics has brought to rest:
+    /// an object stands on the table while its centre is over the table top, though its
+    /// footprint may overhang the edge (a box generated against the edge and nudged a
+    /// millimetre past it by a placement beside it still stands).
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::world::{Category, SceneError};
+    /// use pickplace::world::scenes::single_object_scene;
+    /// let mut scene = single_object_scene(Category::Block, 1);
+    /// // Its near face 1 cm past the table's near edge, its centre well over the top.
+    /// let edge = scene.table.xyz[0] - scene.table.size[0] / 2.0;
+    /// scene.objects[0].yaw = 0.0;
+    /// scene.objects[0].xyz[0] = edge + scene.objects[0].size[0] / 2.0 - 0.01;
+    /// assert!(matches!(scene.validate(), Err(SceneError::OffTable(_))));
+    /// assert!(scene.validate_at_rest(|_, _| true).is_ok());
+    /// // Its centre past the edge: it would fall.
+    /// scene.objects[0].xyz[0] = edge - 0.005;
+    /// assert!(matches!(scene.validate_at_rest(|_, _| true), Err(SceneError::OffTable(_))));
+    /// ```
+    pub fn validate_at_rest(
+        &self,
+        overlap: impl Fn(usize, usize) -> bool,
+    ) -> Result<(), SceneError> {
+        self.check(overlap, true)
+    }
+
+    fn check(
+        &self,
+        overlap: impl Fn(usize, usize) -> bool,
+        at_rest: bool,
+    ) -> Result<(), SceneError> {
         let finite = |v: &[f64], what: &str| {
             if v.iter().all(|x| x.is_finite()) {
                 Ok(())
@@ -656,12 +691,16 @@ impl Scene {
             let o = &self.objects[i];
             // On the table: its true footprint (a disc for round objects, a disc and a
             // handle for mugs, the box for the rest) within the table top.
-            let off = footprint_parts(o).iter().any(|p| match *p {
-                Part::Disc(c, r) => !self.table.contains_xy(c.x, c.y, r),
-                Part::Rect(c, yaw, half) => Part::corners(c, yaw, half)
-                    .iter()
-                    .any(|q| !self.table.contains_xy(q.x, q.y, 0.0)),
-            });
+            let off = if at_rest {
+                !self.table.contains_xy(o.xyz[0], o.xyz[1], 0.0)
+            } else {
+                footprint_parts(o).iter().any(|p| match *p {
+                    Part::Disc(c, r) => !self.table.contains_xy(c.x, c.y, r),
+                    Part::Rect(c, yaw, half) => Part::corners(c, yaw, half)
+                        .iter()
+                        .any(|q| !self.table.contains_xy(q.x, q.y, 0.0)),
+                })
+            };
             if off {
                 return Err(SceneError::OffTable(o.id.clone()));
             }
