@@ -139,3 +139,42 @@ fn tidy_up_finds_a_box_the_category_model_misreads() {
         );
     }
 }
+
+#[test]
+fn a_bottle_goes_into_a_box_seen_from_its_corner_and_stands() {
+    // An open box turned seen from the robot, a ball in it: its points' principal axes
+    // are off its edges, and the box along them was centimetres too large, so that the
+    // bottle beside the ball went onto the wall.
+    for (yaw, seed) in [(-1.02, 1), (1.47, 2), (-0.92, 3)] {
+        let scene = Scene::from_json(&format!(
+            r#"{{"table": {{"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]}},
+            "objects": [
+              {{"id": "box1", "category": "box", "color": "red", "size": [0.224, 0.192, 0.144],
+                "xyz": [0.66, 0.214, 0.792], "yaw": {yaw}}},
+              {{"id": "ball1", "category": "ball", "color": "green", "size": [0.06, 0.06, 0.06],
+                "xyz": [0.65, 0.21, 0.758], "yaw": 0.0}},
+              {{"id": "bottle1", "category": "bottle", "color": "blue", "size": [0.06, 0.06, 0.19],
+                "xyz": [0.70, -0.12, 0.815], "yaw": 0.0}}],
+            "state": {{"torso_lift_joint": 0.2, "head_tilt_joint": 0.75,
+              "r_shoulder_pan_joint": -2.0, "r_shoulder_lift_joint": 1.1,
+              "r_upper_arm_roll_joint": -1.6, "r_elbow_flex_joint": -1.9,
+              "r_wrist_flex_joint": -0.5, "l_shoulder_pan_joint": 2.0,
+              "l_shoulder_lift_joint": 1.1, "l_upper_arm_roll_joint": 1.6,
+              "l_elbow_flex_joint": -1.9, "l_wrist_flex_joint": -0.5}}}}"#
+        ))
+        .unwrap();
+        let mut task = Task::new(
+            scene,
+            TaskOptions {
+                seed,
+                ..TaskOptions::default()
+            },
+        )
+        .unwrap();
+        let r = &task.run("put the bottle in the box", &mut Scripted::default())[0];
+        assert!(
+            r.grasped && r.placed && r.relation_holds,
+            "yaw {yaw}: {r:?}"
+        );
+    }
+}

@@ -681,6 +681,13 @@ impl Task {
                     }
                     c => c,
                 };
+                // A box to put something in by the smallest rectangle around its footprint:
+                // the points of an open box seen from one side (the near walls' outsides,
+                // the far walls' insides, the floor) turn its principal axes off its edges
+                // by up to 70 degrees, and the box along them is centimetres too large,
+                // which put objects on its walls.
+                let tight =
+                    tight || (k == ref_view && rel == Relation::Inside && cat == Category::Box);
                 // A little larger than seen: the far side is hidden and depth is noisy.
                 let grown = if k == target { 0.01 } else { 0.02 };
                 let size = if k == target {
