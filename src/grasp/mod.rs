@@ -20,6 +20,11 @@
 //!   sides (blocks) are never taken for round;
 //! - elongated bodies are also tried with top-down hands normal to the ridge line.
 //!
+//! A flat body wider than the opening every way (a plate: the contract's flat disc) is
+//! refused before any search, with [`NoGraspReason::Flat`]: its only antipodal faces are
+//! its top and bottom, and the table blocks a finger under it. Every empty result carries
+//! a [`NoGraspReason`].
+//!
 //! [`Reachability`] then checks, as MoveIt did in the paper, IK for the grasp and for a
 //! pre-grasp 10 cm back along the approach axis (`right_arm_and_torso`), robot collisions
 //! against the cloud, and a collision-free straight approach.
