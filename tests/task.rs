@@ -178,3 +178,46 @@ fn a_bottle_goes_into_a_box_seen_from_its_corner_and_stands() {
         );
     }
 }
+
+#[test]
+fn tidy_up_puts_all_four_away_where_the_boxes_are_nearly_full() {
+    // Tidy scene 8,000,009 asks for three objects in one box: the third fits only when
+    // what already stands in the box is planned with a small margin (with the 2 cm of
+    // everything else, the mug found no room: 3 of 4 put away).
+    use pickplace::world::{Color, Support};
+    let scene = pickplace::world::scenes::tidy_scene(8_000_009, 0.04);
+    let opts = TaskOptions {
+        seed: 8_000_009,
+        noise: false,
+        ..TaskOptions::default()
+    };
+    let mut task = Task::new(scene.clone(), opts).unwrap();
+    let request = "put the coloured objects in the left box and the rest in the right one";
+    for _ in 0..3 {
+        if task
+            .run_tidy_up(request)
+            .iter()
+            .map(|r| r.actions)
+            .sum::<usize>()
+            == 0
+        {
+            break;
+        }
+    }
+    let boxes: Vec<usize> = (0..scene.objects.len())
+        .filter(|&i| scene.objects[i].category.is_container())
+        .collect();
+    let (left, right) = if scene.objects[boxes[0]].xyz[1] > scene.objects[boxes[1]].xyz[1] {
+        (boxes[0], boxes[1])
+    } else {
+        (boxes[1], boxes[0])
+    };
+    for (i, o) in scene.objects.iter().enumerate() {
+        if boxes.contains(&i) {
+            continue;
+        }
+        let coloured = !matches!(o.color, Color::White | Color::Black | Color::Brown);
+        let want = if coloured { left } else { right };
+        assert_eq!(task.scene.support(i), Ok(Support::Inside(want)), "{}", o.id);
+    }
+}

@@ -689,7 +689,21 @@ impl Task {
                 let tight =
                     tight || (k == ref_view && rel == Relation::Inside && cat == Category::Box);
                 // A little larger than seen: the far side is hidden and depth is noisy.
-                let grown = if k == target { 0.01 } else { 0.02 };
+                // What already stands in the container to put it in is seen from above, its
+                // top's outline nearly whole: 5 mm is margin enough, and the 2 cm of the rest
+                // left no room for a third object in a box that holds three (held-out tidy
+                // scenes from 8,100,000: 85.3% of objects in the right box, was 81.1%).
+                let in_container = rel == Relation::Inside
+                    && k != ref_view
+                    && (v.centre - p.views[ref_view].rect.centre).norm()
+                        < 0.5 * p.views[ref_view].rect.extent.y;
+                let grown = if k == target {
+                    0.01
+                } else if in_container {
+                    0.005
+                } else {
+                    0.02
+                };
                 let size = if k == target {
                     est.size + Vector3::new(grown, grown, 0.0)
                 } else {
