@@ -690,7 +690,8 @@ impl Scene {
         for i in 0..self.objects.len() {
             let o = &self.objects[i];
             // On the table: its true footprint (a disc for round objects, a disc and a
-            // handle for mugs, the box for the rest) within the table top.
+            // handle for mugs, the box for the rest) within the table top; at rest, its
+            // centre over it.
             let off = if at_rest {
                 !self.table.contains_xy(o.xyz[0], o.xyz[1], 0.0)
             } else {
