@@ -698,7 +698,11 @@ impl Task {
                     && (v.centre - p.views[ref_view].rect.centre).norm()
                         < 0.5 * p.views[ref_view].rect.extent.y;
                 let grown = if k == target {
-                    0.01
+                    // Into a container the margins of its walls, of what stands in it and of
+                    // the held object add up in a small space: half the held object's
+                    // margin there (fresh tidy scenes from 8,200,000: 84.0% in the right
+                    // box, was 81.8%; 7M and 6M placing unchanged or better).
+                    if rel == Relation::Inside { 0.005 } else { 0.01 }
                 } else if in_container {
                     0.005
                 } else {
