@@ -518,15 +518,8 @@ fn tidy(n: u64, first: u64, noise: bool) {
                     break;
                 }
             }
-            // The boxes: left has the larger y.
-            let boxes: Vec<usize> = (0..scene.objects.len())
-                .filter(|&i| scene.objects[i].category.is_container())
-                .collect();
-            let (left, right) = if scene.objects[boxes[0]].xyz[1] > scene.objects[boxes[1]].xyz[1] {
-                (boxes[0], boxes[1])
-            } else {
-                (boxes[1], boxes[0])
-            };
+            let (left, right) = pickplace::world::scenes::tidy_boxes(&scene).expect("two boxes");
+            let boxes = [left, right];
             let (mut right_place, mut items) = (0, 0);
             for i in 0..scene.objects.len() {
                 if boxes.contains(&i) {

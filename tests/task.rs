@@ -204,14 +204,8 @@ fn tidy_up_puts_all_four_away_where_the_boxes_are_nearly_full() {
             break;
         }
     }
-    let boxes: Vec<usize> = (0..scene.objects.len())
-        .filter(|&i| scene.objects[i].category.is_container())
-        .collect();
-    let (left, right) = if scene.objects[boxes[0]].xyz[1] > scene.objects[boxes[1]].xyz[1] {
-        (boxes[0], boxes[1])
-    } else {
-        (boxes[1], boxes[0])
-    };
+    let (left, right) = pickplace::world::scenes::tidy_boxes(&scene).expect("two boxes");
+    let boxes = [left, right];
     for (i, o) in scene.objects.iter().enumerate() {
         if boxes.contains(&i) {
             continue;

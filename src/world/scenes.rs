@@ -121,6 +121,28 @@ pub fn random_scene(seed: u64, gap: f64) -> Scene {
     scene
 }
 
+/// The two containers of a tidy scene ([`tidy_scene`]) as (left, right) object indices:
+/// left has the larger y. `None` unless the scene has exactly two.
+///
+/// # Examples
+/// ```
+/// use pickplace::world::scenes::{tidy_boxes, tidy_scene};
+/// let s = tidy_scene(5, 0.04);
+/// let (l, r) = tidy_boxes(&s).unwrap();
+/// assert!(s.objects[l].xyz[1] > s.objects[r].xyz[1]);
+/// ```
+pub fn tidy_boxes(scene: &Scene) -> Option<(usize, usize)> {
+    let boxes: Vec<usize> = (0..scene.objects.len())
+        .filter(|&i| scene.objects[i].category.is_container())
+        .collect();
+    let [a, b] = boxes[..] else { return None };
+    Some(if scene.objects[a].xyz[1] > scene.objects[b].xyz[1] {
+        (a, b)
+    } else {
+        (b, a)
+    })
+}
+
 /// A scene for the main job's evaluation, like the paper's robot table: 3 to 5 objects
 /// within the right arm's reach (x 0.55 to 0.82 m, y -0.45 to 0.25 m), one or two of them
 /// containers, at least `gap` apart. Plates are left out (a flat disc cannot be grasped by
