@@ -74,8 +74,11 @@ fn main() {
             let t = Instant::now();
             let mut r = sample_grasps(&cloud, seg.label, &gripper, &opts, &HeuristicScorer)
                 .expect("valid input");
-            t_grasp += t.elapsed().as_secs_f64();
-            n_timed += 1;
+            // Plates are refused before any search: timing them would flatter the figure.
+            if c != Category::Plate {
+                t_grasp += t.elapsed().as_secs_f64();
+                n_timed += 1;
+            }
             if c == Category::Plate {
                 plates += 1;
                 if r.grasps.is_empty() && r.reason == Some(NoGraspReason::Flat) {
@@ -220,7 +223,7 @@ fn main() {
     if reachable {
         println!(
             "reachability: {:.2} ms per object more; objects with a reachable grasp: {:.1}%",
-            1e3 * t_reach / (n_timed - plates).max(1) as f64,
+            1e3 * t_reach / n_timed.max(1) as f64,
             100.0 * n_reach as f64 / n as f64
         );
     }
