@@ -49,10 +49,14 @@ impl Operator for Terminal {
 
 fn summary(r: &StepReport) -> String {
     let mut s = format!(
-        "  `{}`: target {}, grasped {}, placed {}, relation holds {} ({:.0} ms computing, {:.0} ms planning)",
+        "  `{}`: target {}, grasped {}{}, placed {}, relation holds {} ({:.0} ms computing, {:.0} ms planning)",
         r.instruction,
         r.target_id.as_deref().unwrap_or("-"),
         r.grasped,
+        r.arm
+            .as_deref()
+            .map(|a| format!(" (the {a} arm)"))
+            .unwrap_or_default(),
         r.placed,
         r.relation_holds,
         r.total_us / 1e3,

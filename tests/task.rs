@@ -215,3 +215,48 @@ fn tidy_up_puts_all_four_away_where_the_boxes_are_nearly_full() {
         assert_eq!(task.scene.support(i), Ok(Support::Inside(want)), "{}", o.id);
     }
 }
+
+/// A scene with a ball far to the robot's left, beyond the right arm's reach, and a box.
+fn far_left_ball() -> Scene {
+    Scene::from_json(
+        r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.7]},
+        "objects": [
+          {"id": "ball", "category": "ball", "color": "black", "size": [0.074, 0.074, 0.074],
+           "xyz": [0.816, 0.214, 0.757], "yaw": 0.0},
+          {"id": "box", "category": "box", "color": "blue", "size": [0.14, 0.12, 0.09],
+           "xyz": [0.68, -0.05, 0.765], "yaw": 0.3},
+          {"id": "cup", "category": "cup", "color": "red", "size": [0.08, 0.08, 0.1],
+           "xyz": [0.6, -0.33, 0.77], "yaw": 0.0}],
+        "state": {"head_tilt_joint": 0.75, "torso_lift_joint": 0.2,
+          "l_elbow_flex_joint": -1.9, "l_shoulder_lift_joint": 1.1, "l_shoulder_pan_joint": 2.0,
+          "l_upper_arm_roll_joint": 1.6, "l_wrist_flex_joint": -0.5,
+          "r_elbow_flex_joint": -1.9, "r_shoulder_lift_joint": 1.1, "r_shoulder_pan_joint": -2.0,
+          "r_upper_arm_roll_joint": -1.6, "r_wrist_flex_joint": -0.5}}"#,
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_left_arm_picks_what_the_right_cannot_reach() {
+    let mut task = Task::new(
+        far_left_ball(),
+        TaskOptions {
+            noise: false,
+            ..TaskOptions::default()
+        },
+    )
+    .unwrap();
+    let r = task.run(
+        "put the ball on the left of the box",
+        &mut Scripted::default(),
+    );
+    let r = &r[0];
+    assert_eq!(r.target_id.as_deref(), Some("ball"));
+    assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
+    assert_eq!(r.arm.as_deref(), Some("left"));
+    assert!(task.scene.validate().is_ok());
+    // And the cup, on the right, is the right arm's.
+    let r = task.run("put the cup behind the box", &mut Scripted::default());
+    assert!(r[0].grasped && r[0].relation_holds, "{:?}", r[0]);
+    assert_eq!(r[0].arm.as_deref(), Some("right"));
+}

@@ -123,3 +123,92 @@ impl GripperModel {
             .fold(f64::INFINITY, f64::min)
     }
 }
+
+/// One of the PR2's two arms, each with its own gripper (the same model, mirrored across
+/// the robot's x-z plane): which links, joints and groups a grasp or a carry uses.
+///
+/// # Examples
+/// ```
+/// use pickplace::grasp::Arm;
+/// assert_eq!(Arm::Left.tool_frame(), "l_gripper_tool_frame");
+/// assert_eq!(Arm::Right.group_with_torso(), "right_arm_and_torso");
+/// assert!(Arm::Left.shoulder_xy().y > 0.0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Arm {
+    /// The right arm (`r_*` links), the contract's arm for `grasp` and `plan`.
+    #[default]
+    Right,
+    /// The left arm (`l_*` links).
+    Left,
+}
+
+impl Arm {
+    /// Both arms, the right first.
+    pub const BOTH: [Arm; 2] = [Arm::Right, Arm::Left];
+
+    /// "right" or "left".
+    pub fn name(self) -> &'static str {
+        match self {
+            Arm::Right => "right",
+            Arm::Left => "left",
+        }
+    }
+
+    /// The link and joint name prefix: "r_" or "l_".
+    pub fn prefix(self) -> &'static str {
+        match self {
+            Arm::Right => "r_",
+            Arm::Left => "l_",
+        }
+    }
+
+    /// A link or joint of this arm by its name without the prefix (`"gripper_palm_link"`).
+    pub fn part(self, name: &str) -> String {
+        format!("{}{name}", self.prefix())
+    }
+
+    /// The gripper's tool frame (`r_gripper_tool_frame`).
+    pub fn tool_frame(self) -> String {
+        self.part("gripper_tool_frame")
+    }
+
+    /// The SRDF group of the arm's seven joints and the torso lift.
+    pub fn group_with_torso(self) -> String {
+        format!("{}_arm_and_torso", self.name())
+    }
+
+    /// The gripper's finger joints (the proximal pair and their tips).
+    pub fn finger_joints(self) -> [String; 4] {
+        [
+            "gripper_l_finger_joint",
+            "gripper_r_finger_joint",
+            "gripper_l_finger_tip_joint",
+            "gripper_r_finger_tip_joint",
+        ]
+        .map(|j| self.part(j))
+    }
+
+    /// The gripper's links that may touch what it holds: palm, fingers and finger tips.
+    pub fn gripper_links(self) -> Vec<String> {
+        [
+            "gripper_palm_link",
+            "gripper_l_finger_link",
+            "gripper_r_finger_link",
+            "gripper_l_finger_tip_link",
+            "gripper_r_finger_tip_link",
+        ]
+        .iter()
+        .map(|l| self.part(l))
+        .collect()
+    }
+
+    /// The shoulder pan axis in `base_footprint` (x, y), 0.188 m to the arm's side of the
+    /// torso.
+    pub fn shoulder_xy(self) -> nalgebra::Vector2<f64> {
+        match self {
+            Arm::Right => nalgebra::Vector2::new(-0.05, -0.188),
+            Arm::Left => nalgebra::Vector2::new(-0.05, 0.188),
+        }
+    }
+}

@@ -44,7 +44,7 @@ use nalgebra::Isometry3;
 use thiserror::Error;
 
 pub use check::{ShapeCheck, check_on_shape};
-pub use gripper::{GripperModel, HandBox};
+pub use gripper::{Arm, GripperModel, HandBox};
 pub use reach::{Reachability, ReachabilityOptions, finger_angle, set_finger_opening};
 pub use sample::sample_grasps;
 

@@ -4,7 +4,7 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-use super::{Grasp, GraspError};
+use super::{Arm, Grasp, GraspError};
 use crate::collision::{CheckerOptions, GroupChecker, PointCloud, RobotSpheres, voxel_filter};
 use crate::kinematics::{IkMode, IkOptions, IkSolver, Robot, Seed};
 use crate::plan::MotionValidator;
@@ -12,7 +12,9 @@ use crate::plan::MotionValidator;
 /// Options of [`Reachability`]. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReachabilityOptions {
-    /// Group that reaches [`right_arm_and_torso`].
+    /// The arm whose gripper grasps [`Arm::Right`].
+    pub arm: Arm,
+    /// Group that reaches: the arm's joints and the torso [`right_arm_and_torso`].
     pub group: String,
     /// Pre-grasp distance back along the approach axis (m) [0.10].
     pub pregrasp_distance: f64,
@@ -27,6 +29,7 @@ pub struct ReachabilityOptions {
 impl Default for ReachabilityOptions {
     fn default() -> Self {
         ReachabilityOptions {
+            arm: Arm::Right,
             group: "right_arm_and_torso".into(),
             pregrasp_distance: 0.10,
             ik_seeds: 12,
@@ -42,6 +45,17 @@ pub fn finger_angle(opening: f64) -> f64 {
     (0.548 * opening / 0.088).clamp(0.0, 0.548)
 }
 
+impl ReachabilityOptions {
+    /// The defaults with `arm` grasping (and its group with the torso reaching).
+    pub fn for_arm(arm: Arm) -> ReachabilityOptions {
+        ReachabilityOptions {
+            arm,
+            group: arm.group_with_torso(),
+            ..ReachabilityOptions::default()
+        }
+    }
+}
+
 /// IK and collision checks of grasps for one scene.
 #[derive(Debug, Clone)]
 pub struct Reachability {
@@ -53,16 +67,11 @@ pub struct Reachability {
     opts: ReachabilityOptions,
 }
 
-/// Sets the PR2 right gripper's finger joints (and their mimics) in a full robot state to
+/// Sets the finger joints of `arm`'s gripper (and their mimics) in a full robot state to
 /// `opening` metres apart.
-pub fn set_finger_opening(robot: &Robot, state: &mut [f64], opening: f64) {
-    for j in [
-        "r_gripper_l_finger_joint",
-        "r_gripper_r_finger_joint",
-        "r_gripper_l_finger_tip_joint",
-        "r_gripper_r_finger_tip_joint",
-    ] {
-        if let Some(id) = robot.joint_id(j)
+pub fn set_finger_opening(robot: &Robot, state: &mut [f64], arm: Arm, opening: f64) {
+    for j in arm.finger_joints() {
+        if let Some(id) = robot.joint_id(&j)
             && let Some(k) = robot.variable_index(id)
         {
             state[k] = finger_angle(opening);
@@ -82,10 +91,10 @@ impl Reachability {
         opts: &ReachabilityOptions,
     ) -> Result<Reachability, GraspError> {
         let mut state = state.to_vec();
-        set_finger_opening(robot, &mut state, 0.05);
+        set_finger_opening(robot, &mut state, opts.arm, 0.05);
         let g = robot.require_group(&opts.group)?;
         let base = robot.require_link("base_footprint")?;
-        let tip = robot.require_link("r_gripper_tool_frame")?;
+        let tip = robot.require_link(&opts.arm.tool_frame())?;
         let ik = IkSolver::new(robot, &g.joints, base, tip, &state)?;
         let labels = cloud.labels.as_deref();
         let all = voxel_filter(&cloud.points, opts.voxel);
@@ -100,7 +109,7 @@ impl Reachability {
         // The fitted boxes of the proximal finger links cover the finger meshes generously
         // and touch the forearm's boxes at full wrist flex, where the meshes never meet (the
         // reference PR2 SRDF disables these pairs as Never): grasps from above need that flex.
-        let allowed_self = Self::allowed_self();
+        let allowed_self = Self::allowed_self(opts.arm);
         let copts = CheckerOptions {
             allowed_self,
             ..CheckerOptions::default()
@@ -152,11 +161,12 @@ impl Reachability {
         &self.full
     }
 
-    /// The allowed-collision edits the checkers use (forearm against the proximal fingers).
-    pub fn allowed_self() -> Vec<(String, String)> {
-        ["r_gripper_l_finger_link", "r_gripper_r_finger_link"]
+    /// The allowed-collision edits the checkers of `arm` use (its forearm against its
+    /// proximal fingers).
+    pub fn allowed_self(arm: Arm) -> Vec<(String, String)> {
+        ["gripper_l_finger_link", "gripper_r_finger_link"]
             .iter()
-            .map(|f| ("r_forearm_link".to_owned(), (*f).to_owned()))
+            .map(|f| (arm.part("forearm_link"), arm.part(f)))
             .collect()
     }
 

@@ -10,7 +10,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3
 use super::{Perception, StepReport, Task};
 use crate::collision::{AttachedObject, CheckerOptions, GroupChecker, ObstacleShape};
 use crate::grasp::{
-    Grasp, GraspOptions, HeuristicScorer, Reachability, ReachabilityOptions, check_on_shape,
+    Arm, Grasp, GraspOptions, HeuristicScorer, Reachability, ReachabilityOptions, check_on_shape,
     sample_grasps,
 };
 use crate::kinematics::{IkMode, IkOptions, IkSolver, Seed};
@@ -95,43 +95,41 @@ fn set_arm_q(task: &mut Task, chain: &crate::kinematics::Chain, q: &[f64]) {
 }
 
 fn set_fingers(task: &mut Task, opening: f64) {
-    crate::grasp::set_finger_opening(&task.robot, &mut task.state, opening);
+    crate::grasp::set_finger_opening(&task.robot, &mut task.state, task.arm, opening);
 }
 
-fn gripper_links() -> Vec<String> {
-    [
-        "r_gripper_palm_link",
-        "r_gripper_l_finger_link",
-        "r_gripper_r_finger_link",
-        "r_gripper_l_finger_tip_link",
-        "r_gripper_r_finger_tip_link",
-    ]
-    .iter()
-    .map(|s| (*s).to_owned())
-    .collect()
-}
-
-/// The right shoulder pan axis in `base_footprint` (x, y).
-const SHOULDER: Vector2<f64> = Vector2::new(-0.05, -0.188);
-/// Farthest horizontal reach of the right gripper's tool frame from [`SHOULDER`] (m): the
-/// shoulder lift offset, upper arm, forearm and wrist-to-tool lengths in a line.
+/// Farthest horizontal reach of a gripper's tool frame from its arm's shoulder pan axis
+/// ([`Arm::shoulder_xy`], m): the shoulder lift offset, upper arm, forearm and
+/// wrist-to-tool lengths in a line.
 const ARM_REACH: f64 = 0.1 + 0.4 + 0.321 + 0.18;
 
-/// Whether the right arm's wrist can be where the tool pose `x` puts it at all: the wrist
-/// flex joint lies 0.18 m behind the tool frame along the approach, and at most the upper
-/// arm and forearm (0.721 m) from the shoulder lift joint, which circles the pan axis at
-/// 0.1 m, at a height the torso sets (0.74 to 1.07 m). A necessary condition, not IK.
-fn wrist_in_reach(x: &Isometry3<f64>) -> bool {
+/// Whether `arm`'s wrist can be where the tool pose `x` puts it at all: the wrist flex
+/// joint lies 0.18 m behind the tool frame along the approach, and at most the upper arm
+/// and forearm (0.721 m) from the shoulder lift joint, which circles the pan axis at 0.1 m,
+/// at a height the torso sets (0.79 to 1.10 m: `base_link` 0.051 m up, the torso lift
+/// 0.7397 m above it and travelling 0.31 m). A necessary condition, not IK.
+fn wrist_in_reach(arm: Arm, x: &Isometry3<f64>) -> bool {
     let w = x * Point3::new(-0.18, 0.0, 0.0);
-    let h = (w.coords.xy() - SHOULDER).norm() - 0.1;
-    let dz = if w.z < 0.74 {
-        0.74 - w.z
-    } else if w.z > 1.07 {
-        w.z - 1.07
+    let h = (w.coords.xy() - arm.shoulder_xy()).norm() - 0.1;
+    let (lo, hi) = (0.051 + 0.739675, 0.051 + 0.739675 + 0.31);
+    let dz = if w.z < lo {
+        lo - w.z
+    } else if w.z > hi {
+        w.z - hi
     } else {
         0.0
     };
     h.hypot(dz) <= 0.4 + 0.321 + 0.005
+}
+
+/// One arm's grasps of a target, as [`Task::arm_grasps`] orders them.
+struct ArmGrasps {
+    arm: Arm,
+    reach: Reachability,
+    chain: crate::kinematics::Chain,
+    grasps: Vec<Grasp>,
+    /// How many grasps (the first) reach a rough goal of the placement.
+    placeable: usize,
 }
 
 /// Where the object would go, roughly, for `rel` with reference view `r` (object centre).
@@ -249,7 +247,7 @@ impl Task {
         }
     }
 
-    /// The right arm and torso (from `base_footprint` to the tool frame) against
+    /// The arm in use and the torso (from `base_footprint` to the tool frame) against
     /// `obstacles` and `cloud` as the robot stands now, carrying `attached`, with the
     /// forearm allowed to touch the proximal fingers as in [`Reachability`].
     fn arm_checker(
@@ -260,13 +258,13 @@ impl Task {
     ) -> Result<GroupChecker, crate::collision::CollisionError> {
         let g = &self
             .robot
-            .group("right_arm_and_torso")
+            .group(&self.arm.group_with_torso())
             .expect("PR2 group")
             .joints;
         let base = self.robot.link_id("base_footprint").expect("link");
-        let tip = self.robot.link_id("r_gripper_tool_frame").expect("link");
+        let tip = self.robot.link_id(&self.arm.tool_frame()).expect("link");
         let copts = CheckerOptions {
-            allowed_self: Reachability::allowed_self(),
+            allowed_self: Reachability::allowed_self(self.arm),
             ..CheckerOptions::default()
         };
         GroupChecker::new(
@@ -281,6 +279,91 @@ impl Task {
             attached,
             &copts,
         )
+    }
+
+    /// `arm`'s view of the sampled grasps: those its wrist can reach (all when none can),
+    /// its reachability checks, and the grasps from which it reaches one of the rough
+    /// `goals` of the placement first (counted in `placeable`), then the rest.
+    #[allow(clippy::too_many_arguments)]
+    fn arm_grasps(
+        &self,
+        arm: Arm,
+        p: &Perception,
+        label: u32,
+        sampled: &[Grasp],
+        goals: &[Vector3<f64>],
+        x_world_est: &Isometry3<f64>,
+        hand_clear: &dyn Fn(&Grasp) -> bool,
+    ) -> Result<ArmGrasps, crate::grasp::GraspError> {
+        // More candidates than usual, less those whose wrist the arm cannot reach at all:
+        // far objects are reached only by leaning grasps that rank below the top-down
+        // ones, which the wrist test passes but IK does not (an unreachable pose costs IK
+        // little).
+        let mut grasps: Vec<Grasp> = sampled
+            .iter()
+            .filter(|g| wrist_in_reach(arm, &g.pose))
+            .cloned()
+            .collect();
+        if grasps.is_empty() {
+            grasps = sampled.to_vec();
+        }
+        let reach = Reachability::new(
+            &self.robot,
+            &self.spheres,
+            &self.state,
+            &p.coarse,
+            label,
+            &ReachabilityOptions::for_arm(arm),
+        )?;
+        let chain = reach.ik().chain().clone();
+        // A grasp is only as good as the placement it allows: the hand keeps its hold on
+        // the way, so grasps from which the arm can reach the rough goal of the placement
+        // (at some yaw the placement tries) come first, in their own order.
+        let seed_q = arm_q(self, &chain);
+        let yaw = x_world_est.rotation.euler_angles().2;
+        let place_ok = |g: &Grasp| {
+            let x_obj_tool = x_world_est.inverse() * g.pose;
+            goals.iter().any(|c| {
+                [0.0, FRAC_PI_2, -FRAC_PI_2, std::f64::consts::PI]
+                    .iter()
+                    .any(|dyaw| {
+                        let goal = Isometry3::from_parts(
+                            Translation3::from(*c),
+                            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw + dyaw),
+                        ) * x_obj_tool;
+                        let o = IkOptions {
+                            seed: Seed::Given(seed_q.clone()),
+                            max_attempts: 1,
+                            // The whole sweep (5,720 samples, about 0.2 ms), bounded by
+                            // samples so that the load does not change the answer.
+                            max_samples: 6000,
+                            timeout: Duration::from_secs(1),
+                            numeric_fallback: false,
+                            ..IkOptions::default()
+                        };
+                        reach.ik().solve(&goal, &o).is_ok()
+                    })
+            })
+        };
+        let (grasps, placeable) = if goals.is_empty() {
+            (grasps, 0)
+        } else {
+            let (ok, rest): (Vec<Grasp>, Vec<Grasp>) =
+                grasps.into_iter().partition(|g| place_ok(g));
+            let placeable = ok.len();
+            let (mut first, later): (Vec<Grasp>, Vec<Grasp>) =
+                ok.into_iter().partition(|g| hand_clear(g));
+            first.extend(later);
+            first.extend(rest);
+            (first, placeable)
+        };
+        Ok(ArmGrasps {
+            arm,
+            reach,
+            chain,
+            grasps,
+            placeable,
+        })
     }
 
     /// A planned motion from `start` to `goal` (joint space), or why not.
@@ -317,7 +400,33 @@ impl Task {
     ) -> Execution {
         let t = Instant::now();
         let (g0, r0, s0) = (report.grasp_us, report.reach_us, report.simulate_us);
-        let exec = self.execute_inner(p, target, place_req, report);
+        let mut exec = self.execute_inner(p, target, place_req, None, report);
+        // Held, but set back down because no placement was within the arm's reach: a person
+        // tries once more with the other hand.
+        let out_of_reach = report.failure.as_deref().is_some_and(|f| {
+            f.starts_with("place: out_of_reach")
+                || f.starts_with("place: no placement could be reached")
+        });
+        if report.grasped && out_of_reach {
+            let first = (report.clone(), exec.clone(), self.arm);
+            let other = match self.arm {
+                Arm::Right => Arm::Left,
+                Arm::Left => Arm::Right,
+            };
+            report.grasped = false;
+            report.failure = None;
+            report.arm = None;
+            exec = self.execute_inner(p, target, place_req, Some(other), report);
+            if !report.grasped {
+                // The other arm reached no grasp: the first try's account stands.
+                report.grasped = true;
+                report.failure = first.0.failure;
+                report.arm = first.0.arm;
+                report.placement = first.0.placement;
+                exec = first.1;
+                self.arm = first.2;
+            }
+        }
         let rest = t.elapsed().as_secs_f64() * 1e6
             - (report.grasp_us - g0)
             - (report.reach_us - r0)
@@ -330,12 +439,14 @@ impl Task {
         exec
     }
 
-    /// The pick and place of [`Task::execute`], which times it.
+    /// The pick and place of [`Task::execute`], which times it, with `only` that arm or (None)
+    /// the arm it chooses.
     fn execute_inner(
         &mut self,
         p: &Perception,
         target: usize,
         place_req: Option<(Relation, usize)>,
+        only: Option<Arm>,
         report: &mut StepReport,
     ) -> Execution {
         let mut exec = Execution::default();
@@ -363,19 +474,8 @@ impl Task {
         let body_axis = sampled.as_ref().ok().and_then(|r| r.body_axis);
         report.grasp_us += t_grasp.elapsed().as_secs_f64() * 1e6;
         let t_reach = Instant::now();
-        let grasps = match sampled {
-            Ok(r) if !r.grasps.is_empty() => {
-                let mut g: Vec<Grasp> = r
-                    .grasps
-                    .iter()
-                    .filter(|g| wrist_in_reach(&g.pose))
-                    .cloned()
-                    .collect();
-                if g.is_empty() {
-                    g = r.grasps;
-                }
-                g
-            }
+        let sampled = match sampled {
+            Ok(r) if !r.grasps.is_empty() => r.grasps,
             Ok(r) => {
                 report.failure = Some(format!(
                     "grasp: {}",
@@ -388,21 +488,6 @@ impl Task {
                 return exec;
             }
         };
-        let reach = match Reachability::new(
-            &self.robot,
-            &self.spheres,
-            &self.state,
-            &p.coarse,
-            label,
-            &ReachabilityOptions::default(),
-        ) {
-            Ok(r) => r,
-            Err(e) => {
-                report.failure = Some(format!("grasp: {e}"));
-                return exec;
-            }
-        };
-        let chain = reach.ik().chain().clone();
         let friction = gopts.friction_deg.to_radians();
         // The object as perceived (on the perceived table).
         let table_z = p
@@ -429,122 +514,136 @@ impl Task {
             Translation3::from(est.centre),
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
         );
-        // A grasp is only as good as the placement it allows: the hand keeps its hold on
-        // the way, so grasps from which the arm can reach the rough goal of the placement
-        // (at some yaw the placement tries) come first, in their own order.
-        let grasps = {
-            let goals = place_req
-                .map(|(rel, r)| rough_goal(rel, &p.views[r], view, table_z))
-                .unwrap_or_default();
-            let seed_q = arm_q(self, &chain);
-            let place_ok = |g: &Grasp| {
+        let goals = place_req
+            .map(|(rel, r)| rough_goal(rel, &p.views[r], view, table_z))
+            .unwrap_or_default();
+        // Beside its reference, a side-held object brings the hand down to the height it is
+        // held at: a hand lower than a neighbour of the goal's touches it there (a bottle
+        // held at mid-height beside a box). Such grasps come later.
+        let side = place_req.is_some_and(|(rel, _)| rel.direction().is_some());
+        let neighbour_top = p
+            .views
+            .iter()
+            .enumerate()
+            .filter(|&(k, v)| {
+                k != target && goals.iter().any(|c| (v.centre.xy() - c.xy()).norm() < 0.25)
+            })
+            .map(|(_, v)| v.height)
+            .fold(0.0, f64::max);
+        let hand_clear = |g: &Grasp| {
+            !side || {
                 let x_obj_tool = x_world_est.inverse() * g.pose;
-                goals.iter().any(|c| {
-                    [0.0, FRAC_PI_2, -FRAC_PI_2, std::f64::consts::PI]
-                        .iter()
-                        .any(|dyaw| {
-                            let goal = Isometry3::from_parts(
-                                Translation3::from(*c),
-                                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw + dyaw),
-                            ) * x_obj_tool;
-                            let o = IkOptions {
-                                seed: Seed::Given(seed_q.clone()),
-                                max_attempts: 1,
-                                // The whole sweep (5,720 samples, about 0.2 ms), bounded
-                                // by samples so that the load does not change the answer.
-                                max_samples: 6000,
-                                timeout: Duration::from_secs(1),
-                                numeric_fallback: false,
-                                ..IkOptions::default()
-                            };
-                            reach.ik().solve(&goal, &o).is_ok()
-                        })
-                })
-            };
-            // Beside its reference, a side-held object brings the hand down to the
-            // height it is held at: a hand lower than a neighbour of the goal's touches it
-            // there (a bottle held at mid-height beside a box). Such grasps come later.
-            let side = place_req.is_some_and(|(rel, _)| rel.direction().is_some());
-            let neighbour_top = p
-                .views
-                .iter()
-                .enumerate()
-                .filter(|&(k, v)| {
-                    k != target && goals.iter().any(|c| (v.centre.xy() - c.xy()).norm() < 0.25)
-                })
-                .map(|(_, v)| v.height)
-                .fold(0.0, f64::max);
-            let hand_clear = |g: &Grasp| {
-                !side || {
-                    let x_obj_tool = x_world_est.inverse() * g.pose;
-                    hand_low(&x_obj_tool, g.width) + est.size.z / 2.0 > neighbour_top + 0.005
-                }
-            };
-            if goals.is_empty() {
-                grasps
-            } else {
-                let (ok, rest): (Vec<Grasp>, Vec<Grasp>) =
-                    grasps.into_iter().partition(|g| place_ok(g));
-                let (mut first, later): (Vec<Grasp>, Vec<Grasp>) =
-                    ok.into_iter().partition(|g| hand_clear(g));
-                first.extend(later);
-                first.extend(rest);
-                first
+                hand_low(&x_obj_tool, g.width) + est.size.z / 2.0 > neighbour_top + 0.005
             }
         };
         let mut held: Option<(Isometry3<f64>, Vec<f64>, Isometry3<f64>, f64)> = None; // (tool pose, q, x_tool_obj_true, opening)
         let mut reachable_any = false;
         let mut missed: Vec<Isometry3<f64>> = Vec::new();
-        for g in &grasps {
-            if report.grasp_attempts >= self.opts.grasp_attempts {
-                break;
+        let mut reached_by: Option<crate::kinematics::Chain> = None;
+        // The right arm, and the left where the right reaches none of the grasps (an
+        // object far to the robot's left: on fresh episodes from 11,000,000, 8 of the 11
+        // targets that no right-arm grasp reached stood beyond 0.78 m and 0.17 m left);
+        // the left first where the placement's rough goal lies on the left half of the
+        // table and the left arm reaches it from more grasps, or the right from none.
+        let prepare = |task: &Task, arm: Arm| {
+            task.arm_grasps(arm, p, label, &sampled, &goals, &x_world_est, &hand_clear)
+        };
+        let mut queue: Vec<ArmGrasps> = Vec::with_capacity(2);
+        match prepare(self, only.unwrap_or(Arm::Right)) {
+            Ok(a) => queue.push(a),
+            Err(e) => {
+                report.failure = Some(format!("grasp: {e}"));
+                return exec;
             }
-            // After a miss, a person tries a different grasp, not the same one again.
-            let like_a_miss = missed.iter().any(|m| {
-                let dp = (m.translation.vector - g.pose.translation.vector).norm();
-                let ax = (m.rotation * Vector3::x()).dot(&(g.pose.rotation * Vector3::x()));
-                let ay = (m.rotation * Vector3::y())
-                    .dot(&(g.pose.rotation * Vector3::y()))
-                    .abs();
-                dp < 0.02 && ax > 30f64.to_radians().cos() && ay > 30f64.to_radians().cos()
-            });
-            if like_a_miss {
-                continue;
-            }
-            let Some((pose, qg, qp)) = reach.solve(&g.pose) else {
-                continue;
-            };
-            reachable_any = true;
-            let start = arm_q(self, &chain);
-            let Ok(_path) = self.motion(reach.full_checker(), &start, &qp, report) else {
-                continue;
-            };
-            // At the pre-grasp; approach (checked by `solve`) and close.
-            report.grasp_attempts += 1;
-            report.actions += 1;
-            set_arm_q(self, &chain, &qp);
-            let o = &self.scene.objects[oi];
-            let mesh = object_mesh(o.category, o.size);
-            let x_obj = o.pose();
-            let verdict = check_on_shape(&self.gripper, &pose, g.opening, &mesh, &x_obj, friction);
-            if verdict.ok {
-                exec.grasp = Some(pose);
-                set_arm_q(self, &chain, &qg);
-                held = Some((pose, qg, pose.inverse() * x_obj, verdict.width));
-                break;
-            }
-            // Missed: the fingers close on nothing firm; back to the pre-grasp.
-            missed.push(g.pose);
         }
-        let Some((x_grasp, qg, x_tool_obj, width)) = held else {
+        // With `only` (a second try), that arm alone.
+        let nk = if only.is_some() { 1 } else { 2 };
+        let goal_y = goals.iter().map(|g| g.y).sum::<f64>() / goals.len().max(1) as f64;
+        if only.is_none() && !goals.is_empty() && (queue[0].placeable == 0 || goal_y > 0.0) {
+            match prepare(self, Arm::Left) {
+                Ok(a) if a.placeable > queue[0].placeable => queue.insert(0, a),
+                Ok(a) => queue.push(a),
+                Err(e) => {
+                    report.failure = Some(format!("grasp: {e}"));
+                    return exec;
+                }
+            }
+        }
+        for k in 0..nk {
+            if k == queue.len() {
+                match prepare(self, Arm::Left) {
+                    Ok(a) => queue.push(a),
+                    Err(e) => {
+                        report.failure = Some(format!("grasp: {e}"));
+                        return exec;
+                    }
+                }
+            }
+            let ArmGrasps {
+                arm,
+                ref reach,
+                ref chain,
+                ref grasps,
+                ..
+            } = queue[k];
+            self.arm = arm;
+            for g in grasps {
+                if report.grasp_attempts >= self.opts.grasp_attempts {
+                    break;
+                }
+                // After a miss, a person tries a different grasp, not the same one again.
+                let like_a_miss = missed.iter().any(|m| {
+                    let dp = (m.translation.vector - g.pose.translation.vector).norm();
+                    let ax = (m.rotation * Vector3::x()).dot(&(g.pose.rotation * Vector3::x()));
+                    let ay = (m.rotation * Vector3::y())
+                        .dot(&(g.pose.rotation * Vector3::y()))
+                        .abs();
+                    dp < 0.02 && ax > 30f64.to_radians().cos() && ay > 30f64.to_radians().cos()
+                });
+                if like_a_miss {
+                    continue;
+                }
+                let Some((pose, qg, qp)) = reach.solve(&g.pose) else {
+                    continue;
+                };
+                reachable_any = true;
+                let start = arm_q(self, chain);
+                let Ok(_path) = self.motion(reach.full_checker(), &start, &qp, report) else {
+                    continue;
+                };
+                // At the pre-grasp; approach (checked by `solve`) and close.
+                report.grasp_attempts += 1;
+                report.actions += 1;
+                set_arm_q(self, chain, &qp);
+                let o = &self.scene.objects[oi];
+                let mesh = object_mesh(o.category, o.size);
+                let x_obj = o.pose();
+                let verdict =
+                    check_on_shape(&self.gripper, &pose, g.opening, &mesh, &x_obj, friction);
+                if verdict.ok {
+                    exec.grasp = Some(pose);
+                    set_arm_q(self, chain, &qg);
+                    held = Some((pose, qg, pose.inverse() * x_obj, verdict.width));
+                    break;
+                }
+                // Missed: the fingers close on nothing firm; back to the pre-grasp.
+                missed.push(g.pose);
+            }
+            if reachable_any {
+                reached_by = Some(chain.clone());
+                break;
+            }
+        }
+        let (Some((x_grasp, qg, x_tool_obj, width)), Some(chain)) = (held, reached_by) else {
             report.failure = Some(if reachable_any {
                 "grasp: the grasps tried did not hold".into()
             } else {
-                "grasp: no grasp is reachable without collision".into()
+                "grasp: no grasp is reachable without collision by either arm".into()
             });
             self.back_home();
             return exec;
         };
+        report.arm = Some(self.arm.name().into());
         report.grasped = true;
         report.reach_us += t_reach.elapsed().as_secs_f64() * 1e6;
         set_fingers(self, width);
@@ -578,10 +677,10 @@ impl Task {
         };
         let attached = AttachedObject {
             id: obj_id.clone(),
-            link: "r_gripper_tool_frame".into(),
+            link: self.arm.tool_frame(),
             shape,
             pose: x_tool_est * Isometry3::translation(0.0, 0.0, lift_bottom / 2.0),
-            touch_links: gripper_links(),
+            touch_links: self.arm.gripper_links(),
             allowed_obstacles: vec![],
         };
         let carrying = match self.arm_checker(&[], &others, std::slice::from_ref(&attached)) {
@@ -782,7 +881,7 @@ impl Task {
                 for ix in 0..mask.nx {
                     let c = mask.centre(ix, iy);
                     // Beyond the arm's length from the shoulder pan axis no IK can succeed.
-                    if (c - SHOULDER).norm() > ARM_REACH {
+                    if (c - self.arm.shoulder_xy()).norm() > ARM_REACH {
                         continue;
                     }
                     let mass = [-0.03, 0.0, 0.03].iter().any(|&dx| {
@@ -905,9 +1004,9 @@ impl Task {
             self.put_down(oi, &x_grasp, &x_tool_obj);
             return exec;
         }
-        // The right arm reaches best near its shoulder: try placements in the order of
-        // their rank less a penalty for reaching far (IK decides in the end).
-        let shoulder = SHOULDER;
+        // An arm reaches best near its shoulder: try placements in the order of their rank
+        // less a penalty for reaching far (IK decides in the end).
+        let shoulder = self.arm.shoulder_xy();
         let hand_first = with_hand.as_ref().map_or(0, |h| h.placements.len());
         let mut order: Vec<&crate::place::Placement> = result.placements.iter().collect();
         let key = |pl: &crate::place::Placement| {
@@ -940,7 +1039,7 @@ impl Task {
             // nudged 1.5 and 3 cm towards the shoulder where that still satisfies the relation
             // (inside, within the container's walls as seen: its grown box is larger within
             // too, and a block nudged towards a wall by that landed on it, seed 7000039).
-            let towards = (SHOULDER - pl0.body.centre.xy())
+            let towards = (shoulder - pl0.body.centre.xy())
                 .try_normalize(1e-9)
                 .unwrap_or_else(Vector2::zeros);
             for nudge in [0.0, 0.015, 0.03] {
@@ -1241,14 +1340,14 @@ impl Task {
         exec
     }
 
-    /// The arm back where it started, out of the camera's view, after a step that did not
-    /// finish (like putting the object back, not planned: the simulator's shortcut).
+    /// The arms back where they started, out of the camera's view, after a step that did
+    /// not finish (like putting the object back, not planned: the simulator's shortcut).
     fn back_home(&mut self) {
-        let joints = self
-            .robot
-            .group("right_arm_and_torso")
-            .map(|g| g.joints.clone())
-            .unwrap_or_default();
+        let joints: Vec<_> = Arm::BOTH
+            .iter()
+            .filter_map(|a| self.robot.group(&a.group_with_torso()))
+            .flat_map(|g| g.joints.clone())
+            .collect();
         for j in joints {
             if let Some(v) = self.robot.variable_index(j) {
                 self.state[v] = self.home[v];
@@ -1475,37 +1574,45 @@ mod tests {
     fn every_tool_pose_the_arm_reaches_passes_the_wrist_test() {
         // The chain with the torso: its lift moves the shoulder too.
         let robot = crate::kinematics::Robot::pr2();
-        let chain = crate::kinematics::Chain::new(
-            &robot,
-            robot.require_link("base_footprint").expect("base"),
-            robot.require_link("r_gripper_tool_frame").expect("tip"),
-        )
-        .expect("chain");
-        assert_eq!(chain.dof(), 8);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let (lo, hi) = (chain.lower().to_vec(), chain.upper().to_vec());
-        let mut far = 0;
-        for _ in 0..20000 {
-            let q: Vec<f64> = lo
-                .iter()
-                .zip(&hi)
-                .map(|(&l, &h)| {
-                    let (l, h) = (l.max(-3.2), h.min(3.2));
-                    rng.random_range(l..h)
-                })
-                .collect();
-            let x = chain.fk(&q);
-            assert!(wrist_in_reach(&x), "{q:?}");
-            // The test is tight: some reached poses lie near its bound.
-            let w = x * Point3::new(-0.18, 0.0, 0.0);
-            far += ((w.coords.xy() - SHOULDER).norm() > 0.75) as usize;
+        for arm in Arm::BOTH {
+            let chain = crate::kinematics::Chain::new(
+                &robot,
+                robot.require_link("base_footprint").expect("base"),
+                robot.require_link(&arm.tool_frame()).expect("tip"),
+            )
+            .expect("chain");
+            assert_eq!(chain.dof(), 8);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+            let (lo, hi) = (chain.lower().to_vec(), chain.upper().to_vec());
+            let mut far = 0;
+            for _ in 0..20000 {
+                let q: Vec<f64> = lo
+                    .iter()
+                    .zip(&hi)
+                    .map(|(&l, &h)| {
+                        let (l, h) = (l.max(-3.2), h.min(3.2));
+                        rng.random_range(l..h)
+                    })
+                    .collect();
+                let x = chain.fk(&q);
+                assert!(wrist_in_reach(arm, &x), "{arm:?} {q:?}");
+                // The test is tight: some reached poses lie near its bound.
+                let w = x * Point3::new(-0.18, 0.0, 0.0);
+                far += ((w.coords.xy() - arm.shoulder_xy()).norm() > 0.75) as usize;
+            }
+            assert!(far > 0);
+            // And it rules out a top-down grasp a metre away, and for the other arm one
+            // beside its shoulder on the far side.
+            let y = arm.shoulder_xy().y;
+            let down = |x: f64, y: f64| {
+                Isometry3::from_parts(
+                    Translation3::new(x, y, 0.78),
+                    UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2),
+                )
+            };
+            assert!(!wrist_in_reach(arm, &down(1.0, y)));
+            assert!(wrist_in_reach(arm, &down(0.55, y)));
+            assert!(!wrist_in_reach(arm, &down(0.55, -y * 4.0)));
         }
-        assert!(far > 0);
-        // And it rules out a top-down grasp a metre away.
-        let down = Isometry3::from_parts(
-            Translation3::new(1.0, -0.2, 0.78),
-            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2),
-        );
-        assert!(!wrist_in_reach(&down));
     }
 }

@@ -203,6 +203,8 @@ pub struct StepReport {
     pub placement: Option<[f64; 3]>,
     /// Trajectory waypoints executed (all motions).
     pub waypoints: usize,
+    /// The arm that grasped ("right" or "left"), when one did.
+    pub arm: Option<String>,
 }
 
 /// Voxel of [`Perception::coarse`] (m): the reachability checks' resolution.
@@ -270,6 +272,9 @@ pub struct Task {
     /// The robot's state at the start, out of the camera's view: the arm returns there
     /// after each placement.
     pub(crate) home: Vec<f64>,
+    /// The arm of the step under way: the right, or the left where the right reaches no
+    /// grasp of the target.
+    pub(crate) arm: crate::grasp::Arm,
     /// The relation network, when [`TaskOptions::relation_net`] asks for it.
     pub(crate) relnet: Option<crate::place::net::NetOrPrior>,
     /// Where the tidy-up's two containers stood when last recognised (a filled box may
@@ -299,6 +304,7 @@ impl Task {
             gripper: GripperModel::pr2(),
             scene,
             home: state.clone(),
+            arm: crate::grasp::Arm::Right,
             bins: Vec::new(),
             no_room: Vec::new(),
             put_away: 0,
