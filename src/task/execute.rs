@@ -544,7 +544,8 @@ impl Task {
         // object far to the robot's left: on fresh episodes from 11,000,000, 8 of the 11
         // targets that no right-arm grasp reached stood beyond 0.78 m and 0.17 m left);
         // the left first where the placement's rough goal lies on the left half of the
-        // table and the left arm reaches it from more grasps, or the right from none.
+        // table and the left arm reaches it from more grasps than the right (which reaches
+        // it from few), or the right from none.
         let prepare = |task: &Task, arm: Arm| {
             task.arm_grasps(arm, p, label, &sampled, &goals, &x_world_est, &hand_clear)
         };
@@ -559,7 +560,13 @@ impl Task {
         // With `only` (a second try), that arm alone.
         let nk = if only.is_some() { 1 } else { 2 };
         let goal_y = goals.iter().map(|g| g.y).sum::<f64>() / goals.len().max(1) as f64;
-        if only.is_none() && !goals.is_empty() && (queue[0].placeable == 0 || goal_y > 0.0) {
+        // The left arm's grasps are worth ordering (a few milliseconds of IK) only where the
+        // right reaches the goal from few: with fewer than 10, the same episodes succeeded
+        // as with any number on 11,000,000, one more on 9,000,000, in less time.
+        if only.is_none()
+            && !goals.is_empty()
+            && (queue[0].placeable == 0 || (goal_y > 0.0 && queue[0].placeable < 10))
+        {
             match prepare(self, Arm::Left) {
                 Ok(a) if a.placeable > queue[0].placeable => queue.insert(0, a),
                 Ok(a) => queue.push(a),
