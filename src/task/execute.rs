@@ -400,7 +400,8 @@ impl Task {
     ) -> Execution {
         let t = Instant::now();
         let (g0, r0, s0) = (report.grasp_us, report.reach_us, report.simulate_us);
-        let mut exec = self.execute_inner(p, target, place_req, None, report);
+        let mut sampled = None;
+        let mut exec = self.execute_inner(p, target, place_req, None, &mut sampled, report);
         // Held, but set back down because no placement was within the arm's reach: a person
         // tries once more with the other hand.
         let out_of_reach = report.failure.as_deref().is_some_and(|f| {
@@ -416,7 +417,7 @@ impl Task {
             report.grasped = false;
             report.failure = None;
             report.arm = None;
-            exec = self.execute_inner(p, target, place_req, Some(other), report);
+            exec = self.execute_inner(p, target, place_req, Some(other), &mut sampled, report);
             if !report.grasped {
                 // The other arm reached no grasp: the first try's account stands.
                 report.grasped = true;
@@ -440,13 +441,15 @@ impl Task {
     }
 
     /// The pick and place of [`Task::execute`], which times it, with `only` that arm or (None)
-    /// the arm it chooses.
+    /// the arm it chooses, from the grasp candidates in `sampled` (sampled into it when
+    /// None).
     fn execute_inner(
         &mut self,
         p: &Perception,
         target: usize,
         place_req: Option<(Relation, usize)>,
         only: Option<Arm>,
+        sampled: &mut Option<crate::grasp::GraspResult>,
         report: &mut StepReport,
     ) -> Execution {
         let mut exec = Execution::default();
@@ -469,12 +472,22 @@ impl Task {
             max_grasps: 3 * GraspOptions::default().max_grasps,
             ..GraspOptions::default()
         };
-        let t_grasp = Instant::now();
-        let sampled = sample_grasps(&p.cloud, label, &self.gripper, &gopts, &HeuristicScorer);
-        let body_axis = sampled.as_ref().ok().and_then(|r| r.body_axis);
-        report.grasp_us += t_grasp.elapsed().as_secs_f64() * 1e6;
+        // (A second try with the other arm has the first try's candidates.)
+        let result = match sampled.take() {
+            Some(r) => Ok(r),
+            None => {
+                let t_grasp = Instant::now();
+                let r = sample_grasps(&p.cloud, label, &self.gripper, &gopts, &HeuristicScorer);
+                report.grasp_us += t_grasp.elapsed().as_secs_f64() * 1e6;
+                r
+            }
+        };
+        if let Ok(r) = &result {
+            *sampled = Some(r.clone());
+        }
+        let body_axis = result.as_ref().ok().and_then(|r| r.body_axis);
         let t_reach = Instant::now();
-        let sampled = match sampled {
+        let sampled = match result {
             Ok(r) if !r.grasps.is_empty() => r.grasps,
             Ok(r) => {
                 report.failure = Some(format!(
