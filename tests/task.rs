@@ -260,3 +260,51 @@ fn the_left_arm_picks_what_the_right_cannot_reach() {
     assert!(r[0].grasped && r[0].relation_holds, "{:?}", r[0]);
     assert_eq!(r[0].arm.as_deref(), Some("right"));
 }
+
+#[test]
+fn what_one_arm_holds_but_cannot_place_the_other_arm_places() {
+    // Generated episode 11,000,005: the right arm grasps the near block on the right, but
+    // the bowl on the left is beyond its reach with the block in hand; the block is set
+    // back and the left arm takes it there.
+    let scene = Scene::from_json(
+        r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.7]},
+        "objects": [
+          {"id": "bowl1", "category": "bowl", "color": "purple", "size": [0.1422, 0.1422, 0.06636],
+           "xyz": [0.69338, 0.18853, 0.75318], "yaw": -0.9872},
+          {"id": "block2", "category": "block", "color": "red", "size": [0.05668, 0.05668, 0.05668],
+           "xyz": [0.74553, -0.18388, 0.74834], "yaw": 1.1383},
+          {"id": "block3", "category": "block", "color": "black", "size": [0.05639, 0.05639, 0.05639],
+           "xyz": [0.67175, -0.02814, 0.7482], "yaw": -0.3944},
+          {"id": "block4", "category": "block", "color": "orange", "size": [0.05397, 0.05397, 0.05397],
+           "xyz": [0.5739, -0.31087, 0.74699], "yaw": -0.0161},
+          {"id": "block5", "category": "block", "color": "orange", "size": [0.06538, 0.06538, 0.06538],
+           "xyz": [0.81785, -0.42223, 0.75269], "yaw": -1.1793}],
+        "state": {"head_tilt_joint": 0.75, "torso_lift_joint": 0.2,
+          "l_elbow_flex_joint": -1.9, "l_shoulder_lift_joint": 1.1, "l_shoulder_pan_joint": 2.0,
+          "l_upper_arm_roll_joint": 1.6, "l_wrist_flex_joint": -0.5,
+          "r_elbow_flex_joint": -1.9, "r_shoulder_lift_joint": 1.1, "r_shoulder_pan_joint": -2.0,
+          "r_upper_arm_roll_joint": -1.6, "r_wrist_flex_joint": -0.5}}"#,
+    )
+    .unwrap();
+    let mut task = Task::new(
+        scene,
+        TaskOptions {
+            noise: false,
+            seed: 11_000_005,
+            ..TaskOptions::default()
+        },
+    )
+    .unwrap();
+    let r = task.run(
+        "put the nearest cube in the bowl to the left of the black block",
+        &mut Scripted::default(),
+    );
+    let r = &r[0];
+    assert_eq!(r.target_id.as_deref(), Some("block4"));
+    assert_eq!(r.reference_id.as_deref(), Some("bowl1"));
+    assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
+    assert_eq!(r.arm.as_deref(), Some("left"));
+    // Two grasps (one per arm) and one placement.
+    assert_eq!((r.grasp_attempts, r.actions), (2, 3), "{r:?}");
+    assert!(task.scene.validate().is_ok());
+}
