@@ -707,6 +707,7 @@ impl Task {
             Ok(c) => c,
             Err(e) => {
                 report.failure = Some(format!("plan: {e}"));
+                self.put_down(oi, &x_grasp, &x_tool_obj);
                 return exec;
             }
         };
@@ -733,6 +734,8 @@ impl Task {
         }
         let Some(q_lift) = q_lift else {
             report.failure = Some("plan: cannot lift the object without collision".into());
+            // Let go where it stands, and the arm back out of the camera's view.
+            self.put_down(oi, &x_grasp, &x_tool_obj);
             return exec;
         };
         set_arm_q(self, &chain, &q_lift);
