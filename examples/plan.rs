@@ -14,6 +14,7 @@ use nalgebra::Vector3;
 use pickplace::collision::{
     AttachedObject, CheckerOptions, GroupChecker, Obstacle, ObstacleShape, PointCloud, RobotSpheres,
 };
+use pickplace::grasp::Arm;
 use pickplace::kinematics::Robot;
 use pickplace::kinematics::ik::pose_from_xyz_quat;
 use pickplace::plan::{Goal, PlanOptions, PlanStatus, plan, time_parameterize};
@@ -256,19 +257,15 @@ fn run(prob_path: &str, t0: Instant) -> Out {
             .link
             .clone()
             .unwrap_or_else(|| "r_gripper_tool_frame".into());
-        let side = if link.starts_with("l_") { "l" } else { "r" };
-        let touch = a.touch_links.clone().unwrap_or_else(|| {
-            [
-                "gripper_palm_link",
-                "gripper_l_finger_link",
-                "gripper_r_finger_link",
-                "gripper_l_finger_tip_link",
-                "gripper_r_finger_tip_link",
-            ]
-            .iter()
-            .map(|l| format!("{side}_{l}"))
-            .collect()
-        });
+        let side = if link.starts_with("l_") {
+            Arm::Left
+        } else {
+            Arm::Right
+        };
+        let touch = a
+            .touch_links
+            .clone()
+            .unwrap_or_else(|| side.gripper_links());
         attached.push(AttachedObject {
             id: a.id.clone().unwrap_or_else(|| "attached".into()),
             link,

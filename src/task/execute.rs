@@ -122,6 +122,20 @@ fn wrist_in_reach(arm: Arm, x: &Isometry3<f64>) -> bool {
     h.hypot(dz) <= 0.4 + 0.321 + 0.005
 }
 
+/// IK options for the closed form's whole sweep of the arm's redundancy from `seed`
+/// (5,720 samples, about 0.2 ms), collisions ignored: bounded by samples, not time, so that
+/// the machine's load does not change the answer.
+fn whole_sweep(seed: &[f64]) -> IkOptions {
+    IkOptions {
+        seed: Seed::Given(seed.to_vec()),
+        max_attempts: 1,
+        max_samples: 6000,
+        timeout: Duration::from_secs(1),
+        numeric_fallback: false,
+        ..IkOptions::default()
+    }
+}
+
 /// One arm's grasps of a target, as [`Task::arm_grasps`] orders them.
 struct ArmGrasps {
     arm: Arm,
@@ -331,17 +345,7 @@ impl Task {
                             Translation3::from(*c),
                             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw + dyaw),
                         ) * x_obj_tool;
-                        let o = IkOptions {
-                            seed: Seed::Given(seed_q.clone()),
-                            max_attempts: 1,
-                            // The whole sweep (5,720 samples, about 0.2 ms), bounded by
-                            // samples so that the load does not change the answer.
-                            max_samples: 6000,
-                            timeout: Duration::from_secs(1),
-                            numeric_fallback: false,
-                            ..IkOptions::default()
-                        };
-                        reach.ik().solve(&goal, &o).is_ok()
+                        reach.ik().solve(&goal, &whole_sweep(&seed_q)).is_ok()
                     })
             })
         };
@@ -919,15 +923,7 @@ impl Task {
                         Translation3::new(c.x, c.y, z_place + 0.01),
                         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
                     );
-                    let o = IkOptions {
-                        seed: Seed::Given(q_lift.clone()),
-                        max_attempts: 1,
-                        // The whole sweep (about 0.2 ms), bounded by samples, not time.
-                        max_samples: 6000,
-                        timeout: Duration::from_secs(1),
-                        numeric_fallback: false,
-                        ..IkOptions::default()
-                    };
+                    let o = whole_sweep(&q_lift);
                     if ik.solve(&(x_world_obj * x_tool_est.inverse()), &o).is_ok() {
                         mask.values[iy * mask.nx + ix] = 1.0;
                     }
@@ -1141,14 +1137,7 @@ impl Task {
                     // For the message only: the closed form's whole sweep, collisions
                     // ignored (a numeric fallback spent its full time budget on every
                     // unreachable candidate).
-                    let o = IkOptions {
-                        seed: Seed::Given(q_lift.clone()),
-                        max_attempts: 1,
-                        max_samples: 6000,
-                        timeout: Duration::from_secs(1),
-                        numeric_fallback: false,
-                        ..IkOptions::default()
-                    };
+                    let o = whole_sweep(&q_lift);
                     if last_plan.is_empty()
                         && let Ok(sol) = ik.solve(&x_place, &o)
                     {
