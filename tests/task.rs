@@ -216,24 +216,32 @@ fn tidy_up_puts_all_four_away_where_the_boxes_are_nearly_full() {
     }
 }
 
+/// The generated scenes' table and the robot with its arms out of the camera's view, with
+/// `objects` (a JSON array's elements).
+fn tabletop(objects: &str) -> Scene {
+    Scene::from_json(&format!(
+        r#"{{"table": {{"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.7]}},
+        "objects": [{objects}],
+        "state": {{"head_tilt_joint": 0.75, "torso_lift_joint": 0.2,
+          "l_elbow_flex_joint": -1.9, "l_shoulder_lift_joint": 1.1, "l_shoulder_pan_joint": 2.0,
+          "l_upper_arm_roll_joint": 1.6, "l_wrist_flex_joint": -0.5,
+          "r_elbow_flex_joint": -1.9, "r_shoulder_lift_joint": 1.1, "r_shoulder_pan_joint": -2.0,
+          "r_upper_arm_roll_joint": -1.6, "r_wrist_flex_joint": -0.5}}}}"#
+    ))
+    .unwrap()
+}
+
 /// A scene with a ball far to the robot's left, beyond the right arm's reach, and a box.
 fn far_left_ball() -> Scene {
-    Scene::from_json(
-        r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.7]},
-        "objects": [
+    tabletop(
+        r#"
           {"id": "ball", "category": "ball", "color": "black", "size": [0.074, 0.074, 0.074],
            "xyz": [0.816, 0.214, 0.757], "yaw": 0.0},
           {"id": "box", "category": "box", "color": "blue", "size": [0.14, 0.12, 0.09],
            "xyz": [0.68, -0.05, 0.765], "yaw": 0.3},
           {"id": "cup", "category": "cup", "color": "red", "size": [0.08, 0.08, 0.1],
-           "xyz": [0.6, -0.33, 0.77], "yaw": 0.0}],
-        "state": {"head_tilt_joint": 0.75, "torso_lift_joint": 0.2,
-          "l_elbow_flex_joint": -1.9, "l_shoulder_lift_joint": 1.1, "l_shoulder_pan_joint": 2.0,
-          "l_upper_arm_roll_joint": 1.6, "l_wrist_flex_joint": -0.5,
-          "r_elbow_flex_joint": -1.9, "r_shoulder_lift_joint": 1.1, "r_shoulder_pan_joint": -2.0,
-          "r_upper_arm_roll_joint": -1.6, "r_wrist_flex_joint": -0.5}}"#,
+           "xyz": [0.6, -0.33, 0.77], "yaw": 0.0}"#,
     )
-    .unwrap()
 }
 
 #[test]
@@ -266,9 +274,8 @@ fn what_one_arm_holds_but_cannot_place_the_other_arm_places() {
     // Generated episode 11,000,005: the right arm grasps the near block on the right, but
     // the bowl on the left is beyond its reach with the block in hand; the block is set
     // back and the left arm takes it there.
-    let scene = Scene::from_json(
-        r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.7]},
-        "objects": [
+    let scene = tabletop(
+        r#"
           {"id": "bowl1", "category": "bowl", "color": "purple", "size": [0.1422, 0.1422, 0.06636],
            "xyz": [0.69338, 0.18853, 0.75318], "yaw": -0.9872},
           {"id": "block2", "category": "block", "color": "red", "size": [0.05668, 0.05668, 0.05668],
@@ -278,14 +285,8 @@ fn what_one_arm_holds_but_cannot_place_the_other_arm_places() {
           {"id": "block4", "category": "block", "color": "orange", "size": [0.05397, 0.05397, 0.05397],
            "xyz": [0.5739, -0.31087, 0.74699], "yaw": -0.0161},
           {"id": "block5", "category": "block", "color": "orange", "size": [0.06538, 0.06538, 0.06538],
-           "xyz": [0.81785, -0.42223, 0.75269], "yaw": -1.1793}],
-        "state": {"head_tilt_joint": 0.75, "torso_lift_joint": 0.2,
-          "l_elbow_flex_joint": -1.9, "l_shoulder_lift_joint": 1.1, "l_shoulder_pan_joint": 2.0,
-          "l_upper_arm_roll_joint": 1.6, "l_wrist_flex_joint": -0.5,
-          "r_elbow_flex_joint": -1.9, "r_shoulder_lift_joint": 1.1, "r_shoulder_pan_joint": -2.0,
-          "r_upper_arm_roll_joint": -1.6, "r_wrist_flex_joint": -0.5}}"#,
-    )
-    .unwrap();
+           "xyz": [0.81785, -0.42223, 0.75269], "yaw": -1.1793}"#,
+    );
     let mut task = Task::new(
         scene,
         TaskOptions {
