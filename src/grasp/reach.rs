@@ -47,6 +47,14 @@ pub fn finger_angle(opening: f64) -> f64 {
 
 impl ReachabilityOptions {
     /// The defaults with `arm` grasping (and its group with the torso reaching).
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::grasp::{Arm, ReachabilityOptions};
+    /// let o = ReachabilityOptions::for_arm(Arm::Left);
+    /// assert_eq!((o.arm, o.group.as_str()), (Arm::Left, "left_arm_and_torso"));
+    /// assert_eq!(ReachabilityOptions::for_arm(Arm::Right), ReachabilityOptions::default());
+    /// ```
     pub fn for_arm(arm: Arm) -> ReachabilityOptions {
         ReachabilityOptions {
             arm,
