@@ -110,6 +110,8 @@ struct Tally {
     overall: usize,
     questions: usize,
     total_us: f64,
+    /// Each instruction's computation (us), for the median and the 95th percentile.
+    per_instruction_us: Vec<f64>,
     /// Of total_us: perceiving, grasp candidates, reaching a grasp, placing.
     stage_us: [f64; 4],
     actions: usize,
@@ -345,6 +347,7 @@ fn main() {
                     (target_ok && reference_ok && rep.grasped && rep.relation_holds) as usize;
                 tally.questions += rep.questions.len();
                 tally.total_us += rep.total_us;
+                tally.per_instruction_us.push(rep.total_us);
                 for (k, v) in [rep.perceive_us, rep.grasp_us, rep.reach_us, rep.place_us]
                     .into_iter()
                     .enumerate()
@@ -398,6 +401,7 @@ fn main() {
         s.overall += t.overall;
         s.questions += t.questions;
         s.total_us += t.total_us;
+        s.per_instruction_us.extend(&t.per_instruction_us);
         for k in 0..4 {
             s.stage_us[k] += t.stage_us[k];
         }
@@ -407,6 +411,18 @@ fn main() {
         }
     }
     let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
+    // The mean is the figure; the median and the 95th percentile show how much of
+    // it the slow instructions make (a failed step tries every placement with both arms).
+    s.per_instruction_us.sort_by(f64::total_cmp);
+    let quantile_ms = |q: f64| {
+        let v = &s.per_instruction_us;
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v[((v.len() - 1) as f64 * q).round() as usize] / 1e3
+        }
+    };
+    let (median_ms, p95_ms) = (quantile_ms(0.5), quantile_ms(0.95));
     let rows = [
         (
             "Target object selection",
@@ -439,9 +455,11 @@ fn main() {
         md.push_str(&format!("| {name} | {v:.1}% | {paper:.1}% |\n"));
     }
     md.push_str(&format!(
-        "| Questions per instruction | {:.2} | |\n| Computation per instruction (ms, rendering excluded) | {:.0} | ~20000 |\n\nOf which (ms per instruction): perceiving {:.0}, grasp candidates {:.0}, reaching a grasp {:.0}, placing {:.0}, grounding and the rest {:.0}\n\nFailures by stage: {:?}\n\nScenes skipped because no reference had a feasible relation (by the brute-force check from the true scene): {}\n\nReproduce: `cargo run --release --example evaluate -- {n} --first {first}{}`\n",
+        "| Questions per instruction | {:.2} | |\n| Computation per instruction (ms, rendering excluded) | {:.0} | ~20000 |\n\nMedian {:.0} ms, 95th percentile {:.0} ms. Of which (ms per instruction): perceiving {:.0}, grasp candidates {:.0}, reaching a grasp {:.0}, placing {:.0}, grounding and the rest {:.0}\n\nFailures by stage: {:?}\n\nScenes skipped because no reference had a feasible relation (by the brute-force check from the true scene): {}\n\nReproduce: `cargo run --release --example evaluate -- {n} --first {first}{}`\n",
         s.questions as f64 / s.episodes as f64,
         s.total_us / 1e3 / s.episodes as f64,
+        median_ms,
+        p95_ms,
         s.stage_us[0] / 1e3 / s.episodes as f64,
         s.stage_us[1] / 1e3 / s.episodes as f64,
         s.stage_us[2] / 1e3 / s.episodes as f64,
@@ -463,6 +481,8 @@ fn main() {
         "overall": pct(s.overall, s.episodes) / 100.0,
         "questions_per_instruction": s.questions as f64 / s.episodes as f64,
         "computation_ms_per_instruction": s.total_us / 1e3 / s.episodes as f64,
+        "computation_ms_median": median_ms,
+        "computation_ms_p95": p95_ms,
         "stage_ms_per_instruction": {
             "perceiving": s.stage_us[0] / 1e3 / s.episodes as f64,
             "grasp_candidates": s.stage_us[1] / 1e3 / s.episodes as f64,
