@@ -309,3 +309,39 @@ fn what_one_arm_holds_but_cannot_place_the_other_arm_places() {
     assert_eq!((r.grasp_attempts, r.actions), (2, 3), "{r:?}");
     assert!(task.scene.validate().is_ok());
 }
+
+#[test]
+fn a_held_ball_is_set_down_by_its_fitted_centre() {
+    // Generated episode 11,000,137: the ball is seen by its near half, whose box lies a
+    // centimetre towards the camera from the ball's centre. Set down by that box's centre,
+    // the ball came to rest short of the right of the block; by its fitted axis, beyond.
+    let scene = tabletop(
+        r#"
+          {"id": "bowl1", "category": "bowl", "color": "purple", "size": [0.16488286250984469, 0.16488286250984469, 0.07694533583792752],
+           "xyz": [0.7280625573297963, -0.10957800130091988, 0.7584726679189637], "yaw": -1.373722430846957},
+          {"id": "can2", "category": "can", "color": "orange", "size": [0.0631529623323559, 0.0631529623323559, 0.10826222114118153],
+           "xyz": [0.6318261301606236, -0.42318896483184204, 0.7741311105705907], "yaw": -0.5859427600355591},
+          {"id": "ball3", "category": "ball", "color": "yellow", "size": [0.07359509625025612, 0.07359509625025612, 0.07359509625025612],
+           "xyz": [0.8141032246981352, -0.4030205695313148, 0.756797548125128], "yaw": 1.496982364762852},
+          {"id": "block4", "category": "block", "color": "orange", "size": [0.0660945121199167, 0.0660945121199167, 0.0660945121199167],
+           "xyz": [0.7139894205208307, 0.19062596887215916, 0.7530472560599584], "yaw": 0.7889861588849891}"#,
+    );
+    let mut task = Task::new(
+        scene,
+        TaskOptions {
+            noise: false,
+            seed: 11_000_137,
+            ..TaskOptions::default()
+        },
+    )
+    .unwrap();
+    let r = task.run(
+        "grab the yellow object and place it on the right of the cube to the left of the yellow ball",
+        &mut Scripted::default(),
+    );
+    let r = &r[0];
+    assert_eq!(r.target_id.as_deref(), Some("ball3"));
+    assert_eq!(r.reference_id.as_deref(), Some("block4"));
+    assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
+    assert!(task.scene.validate().is_ok());
+}

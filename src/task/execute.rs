@@ -981,7 +981,11 @@ impl Task {
         // A round body's axis in the perceived object's frame (a mug's box is off its body
         // by half the handle; a round body's visible half pulls its box towards the camera):
         // set into a container, the body's axis goes where the box's centre was planned, as
-        // a body off the middle of a bowl's curved floor tips over. A mug's footprint is off
+        // a body off the middle of a bowl's curved floor tips over. Beside a reference, so
+        // does a round body's (a ball or a bottle held by the box seen on its near side
+        // landed a centimetre farther than planned, past the relation's edge: on 11,000,000
+        // +2 episodes, on 10,000,000 +1, none lost there, on 9M, 7M, 6M, the default set,
+        // the noise set or fresh episodes from 12,000,000). A mug's footprint is off
         // its body's axis towards the handle: set into a bowl, the footprint's middle goes
         // there instead (with the body's axis there, the handle meets the bowl's wall and
         // the mug tips, 21-26 degrees; with the footprint's middle, 4-8).
@@ -1083,7 +1087,7 @@ impl Task {
                     }),
                     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
                 );
-                if rel == Relation::Inside
+                if (rel == Relation::Inside || round)
                     && let Some(v) = axis_obj
                 {
                     x_world_obj *= Translation3::new(-v.x, -v.y, 0.0);
