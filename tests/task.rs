@@ -345,3 +345,41 @@ fn a_held_ball_is_set_down_by_its_fitted_centre() {
     assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
     assert!(task.scene.validate().is_ok());
 }
+
+#[test]
+fn beside_a_round_reference_the_relation_holds_at_its_unseen_yaw() {
+    // Generated episode 11,000,275: the block goes left of a cup whose box, at the cup's
+    // true yaw (invisible on a round body), is 12 cm across the table's axes; separated
+    // from the cup as seen, the block came to rest 7 mm short of that box's edge.
+    let scene = tabletop(
+        r#"
+          {"id": "bowl1", "category": "bowl", "color": "pink", "size": [0.13561431205673485, 0.13561431205673485, 0.0632866789598096],
+           "xyz": [0.6727228733786753, -0.15604395737563154, 0.7516433394799048], "yaw": 0.04833485183651742},
+          {"id": "cup2", "category": "cup", "color": "black", "size": [0.08938069081785, 0.08938069081785, 0.1117258635223125],
+           "xyz": [0.8104209530564324, -0.004196928024942981, 0.7758629317611562], "yaw": 1.1722357617805255},
+          {"id": "block3", "category": "block", "color": "blue", "size": [0.051753103077510305, 0.051753103077510305, 0.051753103077510305],
+           "xyz": [0.6121273203333346, 0.1462893679880392, 0.7458765515387551], "yaw": 0.6487799953454028},
+          {"id": "block4", "category": "block", "color": "white", "size": [0.06716385298626902, 0.06716385298626902, 0.06716385298626902],
+           "xyz": [0.7103828221252291, -0.4344192637210998, 0.7535819264931345], "yaw": 0.2781152206065325},
+          {"id": "ball5", "category": "ball", "color": "brown", "size": [0.08009489987674451, 0.08009489987674451, 0.08009489987674451],
+           "xyz": [0.7934718429563693, 0.21791824901519546, 0.7600474499383723], "yaw": 1.2929405211494873}"#,
+    );
+    let mut task = Task::new(
+        scene,
+        TaskOptions {
+            noise: false,
+            seed: 11_000_275,
+            ..TaskOptions::default()
+        },
+    )
+    .unwrap();
+    let r = task.run(
+        "move the block at the back on the left of the black item please",
+        &mut Scripted::default(),
+    );
+    let r = &r[0];
+    assert_eq!(r.target_id.as_deref(), Some("block4"));
+    assert_eq!(r.reference_id.as_deref(), Some("cup2"));
+    assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
+    assert!(task.scene.validate().is_ok());
+}

@@ -96,7 +96,24 @@ pub fn solve(
     match rel {
         Relation::Left | Relation::Right | Relation::Behind | Relation::InFront => {
             let dir = rel.direction().expect("side relation");
-            let (sr, sp) = (sep(r), sep(held));
+            // A round reference as perceived (grown) has no visible yaw, but the contract
+            // reads its extent by its box at its true yaw: up to the diagonal of the square
+            // around its disc. Separated by that, the relation holds at any yaw (a block
+            // left of a cup came to rest 7 mm short of the cup's box at its true yaw; on
+            // 11,000,000 +1 episode, none lost on 12M, 10M, 9M, 7M, 6M, the default set or
+            // the noise set). A scene file's true yaw (nothing grown) is read as given.
+            let sr = {
+                let o = &scene.objects[reference];
+                let s = sep(r);
+                if o.grown > 0.0 && o.category.is_some_and(|c| c.is_round()) {
+                    let d = (r.size.x.min(r.size.y) - o.grown).max(0.0);
+                    let w = std::f64::consts::SQRT_2 * d + o.grown;
+                    Vector2::new(s.x.max(w), s.y.max(w))
+                } else {
+                    s
+                }
+            };
+            let sp = sep(held);
             // Aligned as seen: the grown extents would loosen it.
             let (ar, ap) = (
                 align(&r.shrunk(scene.objects[reference].grown)),
