@@ -269,12 +269,28 @@ fn the_left_arm_picks_what_the_right_cannot_reach() {
     assert_eq!(r[0].arm.as_deref(), Some("right"));
 }
 
+/// One instruction of a generated episode: `objects` on the tabletop, the episode's seed,
+/// no noise. The task (as it left the world) and the step's report.
+fn episode(objects: &str, seed: u64, instruction: &str) -> (Task, pickplace::task::StepReport) {
+    let mut task = Task::new(
+        tabletop(objects),
+        TaskOptions {
+            noise: false,
+            seed,
+            ..TaskOptions::default()
+        },
+    )
+    .unwrap();
+    let r = task.run(instruction, &mut Scripted::default()).remove(0);
+    (task, r)
+}
+
 #[test]
 fn what_one_arm_holds_but_cannot_place_the_other_arm_places() {
     // Generated episode 11,000,005: the right arm grasps the near block on the right, but
     // the bowl on the left is beyond its reach with the block in hand; the block is set
     // back and the left arm takes it there.
-    let scene = tabletop(
+    let (task, r) = episode(
         r#"
           {"id": "bowl1", "category": "bowl", "color": "purple", "size": [0.1422, 0.1422, 0.06636],
            "xyz": [0.69338, 0.18853, 0.75318], "yaw": -0.9872},
@@ -286,21 +302,9 @@ fn what_one_arm_holds_but_cannot_place_the_other_arm_places() {
            "xyz": [0.5739, -0.31087, 0.74699], "yaw": -0.0161},
           {"id": "block5", "category": "block", "color": "orange", "size": [0.06538, 0.06538, 0.06538],
            "xyz": [0.81785, -0.42223, 0.75269], "yaw": -1.1793}"#,
-    );
-    let mut task = Task::new(
-        scene,
-        TaskOptions {
-            noise: false,
-            seed: 11_000_005,
-            ..TaskOptions::default()
-        },
-    )
-    .unwrap();
-    let r = task.run(
+        11_000_005,
         "put the nearest cube in the bowl to the left of the black block",
-        &mut Scripted::default(),
     );
-    let r = &r[0];
     assert_eq!(r.target_id.as_deref(), Some("block4"));
     assert_eq!(r.reference_id.as_deref(), Some("bowl1"));
     assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
@@ -315,7 +319,7 @@ fn a_held_ball_is_set_down_by_its_fitted_centre() {
     // Generated episode 11,000,137: the ball is seen by its near half, whose box lies a
     // centimetre towards the camera from the ball's centre. Set down by that box's centre,
     // the ball came to rest short of the right of the block; by its fitted axis, beyond.
-    let scene = tabletop(
+    let (task, r) = episode(
         r#"
           {"id": "bowl1", "category": "bowl", "color": "purple", "size": [0.16488286250984469, 0.16488286250984469, 0.07694533583792752],
            "xyz": [0.7280625573297963, -0.10957800130091988, 0.7584726679189637], "yaw": -1.373722430846957},
@@ -325,21 +329,9 @@ fn a_held_ball_is_set_down_by_its_fitted_centre() {
            "xyz": [0.8141032246981352, -0.4030205695313148, 0.756797548125128], "yaw": 1.496982364762852},
           {"id": "block4", "category": "block", "color": "orange", "size": [0.0660945121199167, 0.0660945121199167, 0.0660945121199167],
            "xyz": [0.7139894205208307, 0.19062596887215916, 0.7530472560599584], "yaw": 0.7889861588849891}"#,
-    );
-    let mut task = Task::new(
-        scene,
-        TaskOptions {
-            noise: false,
-            seed: 11_000_137,
-            ..TaskOptions::default()
-        },
-    )
-    .unwrap();
-    let r = task.run(
+        11_000_137,
         "grab the yellow object and place it on the right of the cube to the left of the yellow ball",
-        &mut Scripted::default(),
     );
-    let r = &r[0];
     assert_eq!(r.target_id.as_deref(), Some("ball3"));
     assert_eq!(r.reference_id.as_deref(), Some("block4"));
     assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
@@ -351,7 +343,7 @@ fn beside_a_round_reference_the_relation_holds_at_its_unseen_yaw() {
     // Generated episode 11,000,275: the block goes left of a cup whose box, at the cup's
     // true yaw (invisible on a round body), is 12 cm across the table's axes; separated
     // from the cup as seen, the block came to rest 7 mm short of that box's edge.
-    let scene = tabletop(
+    let (task, r) = episode(
         r#"
           {"id": "bowl1", "category": "bowl", "color": "pink", "size": [0.13561431205673485, 0.13561431205673485, 0.0632866789598096],
            "xyz": [0.6727228733786753, -0.15604395737563154, 0.7516433394799048], "yaw": 0.04833485183651742},
@@ -363,21 +355,9 @@ fn beside_a_round_reference_the_relation_holds_at_its_unseen_yaw() {
            "xyz": [0.7103828221252291, -0.4344192637210998, 0.7535819264931345], "yaw": 0.2781152206065325},
           {"id": "ball5", "category": "ball", "color": "brown", "size": [0.08009489987674451, 0.08009489987674451, 0.08009489987674451],
            "xyz": [0.7934718429563693, 0.21791824901519546, 0.7600474499383723], "yaw": 1.2929405211494873}"#,
-    );
-    let mut task = Task::new(
-        scene,
-        TaskOptions {
-            noise: false,
-            seed: 11_000_275,
-            ..TaskOptions::default()
-        },
-    )
-    .unwrap();
-    let r = task.run(
+        11_000_275,
         "move the block at the back on the left of the black item please",
-        &mut Scripted::default(),
     );
-    let r = &r[0];
     assert_eq!(r.target_id.as_deref(), Some("block4"));
     assert_eq!(r.reference_id.as_deref(), Some("cup2"));
     assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
