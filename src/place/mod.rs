@@ -40,7 +40,10 @@ pub struct PlaceObject {
     /// How much its horizontal extents were grown beyond what was seen, for safety (m);
     /// 0 for a scene file's true sizes. Collisions and a side relation's separation use
     /// the grown box, the relation's alignment (`|c_P.x - c_R.x| < max(s_R.x, s_P.x)` for
-    /// `left`) the box shrunk back, so that growing never loosens a relation.
+    /// `left`) the box shrunk back, so that growing never loosens a relation. A grown
+    /// (perceived) round reference has no yaw the camera can see: a side relation keeps
+    /// the held object clear of it by the diagonal of the square around its disc, which
+    /// holds at any true yaw.
     pub grown: f64,
 }
 
