@@ -904,6 +904,8 @@ impl Task {
                 Relation::Inside => ps.objects[ref_view].body.top() + 0.01 + est.size.z / 2.0,
                 _ => table_z + est.size.z / 2.0,
             };
+            // (The same options for every cell: built once.)
+            let sweep = whole_sweep(&q_lift);
             for iy in 0..mask.ny {
                 for ix in 0..mask.nx {
                     let c = mask.centre(ix, iy);
@@ -923,8 +925,10 @@ impl Task {
                         Translation3::new(c.x, c.y, z_place + 0.01),
                         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
                     );
-                    let o = whole_sweep(&q_lift);
-                    if ik.solve(&(x_world_obj * x_tool_est.inverse()), &o).is_ok() {
+                    if ik
+                        .solve(&(x_world_obj * x_tool_est.inverse()), &sweep)
+                        .is_ok()
+                    {
                         mask.values[iy * mask.nx + ix] = 1.0;
                     }
                 }
