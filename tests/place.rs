@@ -248,6 +248,40 @@ fn growing_the_boxes_for_safety_never_loosens_a_relation() {
 }
 
 #[test]
+fn a_box_wider_than_the_object_never_loosens_an_alignment() {
+    // The bowl seen as a box 1.35 times its width (a footprint whose principal axes are ill
+    // defined): a can aligned with that box but not with the bowl's narrowest side is not
+    // left of it, and the optimiser keeps to the narrowest side.
+    let s = scene();
+    let mut ps = PlaceScene::from_scene(&s);
+    let (can, bowl) = (ps.index("can").unwrap(), ps.index("bowl").unwrap());
+    let r = ps.objects[bowl].body;
+    let held = ps.objects[can].body;
+    let narrowest = r.size.x.min(r.size.y);
+    ps.objects[bowl].body.size.x *= 1.35;
+    ps.objects[bowl].body.size.y *= 1.35;
+    let wide = ps.objects[bowl].body;
+    let p = Body {
+        centre: Vector3::new(
+            r.centre.x + narrowest + 0.01,
+            r.centre.y + 0.5 * (wide.aabb_size().y + held.aabb_size().y) + 0.03,
+            held.centre.z,
+        ),
+        ..held
+    };
+    assert!(placement_valid(&ps, can, Relation::Left, bowl, &p));
+    ps.objects[bowl].narrowest = Some(narrowest);
+    assert!(!placement_valid(&ps, can, Relation::Left, bowl, &p));
+    let out = place_with_prior(&ps, can, Relation::Left, bowl);
+    assert!(!out.placements.is_empty());
+    let limit = narrowest.max(held.aabb_size().x.min(held.size.x));
+    for pl in &out.placements {
+        assert!((pl.body.centre.x - r.centre.x).abs() < limit, "{pl:?}");
+        assert!(relation_holds(Relation::Left, &wide, &pl.body, 0.0));
+    }
+}
+
+#[test]
 fn on_top_needs_a_top_that_holds_it() {
     let scene = |held: &str, reference: &str| {
         Scene::from_json(&format!(

@@ -45,9 +45,27 @@ pub struct PlaceObject {
     /// the held object clear of it by the diagonal of the square around its disc, which
     /// holds at any true yaw.
     pub grown: f64,
+    /// When perceived, the narrowest its footprint may be across (m): a box along
+    /// principal axes that the points leave ill-defined (a cube's) or seen from one side
+    /// is wider than the object, and a side relation's alignment, which a wider box
+    /// loosens, counts on no more than this across either axis. `None` for a scene
+    /// file's true sizes.
+    pub narrowest: Option<f64>,
 }
 
 impl PlaceObject {
+    /// `body` (this object's box, at any pose) as a side relation's alignment reads it:
+    /// shrunk back by [`PlaceObject::grown`] and no wider than
+    /// [`PlaceObject::narrowest`] either way.
+    pub fn aligned(&self, body: &Body) -> Body {
+        let mut b = body.shrunk(self.grown);
+        if let Some(n) = self.narrowest {
+            b.size.x = b.size.x.min(n);
+            b.size.y = b.size.y.min(n);
+        }
+        b
+    }
+
     /// Whether things can go inside it.
     pub fn is_container(&self) -> bool {
         self.category.is_some_and(|c| c.is_container())
@@ -90,6 +108,7 @@ impl PlaceScene {
                     category: Some(o.category),
                     wall: o.wall(),
                     grown: 0.0,
+                    narrowest: None,
                 })
                 .collect(),
         }
@@ -243,8 +262,8 @@ pub fn placement_valid(
     if rel.direction().is_some()
         && !relation_holds(
             rel,
-            &r.body.shrunk(r.grown),
-            &p.shrunk(scene.objects[held].grown),
+            &r.aligned(&r.body),
+            &scene.objects[held].aligned(p),
             0.0,
         )
     {
@@ -423,7 +442,7 @@ pub fn place(
             let Some(s) = optimize::solve(
                 scene,
                 &held_body,
-                scene.objects[held].grown,
+                &scene.objects[held],
                 rel,
                 reference,
                 &others,

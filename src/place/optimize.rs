@@ -56,13 +56,13 @@ pub const MARGIN: f64 = 0.004;
 pub const BOWL_CENTRING: f64 = 0.01;
 
 /// Solves for the held object `held` (its yaw and height fixed; its x, y free) near `mode`.
-/// `held_grown` is how much its extents were grown beyond what was seen (see
-/// [`super::PlaceObject::grown`]).
+/// `held_obj` is the held object as the scene has it, for how its box was grown beyond
+/// what was seen and how narrow it may be ([`super::PlaceObject::aligned`]).
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     scene: &PlaceScene,
     held: &Body,
-    held_grown: f64,
+    held_obj: &super::PlaceObject,
     rel: Relation,
     reference: usize,
     others: &[usize],
@@ -114,10 +114,11 @@ pub fn solve(
                 }
             };
             let sp = sep(held);
-            // Aligned as seen: the grown extents would loosen it.
+            // Aligned as seen, no wider than the narrowest side: grown boxes, or boxes wider
+            // than the object, would loosen it.
             let (ar, ap) = (
-                align(&r.shrunk(scene.objects[reference].grown)),
-                align(&held.shrunk(held_grown)),
+                align(&scene.objects[reference].aligned(r)),
+                align(&held_obj.aligned(held)),
             );
             if dir.x == 0.0 {
                 // Along y beyond R, aligned in x.

@@ -868,6 +868,7 @@ impl Task {
                     category: Some(cat),
                     wall,
                     grown,
+                    narrowest: None,
                 });
             }
             // The held object's box stays on the table at the placement's yaw; a round
