@@ -363,3 +363,31 @@ fn beside_a_round_reference_the_relation_holds_at_its_unseen_yaw() {
     assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
     assert!(task.scene.validate().is_ok());
 }
+
+#[test]
+fn a_block_beside_a_bottle_is_aligned_by_what_surely_is_there() {
+    // Generated episode 14,000,255: the cube's box along its principal axes (any, on a
+    // square footprint) is 8.8 cm across, and the bottle seen by its near half lies 1.3 cm
+    // towards the camera from its axis. Aligned with those, the cube came to rest 8.9 cm
+    // off the bottle's line, past the 6.5 cm that the cube's and the bottle's widths allow;
+    // aligned by the narrowest sides and the bottle's disc, within them.
+    let (task, r) = episode(
+        r#"
+          {"id": "bowl1", "category": "bowl", "color": "green", "size": [0.16718476234704419, 0.16718476234704419, 0.07801955576195396],
+           "xyz": [0.6793622334884183, -0.3346642401642922, 0.759009777880977], "yaw": 0.9725833846433378},
+          {"id": "bowl2", "category": "bowl", "color": "red", "size": [0.1600478367932179, 0.1600478367932179, 0.07468899050350171],
+           "xyz": [0.7503866110539045, -0.06725793445191552, 0.7573444952517508], "yaw": 1.4527157081419615},
+          {"id": "block3", "category": "block", "color": "brown", "size": [0.0520731251836468, 0.0520731251836468, 0.0520731251836468],
+           "xyz": [0.5931994545975788, 0.22021310117729437, 0.7460365625918234], "yaw": 1.0315794501576372},
+          {"id": "bottle4", "category": "bottle", "color": "yellow", "size": [0.06365989681400545, 0.06365989681400545, 0.2000739614154457],
+           "xyz": [0.6864761213560542, 0.12619489317489202, 0.8200369807077228], "yaw": 0.33050573410536743},
+          {"id": "block5", "category": "block", "color": "orange", "size": [0.06518512503045108, 0.06518512503045108, 0.06518512503045108],
+           "xyz": [0.5524199204635158, 0.06218246558893242, 0.7525925625152255], "yaw": 0.9410530163109465}"#,
+        14_000_255,
+        "lift the nearest block and place it right of the yellow one",
+    );
+    assert_eq!(r.target_id.as_deref(), Some("block5"));
+    assert_eq!(r.reference_id.as_deref(), Some("bottle4"));
+    assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
+    assert!(task.scene.validate().is_ok());
+}

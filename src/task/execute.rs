@@ -406,12 +406,12 @@ impl Task {
         let (g0, r0, s0) = (report.grasp_us, report.reach_us, report.simulate_us);
         let mut sampled = None;
         let mut exec = self.execute_inner(p, target, place_req, None, &mut sampled, report);
-        // Held, but set back down because no placement was within the arm's reach: a person
-        // tries once more with the other hand.
         let out_of_reach = report.failure.as_deref().is_some_and(|f| {
             f.starts_with("place: out_of_reach")
                 || f.starts_with("place: no placement could be reached")
         });
+        // Held, but set back down because no placement was within the arm's reach: a person
+        // tries once more with the other hand.
         if report.grasped && out_of_reach {
             let first = (report.clone(), exec.clone(), self.arm);
             let other = match self.arm {
@@ -771,579 +771,600 @@ impl Task {
         // square around its turning box (the relation then holds at any yaw).
         let held_cat = most_likely(&view.category);
         let held_mug = held_cat == Category::Mug && rel.direction().is_some();
-        let looks = [
-            (false, est, x_tool_est, true),
-            (false, est, x_tool_est, false),
-            (true, est_rect, x_tool_est_rect, false),
-        ];
-        let popts = PlaceOptions {
-            modes: 10,
-            ..PlaceOptions::default()
-        };
-        let prior = GeometricPrior::default();
-        let mut chosen = None;
-        for (tight, est, x_tool_est, turning) in looks {
-            if turning && !held_mug {
-                continue;
-            }
-            // The placement problem as perceived.
-            let mut objs: Vec<PlaceObject> = Vec::new();
-            for (k, v) in p.views.iter().enumerate() {
-                let cat = match most_likely(&v.category) {
-                    // To go inside what is as large as only a container is, though the
-                    // category model names something else (a box half out of the camera's
-                    // view, or filled): the likelier container.
-                    c if k == ref_view
-                        && rel == Relation::Inside
-                        && !c.is_container()
-                        && super::container_like(v) =>
-                    {
-                        if v.category[Category::Box as usize] >= v.category[Category::Bowl as usize]
+        // The boxes as perceived are read strictly first: a side relation's alignment no
+        // wider than each object's narrowest side, a round reference by the disc behind
+        // what the camera sees of it. That leaves fewer placements to the arm: where none
+        // of them is within its reach, the boxes as seen.
+        'fit: for strict in [true, false] {
+            let looks = [
+                (false, est, x_tool_est, true),
+                (false, est, x_tool_est, false),
+                (true, est_rect, x_tool_est_rect, false),
+            ];
+            let popts = PlaceOptions {
+                modes: 10,
+                ..PlaceOptions::default()
+            };
+            let prior = GeometricPrior::default();
+            let mut chosen = None;
+            for (tight, est, x_tool_est, turning) in looks {
+                if turning && !held_mug {
+                    continue;
+                }
+                // The placement problem as perceived.
+                let mut objs: Vec<PlaceObject> = Vec::new();
+                for (k, v) in p.views.iter().enumerate() {
+                    let cat = match most_likely(&v.category) {
+                        // To go inside what is as large as only a container is, though the
+                        // category model names something else (a box half out of the camera's
+                        // view, or filled): the likelier container.
+                        c if k == ref_view
+                            && rel == Relation::Inside
+                            && !c.is_container()
+                            && super::container_like(v) =>
                         {
-                            Category::Box
-                        } else {
-                            Category::Bowl
+                            if v.category[Category::Box as usize]
+                                >= v.category[Category::Bowl as usize]
+                            {
+                                Category::Box
+                            } else {
+                                Category::Bowl
+                            }
                         }
-                    }
-                    c => c,
-                };
-                // A box to put something in by the smallest rectangle around its footprint:
-                // the points of an open box seen from one side (the near walls' outsides,
-                // the far walls' insides, the floor) turn its principal axes off its edges
-                // by up to 70 degrees, and the box along them is centimetres too large,
-                // which put objects on its walls.
-                let tight =
-                    tight || (k == ref_view && rel == Relation::Inside && cat == Category::Box);
-                // A little larger than seen: the far side is hidden and depth is noisy.
-                // What already stands in the container to put it in is seen from above, its
-                // top's outline nearly whole: 5 mm is margin enough, and the 2 cm of the rest
-                // left no room for a third object in a box that holds three (held-out tidy
-                // scenes from 8,100,000: 85.3% of objects in the right box, was 81.1%).
-                let in_container = rel == Relation::Inside
-                    && k != ref_view
-                    && (v.centre - p.views[ref_view].rect.centre).norm()
-                        < 0.5 * p.views[ref_view].rect.extent.y;
-                let grown = if k == target {
-                    // Into a container the margins of its walls, of what stands in it and of
-                    // the held object add up in a small space: half the held object's
-                    // margin there (fresh tidy scenes from 8,200,000: 84.0% in the right
-                    // box, was 81.8%; 7M and 6M placing unchanged or better).
-                    if rel == Relation::Inside { 0.005 } else { 0.01 }
-                } else if in_container {
-                    0.005
-                } else {
-                    0.02
-                };
-                let size = if k == target {
-                    est.size + Vector3::new(grown, grown, 0.0)
-                } else {
-                    let e = if tight { v.rect.extent } else { v.extent };
-                    Vector3::new(e.x + grown, e.y + grown, v.height)
-                };
-                let (size, grown) = if k == target && turning {
-                    let d = size.x.hypot(size.y);
-                    (Vector3::new(d, d, size.z), grown + d - size.x.max(size.y))
-                } else {
-                    (size, grown)
-                };
-                let wall = match cat {
-                    Category::Box => 0.006,
-                    // A bowl holds what fits within its inner rim (its shell is 6% of its
-                    // width thick there, `SceneObject::inside`), with room for the extent's
-                    // noise; physics settles it on the shell.
-                    Category::Bowl => 0.003 + 0.10 * v.extent.x.min(v.extent.y),
-                    _ => 0.0,
-                };
-                objs.push(PlaceObject {
-                    id: format!("segment{}", v.label),
-                    body: Body {
-                        centre: if tight {
-                            Vector3::new(v.rect.centre.x, v.rect.centre.y, table_z + v.height / 2.0)
-                        } else {
-                            Vector3::new(v.centre.x, v.centre.y, table_z + v.height / 2.0)
-                        },
-                        size,
-                        yaw: if tight { v.rect.yaw } else { v.yaw },
-                    },
-                    category: Some(cat),
-                    wall,
-                    grown,
-                    narrowest: None,
-                });
-            }
-            // The held object's box stays on the table at the placement's yaw; a round
-            // object's true footprint (a disc inside that box) then does at any true yaw. A
-            // mug's box (its handle) turns with a yaw that is poorly seen: keep its corners on
-            // the table at any yaw.
-            let (mut tmin, mut tmax) = table_extent(p, table_z);
-            if held_cat == Category::Mug {
-                let r = 0.5 * est.size.x.max(est.size.y);
-                let extra = (std::f64::consts::SQRT_2 - 1.0) * r;
-                tmin += Vector2::repeat(extra);
-                tmax -= Vector2::repeat(extra);
-            }
-            let ps = PlaceScene {
-                table_min: tmin,
-                table_max: tmax,
-                table_top: table_z,
-                objects: objs,
-            };
-            // Where the arm can put the object down (IK on a 3 cm grid with the object as held
-            // now, at its placement height), as a mask on the distribution.
-            let inner: &dyn crate::place::PlacementSource = match &self.relnet {
-                Some(n) => n,
-                None => &prior,
-            };
-            // Only where the distribution has mass (within a mask cell's reach) is IK worth
-            // asking: the mask multiplies the map, and nothing comes of the rest.
-            let dist = inner.map(&ps, &ps.objects[target].body, rel, ref_view);
-            let floor = 1e-6 * dist.max();
-            let mut mask = crate::place::PlacementMap::over_table(&ps, 0.03);
-            let z_place = match rel {
-                Relation::OnTop => ps.objects[ref_view].body.top() + est.size.z / 2.0,
-                // Into a container: released just above its rim (the fingers stay out of it).
-                Relation::Inside => ps.objects[ref_view].body.top() + 0.01 + est.size.z / 2.0,
-                _ => table_z + est.size.z / 2.0,
-            };
-            // (The same options for every cell: built once.)
-            let sweep = whole_sweep(&q_lift);
-            for iy in 0..mask.ny {
-                for ix in 0..mask.nx {
-                    let c = mask.centre(ix, iy);
-                    // Beyond the arm's length from the shoulder pan axis no IK can succeed.
-                    if (c - self.arm.shoulder_xy()).norm() > ARM_REACH {
-                        continue;
-                    }
-                    let mass = [-0.03, 0.0, 0.03].iter().any(|&dx| {
-                        [-0.03, 0.0, 0.03]
-                            .iter()
-                            .any(|&dy| dist.at(&(c + Vector2::new(dx, dy))) > floor)
-                    });
-                    if !mass {
-                        continue;
-                    }
-                    let x_world_obj = Isometry3::from_parts(
-                        Translation3::new(c.x, c.y, z_place + 0.01),
-                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
-                    );
-                    if ik
-                        .solve(&(x_world_obj * x_tool_est.inverse()), &sweep)
-                        .is_ok()
-                    {
-                        mask.values[iy * mask.nx + ix] = 1.0;
-                    }
-                }
-            }
-            let source = crate::place::Masked { inner, mask };
-            // The hand sticks out of a side-held object's footprint (the palm behind it, the
-            // fingers beside it) at the height of its neighbours: first look for room for
-            // object and hand together, then for the object alone (IK and collision decide).
-            let hand = hand_protrusion(&x_tool_est.inverse(), &est.size, width);
-            let with_hand = if hand.norm() > 0.005 && rel != Relation::Inside {
-                let mut ph = ps.clone();
-                ph.objects[target].body.size += Vector3::new(2.0 * hand.x, 2.0 * hand.y, 0.0);
-                ph.objects[target].grown += 2.0 * hand.x.max(hand.y);
-                place(&ph, target, rel, ref_view, &source, &popts)
-                    .ok()
-                    .map(|mut r| {
-                        r.placements.retain_mut(|pl| {
-                            pl.body.size = ps.objects[target].body.size;
-                            crate::place::placement_valid(&ps, target, rel, ref_view, &pl.body)
-                        });
-                        r
-                    })
-                    .filter(|r| !r.placements.is_empty())
-            } else {
-                None
-            };
-            let result = match place(&ps, target, rel, ref_view, &source, &popts) {
-                Ok(mut r) => {
-                    if let Some(h) = &with_hand {
-                        // Room for the hand too first, then the rest.
-                        let mut first = h.placements.clone();
-                        first.extend(r.placements);
-                        r.placements = first;
-                    }
-                    r
-                }
-                Err(e) => {
-                    report.failure = Some(format!("place: {e}"));
-                    self.put_down(oi, &x_grasp, &x_tool_obj);
-                    return exec;
-                }
-            };
-            let again = !tight
-                && result.placements.is_empty()
-                && result.status == crate::place::PlaceStatus::NoRoom;
-            let done = (ps, result, with_hand, z_place, est, x_tool_est);
-            if !again {
-                chosen = Some(done);
-                break;
-            }
-            chosen = Some(done);
-        }
-        let (ps, result, with_hand, z_place, _, x_tool_est) = chosen.expect("at least one look");
-        // A round body's axis in the perceived object's frame (a mug's box is off its body
-        // by half the handle; a round body's visible half pulls its box towards the camera):
-        // set into a container, the body's axis goes where the box's centre was planned, as
-        // a body off the middle of a bowl's curved floor tips over. Beside a reference, so
-        // does a round body's (a ball or a bottle held by the box seen on its near side
-        // landed a centimetre farther than planned, past the relation's edge: on 11,000,000
-        // +2 episodes, on 10,000,000 +1, none lost there, on 9M, 7M, 6M, the default set,
-        // the noise set or fresh episodes from 12,000,000). A mug's footprint is off
-        // its body's axis towards the handle: set into a bowl, the footprint's middle goes
-        // there instead (with the body's axis there, the handle meets the bowl's wall and
-        // the mug tips, 21-26 degrees; with the footprint's middle, 4-8).
-        let mug_inside = held_cat == Category::Mug && rel == Relation::Inside;
-        let axis_obj = body_axis.and_then(|[ax, ay, r]| {
-            let axis = Vector2::new(ax, ay);
-            let (f, limit) = if mug_inside {
-                let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
-                let seen = p
-                    .cloud
-                    .points
-                    .iter()
-                    .zip(labels)
-                    .filter(|(_, l)| **l as usize == label as usize)
-                    .map(|(q, _)| q.coords.xy());
-                let camera = p.frame.pose.translation.vector.xy();
-                (mug_footprint_centre(seen, axis, r, camera), 0.04)
-            } else {
-                (axis, 0.03)
-            };
-            let x_obj = x_grasp * x_tool_est;
-            let o = x_obj.inverse_transform_point(&Point3::new(f.x, f.y, x_obj.translation.z));
-            let v = Vector2::new(o.x, o.y);
-            (v.norm() < limit).then_some(v)
-        });
-        exec.map = Some(result.map.clone());
-        if result.placements.is_empty() {
-            // Room on the table but none within the arm's reach is a different failure.
-            let beyond = result.status == crate::place::PlaceStatus::NoRoom
-                && place(&ps, target, rel, ref_view, &prior, &popts)
-                    .is_ok_and(|r| !r.placements.is_empty());
-            report.failure = Some(if beyond {
-                "place: out_of_reach: there is room, but beyond the arm's reach from where the robot stands".into()
-            } else if result.status == crate::place::PlaceStatus::NoSupport {
-                "place: no_support: nothing stays on top of that (a round top, or an open one the object does not span)".into()
-            } else {
-                format!("place: {}", result.status.as_str())
-            });
-            self.put_down(oi, &x_grasp, &x_tool_obj);
-            return exec;
-        }
-        // An arm reaches best near its shoulder: try placements in the order of their rank
-        // less a penalty for reaching far (IK decides in the end).
-        let shoulder = self.arm.shoulder_xy();
-        let hand_first = with_hand.as_ref().map_or(0, |h| h.placements.len());
-        let mut order: Vec<&crate::place::Placement> = result.placements.iter().collect();
-        let key = |pl: &crate::place::Placement| {
-            let d = (pl.body.centre.xy() - shoulder).norm();
-            pl.probability + 0.5 * pl.clearance / 0.03 - 4.0 * (d - 0.6).max(0.0)
-        };
-        order[..hand_first].sort_by(|a, b| key(b).total_cmp(&key(a)));
-        order[hand_first..].sort_by(|a, b| key(b).total_cmp(&key(a)));
-        // A round object (as seen) stands the same at any yaw: the hand may turn about its
-        // axis to find an arm pose clear of the neighbours (first the yaw as held).
-        let round = held_cat.is_round() && rel != Relation::Inside;
-        let held_ball = held_cat == Category::Ball && rel != Relation::Inside;
-        // Any box as seen stands the same turned half round, with the hand on its other
-        // side: the way to set it down beside a neighbour that the fingers would touch.
-        let turns: &[f64] = if round {
-            &[0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5]
-        } else if rel != Relation::Inside {
-            &[0.0, std::f64::consts::PI]
-        } else {
-            &[0.0]
-        };
-        let mut done = false;
-        let mut why = [0usize; 4];
-        let mut last_plan = String::new();
-        // Inside, a nudge keeps within the container's walls as seen (below).
-        let container = &ps.objects[ref_view];
-        let seen_container = container.body.shrunk(container.grown);
-        'placements: for pl0 in order.into_iter().take(3 * self.opts.place_attempts) {
-            // Reaching fails at the edge of the arm's reach: the placement, then the same
-            // nudged 1.5 and 3 cm towards the shoulder where that still satisfies the relation
-            // (inside, within the container's walls as seen: its grown box is larger within
-            // too, and a block nudged towards a wall by that landed on it, seed 7000039).
-            let towards = (shoulder - pl0.body.centre.xy())
-                .try_normalize(1e-9)
-                .unwrap_or_else(Vector2::zeros);
-            for nudge in [0.0, 0.015, 0.03] {
-                let mut moved = pl0.clone();
-                moved.body.centre += Vector3::new(towards.x, towards.y, 0.0) * nudge;
-                if nudge > 0.0
-                    && (!crate::place::placement_valid(&ps, target, rel, ref_view, &moved.body)
-                        || rel == Relation::Inside
-                            && !moved.body.corners().iter().all(|c| {
-                                seen_container.footprint_contains(c.x, c.y, container.wall)
-                            }))
-                {
-                    continue;
-                }
-                let pl = &moved;
-                // Tool pose that puts the perceived object's centre at the placement, 1 cm up.
-                let mut x_world_obj = Isometry3::from_parts(
-                    Translation3::from(if rel == Relation::Inside {
-                        Vector3::new(pl.body.centre.x, pl.body.centre.y, z_place + 0.005)
+                        c => c,
+                    };
+                    // A box to put something in by the smallest rectangle around its footprint:
+                    // the points of an open box seen from one side (the near walls' outsides,
+                    // the far walls' insides, the floor) turn its principal axes off its edges
+                    // by up to 70 degrees, and the box along them is centimetres too large,
+                    // which put objects on its walls.
+                    let tight =
+                        tight || (k == ref_view && rel == Relation::Inside && cat == Category::Box);
+                    // A little larger than seen: the far side is hidden and depth is noisy.
+                    // What already stands in the container to put it in is seen from above, its
+                    // top's outline nearly whole: 5 mm is margin enough, and the 2 cm of the rest
+                    // left no room for a third object in a box that holds three (held-out tidy
+                    // scenes from 8,100,000: 85.3% of objects in the right box, was 81.1%).
+                    let in_container = rel == Relation::Inside
+                        && k != ref_view
+                        && (v.centre - p.views[ref_view].rect.centre).norm()
+                            < 0.5 * p.views[ref_view].rect.extent.y;
+                    let grown = if k == target {
+                        // Into a container the margins of its walls, of what stands in it and of
+                        // the held object add up in a small space: half the held object's
+                        // margin there (fresh tidy scenes from 8,200,000: 84.0% in the right
+                        // box, was 81.8%; 7M and 6M placing unchanged or better).
+                        if rel == Relation::Inside { 0.005 } else { 0.01 }
+                    } else if in_container {
+                        0.005
                     } else {
-                        pl.body.centre + Vector3::new(0.0, 0.0, 0.01)
-                    }),
-                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
-                );
-                if (rel == Relation::Inside || round)
-                    && let Some(v) = axis_obj
-                {
-                    x_world_obj *= Translation3::new(-v.x, -v.y, 0.0);
-                }
-                // Setting down, the fingers come close to the support under the object: the
-                // support's points under the footprint (3 cm around) do not count there.
-                let bottom = pl.body.bottom();
-                let near_support: Vec<Point3<f64>> = others
-                    .iter()
-                    .filter(|q| {
-                        let d = q.coords.xy() - pl.body.centre.xy();
-                        let r = 0.5 * pl.body.size.x.hypot(pl.body.size.y) + 0.03;
-                        !(d.norm() < r && q.z < bottom + 0.015)
-                    })
-                    .copied()
-                    .collect();
-                let Ok(placing) =
-                    self.arm_checker(&[], &near_support, std::slice::from_ref(&attached))
-                else {
-                    continue;
-                };
-                let place_validator = MotionValidator::new(&placing, 0.01);
-                let turned = |d: f64| {
-                    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d);
-                    Isometry3::from_parts(x_world_obj.translation, turn * x_world_obj.rotation)
-                        * x_tool_est.inverse()
-                };
-                let mut x_place = turned(0.0);
-                // Free by the descent's own (padded) checker: the descent ends there, and a pose
-                // free only by the exact geometry left the forearm within the padding of a
-                // neighbour, so that every such descent was refused.
-                // A ball has no up: held from the side at the far edge of the table, the
-                // hand may also tip towards straight down about the ball's centre, which
-                // lifts the forearm clear of the neighbours it would sweep over.
-                let tips: &[f64] = if held_ball { &[0.7, 0.9, 1.0] } else { &[] };
-                let centre = Point3::from(x_world_obj.translation.vector);
-                let found = turns
-                    .iter()
-                    .map(|&d| Some(turned(d)))
-                    .chain(tips.iter().map(|&t| tipped(&turned(0.0), &centre, t)))
-                    .flatten()
-                    .find_map(|x| {
-                        self.ik_free(&ik, place_validator.checker(), &x, &q_lift)
-                            .map(|q| (q, x))
-                    });
-                if let Some((_, x)) = &found {
-                    x_place = *x;
-                }
-                let Some(q_place) = found.map(|(q, _)| q) else {
-                    why[0] += 1;
-                    // For the message only: the closed form's whole sweep, collisions
-                    // ignored (a numeric fallback spent its full time budget on every
-                    // unreachable candidate).
-                    let o = whole_sweep(&q_lift);
-                    if last_plan.is_empty()
-                        && let Ok(sol) = ik.solve(&x_place, &o)
-                    {
-                        let c: Vec<String> = placing
-                            .contacts(&sol.q)
-                            .iter()
-                            .map(|c| {
-                                format!(
-                                    "{} with {}",
-                                    placing.body_name(c.a),
-                                    placing.body_name(c.b)
-                                )
-                            })
-                            .collect();
-                        last_plan = format!("first IK solution collides: {}", c.join(", "));
-                    }
-                    continue;
-                };
-                let Some(q_pre) = self.ik_free_near(&ik, &carrying, &up(&x_place, 0.10), &q_place)
-                else {
-                    why[1] += 1;
-                    continue;
-                };
-                // Straight down in joint space, else planned: between two free ends the
-                // straight edge can swing a link into a neighbour (seed 6000086).
-                if !place_validator.edge_valid(&q_pre, &q_place)
-                    && self.motion(&placing, &q_pre, &q_place, report).is_err()
-                {
-                    why[2] += 1;
-                    continue;
-                }
-                let start = arm_q(self, &chain);
-                if let Err(e) = self.motion(&carrying, &start, &q_pre, report) {
-                    why[3] += 1;
-                    last_plan = e;
-                    continue;
-                }
-                // Descend, release, let it settle.
-                report.actions += 1;
-                set_arm_q(self, &chain, &q_place);
-                let x_obj_true = x_place * x_tool_obj;
-                let o = &mut self.scene.objects[oi];
-                o.xyz = [
-                    x_obj_true.translation.x,
-                    x_obj_true.translation.y,
-                    x_obj_true.translation.z,
-                ];
-                let (roll, pitch, yaw) = x_obj_true.rotation.euler_angles();
-                o.yaw = yaw;
-                // A ball has no up to keep.
-                let mut upright = o.category == Category::Ball
-                    || roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
-                // Released just above what it lands on, then physics: it must come to rest
-                // there, upright, and what it touched with it.
-                let t_sim = Instant::now();
-                let mut stable = settle(&mut self.scene, oi);
-                let mut settled_by_physics = false;
-                let mut rest_poses = Vec::new();
-                if self.opts.physics {
-                    self.scene.objects[oi].xyz[2] += 0.005;
-                    match crate::world::physics::settle_scene(
-                        &mut self.scene,
-                        &crate::world::physics::PhysicsOptions::default(),
-                    ) {
-                        Ok((rest, poses)) => {
-                            let tilt: Vec<f64> =
-                                poses.iter().map(crate::world::physics::tilt_of).collect();
-                            // Keep what is tilted, for the final poses.
-                            self.tilted = poses
-                                .iter()
-                                .zip(&tilt)
-                                .map(|(x, t)| (*t > 1e-3).then_some(x.rotation))
-                                .collect();
-                            stable = rest.settled;
-                            // Upright as it rests alone (a banana lies tilted on its side).
-                            let o = &self.scene.objects[oi];
-                            let natural = if tilt[oi] >= 15f64.to_radians() {
-                                crate::world::physics::natural_tilt(
-                                    o.category,
-                                    o.size,
-                                    &crate::world::physics::PhysicsOptions::default(),
+                        0.02
+                    };
+                    let size = if k == target {
+                        est.size + Vector3::new(grown, grown, 0.0)
+                    } else {
+                        let e = if tight { v.rect.extent } else { v.extent };
+                        Vector3::new(e.x + grown, e.y + grown, v.height)
+                    };
+                    let (size, grown) = if k == target && turning {
+                        let d = size.x.hypot(size.y);
+                        (Vector3::new(d, d, size.z), grown + d - size.x.max(size.y))
+                    } else {
+                        (size, grown)
+                    };
+                    let wall = match cat {
+                        Category::Box => 0.006,
+                        // A bowl holds what fits within its inner rim (its shell is 6% of its
+                        // width thick there, `SceneObject::inside`), with room for the extent's
+                        // noise; physics settles it on the shell.
+                        Category::Bowl => 0.003 + 0.10 * v.extent.x.min(v.extent.y),
+                        _ => 0.0,
+                    };
+                    // Read strictly, a round reference is the disc behind what the camera
+                    // sees of it: the box of its near half lies up to a centimetre and a half
+                    // towards the camera.
+                    let disc = strict && k == ref_view && cat.is_round();
+                    objs.push(PlaceObject {
+                        id: format!("segment{}", v.label),
+                        body: Body {
+                            centre: if tight || disc {
+                                Vector3::new(
+                                    v.rect.centre.x,
+                                    v.rect.centre.y,
+                                    table_z + v.height / 2.0,
                                 )
                             } else {
-                                0.0
-                            };
-                            // A ball has no up to keep.
-                            upright &= o.category == Category::Ball
-                                || tilt[oi] - natural < 15f64.to_radians();
-                            settled_by_physics = rest.settled;
-                            rest_poses = poses;
+                                Vector3::new(v.centre.x, v.centre.y, table_z + v.height / 2.0)
+                            },
+                            size,
+                            yaw: if tight { v.rect.yaw } else { v.yaw },
+                        },
+                        category: Some(cat),
+                        wall,
+                        grown,
+                        // The smallest rectangle's short side: a cube's principal axes are
+                        // any, and its box along them up to 1.4 times as wide.
+                        narrowest: strict.then(|| v.rect.extent.x.min(v.rect.extent.y)),
+                    });
+                }
+                // The held object's box stays on the table at the placement's yaw; a round
+                // object's true footprint (a disc inside that box) then does at any true yaw. A
+                // mug's box (its handle) turns with a yaw that is poorly seen: keep its corners on
+                // the table at any yaw.
+                let (mut tmin, mut tmax) = table_extent(p, table_z);
+                if held_cat == Category::Mug {
+                    let r = 0.5 * est.size.x.max(est.size.y);
+                    let extra = (std::f64::consts::SQRT_2 - 1.0) * r;
+                    tmin += Vector2::repeat(extra);
+                    tmax -= Vector2::repeat(extra);
+                }
+                let ps = PlaceScene {
+                    table_min: tmin,
+                    table_max: tmax,
+                    table_top: table_z,
+                    objects: objs,
+                };
+                // Where the arm can put the object down (IK on a 3 cm grid with the object as held
+                // now, at its placement height), as a mask on the distribution.
+                let inner: &dyn crate::place::PlacementSource = match &self.relnet {
+                    Some(n) => n,
+                    None => &prior,
+                };
+                // Only where the distribution has mass (within a mask cell's reach) is IK worth
+                // asking: the mask multiplies the map, and nothing comes of the rest.
+                let dist = inner.map(&ps, &ps.objects[target].body, rel, ref_view);
+                let floor = 1e-6 * dist.max();
+                let mut mask = crate::place::PlacementMap::over_table(&ps, 0.03);
+                let z_place = match rel {
+                    Relation::OnTop => ps.objects[ref_view].body.top() + est.size.z / 2.0,
+                    // Into a container: released just above its rim (the fingers stay out of it).
+                    Relation::Inside => ps.objects[ref_view].body.top() + 0.01 + est.size.z / 2.0,
+                    _ => table_z + est.size.z / 2.0,
+                };
+                // (The same options for every cell: built once.)
+                let sweep = whole_sweep(&q_lift);
+                for iy in 0..mask.ny {
+                    for ix in 0..mask.nx {
+                        let c = mask.centre(ix, iy);
+                        // Beyond the arm's length from the shoulder pan axis no IK can succeed.
+                        if (c - self.arm.shoulder_xy()).norm() > ARM_REACH {
+                            continue;
                         }
-                        Err(_) => stable = false,
+                        let mass = [-0.03, 0.0, 0.03].iter().any(|&dx| {
+                            [-0.03, 0.0, 0.03]
+                                .iter()
+                                .any(|&dy| dist.at(&(c + Vector2::new(dx, dy))) > floor)
+                        });
+                        if !mass {
+                            continue;
+                        }
+                        let x_world_obj = Isometry3::from_parts(
+                            Translation3::new(c.x, c.y, z_place + 0.01),
+                            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), est.yaw),
+                        );
+                        if ik
+                            .solve(&(x_world_obj * x_tool_est.inverse()), &sweep)
+                            .is_ok()
+                        {
+                            mask.values[iy * mask.nx + ix] = 1.0;
+                        }
                     }
                 }
-                report.simulate_us += t_sim.elapsed().as_secs_f64() * 1e6;
-                report.placement = Some([pl.body.centre.x, pl.body.centre.y, pl.body.centre.z]);
-                // What physics brought to rest is supported, though a scene's upright boxes
-                // cannot show how (a bottle leaning in a bowl "floats" as a box), and
-                // clear of what it leans on or touches unless their true shapes meet (two
-                // balls side by side in a box overlap as boxes).
-                let scene = &self.scene;
-                let meet = |i: usize, j: usize| {
-                    !settled_by_physics
-                        || crate::world::physics::penetration(
-                            &scene.objects[i],
-                            &rest_poses[i],
-                            &scene.objects[j],
-                            &rest_poses[j],
-                        ) > REST_PENETRATION
-                };
-                // At rest, what stands with its centre over the table top is on it, though
-                // a nudge has moved its footprint past the edge.
-                let validity = if settled_by_physics {
-                    scene.validate_at_rest(meet)
+                let source = crate::place::Masked { inner, mask };
+                // The hand sticks out of a side-held object's footprint (the palm behind it, the
+                // fingers beside it) at the height of its neighbours: first look for room for
+                // object and hand together, then for the object alone (IK and collision decide).
+                let hand = hand_protrusion(&x_tool_est.inverse(), &est.size, width);
+                let with_hand = if hand.norm() > 0.005 && rel != Relation::Inside {
+                    let mut ph = ps.clone();
+                    ph.objects[target].body.size += Vector3::new(2.0 * hand.x, 2.0 * hand.y, 0.0);
+                    ph.objects[target].grown += 2.0 * hand.x.max(hand.y);
+                    place(&ph, target, rel, ref_view, &source, &popts)
+                        .ok()
+                        .map(|mut r| {
+                            r.placements.retain_mut(|pl| {
+                                pl.body.size = ps.objects[target].body.size;
+                                crate::place::placement_valid(&ps, target, rel, ref_view, &pl.body)
+                            });
+                            r
+                        })
+                        .filter(|r| !r.placements.is_empty())
                 } else {
-                    scene.validate_with(meet)
+                    None
                 };
-                let validity = match validity {
-                    Err(crate::world::SceneError::Floating { .. }) if settled_by_physics => Ok(()),
-                    v => v,
+                let result = match place(&ps, target, rel, ref_view, &source, &popts) {
+                    Ok(mut r) => {
+                        if let Some(h) = &with_hand {
+                            // Room for the hand too first, then the rest.
+                            let mut first = h.placements.clone();
+                            first.extend(r.placements);
+                            r.placements = first;
+                        }
+                        r
+                    }
+                    Err(e) => {
+                        report.failure = Some(format!("place: {e}"));
+                        self.put_down(oi, &x_grasp, &x_tool_obj);
+                        return exec;
+                    }
                 };
-                let valid = validity.is_ok();
-                report.placed = valid && stable && upright;
-                // The relation on the true geometry.
-                let rid = report.reference_id.clone().unwrap_or_default();
-                if let Some(ri) = self.scene.object_index(&rid) {
-                    let b = |o: &SceneObject| Body {
-                        centre: Vector3::from(o.xyz),
-                        size: Vector3::from(o.size),
-                        yaw: o.yaw,
-                    };
-                    let (r, pobj) = (&self.scene.objects[ri], &self.scene.objects[oi]);
-                    let support_ok = match (rel, self.scene.support(oi)) {
-                        (Relation::Inside, Ok(Support::Inside(k))) => k == ri,
-                        (Relation::OnTop, Ok(Support::OnTop(k))) => k == ri,
-                        // At rest by physics where no upright box rests: the relation's own
-                        // test (centre within, bottom below the rim or on the top) decides.
-                        (Relation::Inside | Relation::OnTop, Err(_)) => settled_by_physics,
-                        (Relation::Inside | Relation::OnTop, _) => false,
-                        _ => true,
-                    };
-                    report.relation_holds = report.placed
-                        && support_ok
-                        && relation_holds(rel, &b(r), &b(pobj), r.wall());
+                let again = !tight
+                    && result.placements.is_empty()
+                    && result.status == crate::place::PlaceStatus::NoRoom;
+                let done = (ps, result, with_hand, z_place, est, x_tool_est);
+                if !again {
+                    chosen = Some(done);
+                    break;
                 }
-                if !report.placed {
-                    let why = match validity {
-                        Err(e) => e.to_string(),
-                        Ok(()) if !upright => "tilted past 15 degrees".into(),
-                        Ok(()) => "its centre is not over its support".into(),
-                    };
-                    report.failure = Some(format!(
-                        "place: the object did not come to rest clear and upright: {why}"
-                    ));
-                } else if report.reference_id.is_some() && !report.relation_holds {
-                    // Set down and at rest, but the perceived geometry misled the placement:
-                    // said, not left for the reader to find.
-                    let phrase = match rel {
-                        Relation::Left => "left of",
-                        Relation::Right => "right of",
-                        Relation::Behind => "behind",
-                        Relation::InFront => "in front of",
-                        Relation::OnTop => "on top of",
-                        Relation::Inside => "inside",
-                    };
-                    report.failure = Some(format!(
-                        "place: the object came to rest where it is not {phrase} {}",
-                        report.reference_id.as_deref().unwrap_or("the reference")
-                    ));
-                }
-                // Retreat.
-                set_fingers(self, 0.088);
-                let q_up = self
-                    .ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place)
-                    .unwrap_or(q_pre);
-                set_arm_q(self, &chain, &q_up);
-                // And home, out of the camera's view for the next look, around what it
-                // set down.
-                let home: Vec<f64> = chain.variables().iter().map(|&v| self.home[v]).collect();
-                let placed = crate::collision::Obstacle::cuboid(
-                    "placed",
-                    pl.body.size,
-                    Isometry3::from_parts(
-                        Translation3::from(pl.body.centre),
-                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
-                    ),
-                );
-                if let Ok(free) = self.arm_checker(std::slice::from_ref(&placed), &others, &[])
-                    && self.motion(&free, &q_up, &home, report).is_ok()
-                {
-                    set_arm_q(self, &chain, &home);
-                }
-                done = true;
-                break 'placements;
+                chosen = Some(done);
             }
-        }
-        if !done {
+            let (ps, result, with_hand, z_place, _, x_tool_est) =
+                chosen.expect("at least one look");
+            // A round body's axis in the perceived object's frame (a mug's box is off its body
+            // by half the handle; a round body's visible half pulls its box towards the camera):
+            // set into a container, the body's axis goes where the box's centre was planned, as
+            // a body off the middle of a bowl's curved floor tips over. Beside a reference, so
+            // does a round body's (a ball or a bottle held by the box seen on its near side
+            // landed a centimetre farther than planned, past the relation's edge: on 11,000,000
+            // +2 episodes, on 10,000,000 +1, none lost there, on 9M, 7M, 6M, the default set,
+            // the noise set or fresh episodes from 12,000,000). A mug's footprint is off
+            // its body's axis towards the handle: set into a bowl, the footprint's middle goes
+            // there instead (with the body's axis there, the handle meets the bowl's wall and
+            // the mug tips, 21-26 degrees; with the footprint's middle, 4-8).
+            let mug_inside = held_cat == Category::Mug && rel == Relation::Inside;
+            let axis_obj = body_axis.and_then(|[ax, ay, r]| {
+                let axis = Vector2::new(ax, ay);
+                let (f, limit) = if mug_inside {
+                    let labels = p.cloud.labels.as_deref().unwrap_or(&[]);
+                    let seen = p
+                        .cloud
+                        .points
+                        .iter()
+                        .zip(labels)
+                        .filter(|(_, l)| **l as usize == label as usize)
+                        .map(|(q, _)| q.coords.xy());
+                    let camera = p.frame.pose.translation.vector.xy();
+                    (mug_footprint_centre(seen, axis, r, camera), 0.04)
+                } else {
+                    (axis, 0.03)
+                };
+                let x_obj = x_grasp * x_tool_est;
+                let o = x_obj.inverse_transform_point(&Point3::new(f.x, f.y, x_obj.translation.z));
+                let v = Vector2::new(o.x, o.y);
+                (v.norm() < limit).then_some(v)
+            });
+            exec.map = Some(result.map.clone());
+            if result.placements.is_empty() {
+                // Room on the table but none within the arm's reach is a different failure.
+                let beyond = result.status == crate::place::PlaceStatus::NoRoom
+                    && place(&ps, target, rel, ref_view, &prior, &popts)
+                        .is_ok_and(|r| !r.placements.is_empty());
+                report.failure = Some(if beyond {
+                    "place: out_of_reach: there is room, but beyond the arm's reach from where the robot stands".into()
+                } else if result.status == crate::place::PlaceStatus::NoSupport {
+                    "place: no_support: nothing stays on top of that (a round top, or an open one the object does not span)".into()
+                } else {
+                    format!("place: {}", result.status.as_str())
+                });
+                if strict {
+                    continue 'fit;
+                }
+                self.put_down(oi, &x_grasp, &x_tool_obj);
+                return exec;
+            }
+            // An arm reaches best near its shoulder: try placements in the order of their rank
+            // less a penalty for reaching far (IK decides in the end).
+            let shoulder = self.arm.shoulder_xy();
+            let hand_first = with_hand.as_ref().map_or(0, |h| h.placements.len());
+            let mut order: Vec<&crate::place::Placement> = result.placements.iter().collect();
+            let key = |pl: &crate::place::Placement| {
+                let d = (pl.body.centre.xy() - shoulder).norm();
+                pl.probability + 0.5 * pl.clearance / 0.03 - 4.0 * (d - 0.6).max(0.0)
+            };
+            order[..hand_first].sort_by(|a, b| key(b).total_cmp(&key(a)));
+            order[hand_first..].sort_by(|a, b| key(b).total_cmp(&key(a)));
+            // A round object (as seen) stands the same at any yaw: the hand may turn about its
+            // axis to find an arm pose clear of the neighbours (first the yaw as held).
+            let round = held_cat.is_round() && rel != Relation::Inside;
+            let held_ball = held_cat == Category::Ball && rel != Relation::Inside;
+            // Any box as seen stands the same turned half round, with the hand on its other
+            // side: the way to set it down beside a neighbour that the fingers would touch.
+            let turns: &[f64] = if round {
+                &[0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5]
+            } else if rel != Relation::Inside {
+                &[0.0, std::f64::consts::PI]
+            } else {
+                &[0.0]
+            };
+            let mut why = [0usize; 4];
+            let mut last_plan = String::new();
+            // Inside, a nudge keeps within the container's walls as seen (below).
+            let container = &ps.objects[ref_view];
+            let seen_container = container.body.shrunk(container.grown);
+            for pl0 in order.into_iter().take(3 * self.opts.place_attempts) {
+                // Reaching fails at the edge of the arm's reach: the placement, then the same
+                // nudged 1.5 and 3 cm towards the shoulder where that still satisfies the relation
+                // (inside, within the container's walls as seen: its grown box is larger within
+                // too, and a block nudged towards a wall by that landed on it, seed 7000039).
+                let towards = (shoulder - pl0.body.centre.xy())
+                    .try_normalize(1e-9)
+                    .unwrap_or_else(Vector2::zeros);
+                for nudge in [0.0, 0.015, 0.03] {
+                    let mut moved = pl0.clone();
+                    moved.body.centre += Vector3::new(towards.x, towards.y, 0.0) * nudge;
+                    if nudge > 0.0
+                        && (!crate::place::placement_valid(&ps, target, rel, ref_view, &moved.body)
+                            || rel == Relation::Inside
+                                && !moved.body.corners().iter().all(|c| {
+                                    seen_container.footprint_contains(c.x, c.y, container.wall)
+                                }))
+                    {
+                        continue;
+                    }
+                    let pl = &moved;
+                    // Tool pose that puts the perceived object's centre at the placement, 1 cm up.
+                    let mut x_world_obj = Isometry3::from_parts(
+                        Translation3::from(if rel == Relation::Inside {
+                            Vector3::new(pl.body.centre.x, pl.body.centre.y, z_place + 0.005)
+                        } else {
+                            pl.body.centre + Vector3::new(0.0, 0.0, 0.01)
+                        }),
+                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
+                    );
+                    if (rel == Relation::Inside || round)
+                        && let Some(v) = axis_obj
+                    {
+                        x_world_obj *= Translation3::new(-v.x, -v.y, 0.0);
+                    }
+                    // Setting down, the fingers come close to the support under the object: the
+                    // support's points under the footprint (3 cm around) do not count there.
+                    let bottom = pl.body.bottom();
+                    let near_support: Vec<Point3<f64>> = others
+                        .iter()
+                        .filter(|q| {
+                            let d = q.coords.xy() - pl.body.centre.xy();
+                            let r = 0.5 * pl.body.size.x.hypot(pl.body.size.y) + 0.03;
+                            !(d.norm() < r && q.z < bottom + 0.015)
+                        })
+                        .copied()
+                        .collect();
+                    let Ok(placing) =
+                        self.arm_checker(&[], &near_support, std::slice::from_ref(&attached))
+                    else {
+                        continue;
+                    };
+                    let place_validator = MotionValidator::new(&placing, 0.01);
+                    let turned = |d: f64| {
+                        let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d);
+                        Isometry3::from_parts(x_world_obj.translation, turn * x_world_obj.rotation)
+                            * x_tool_est.inverse()
+                    };
+                    let mut x_place = turned(0.0);
+                    // Free by the descent's own (padded) checker: the descent ends there, and a pose
+                    // free only by the exact geometry left the forearm within the padding of a
+                    // neighbour, so that every such descent was refused.
+                    // A ball has no up: held from the side at the far edge of the table, the
+                    // hand may also tip towards straight down about the ball's centre, which
+                    // lifts the forearm clear of the neighbours it would sweep over.
+                    let tips: &[f64] = if held_ball { &[0.7, 0.9, 1.0] } else { &[] };
+                    let centre = Point3::from(x_world_obj.translation.vector);
+                    let found = turns
+                        .iter()
+                        .map(|&d| Some(turned(d)))
+                        .chain(tips.iter().map(|&t| tipped(&turned(0.0), &centre, t)))
+                        .flatten()
+                        .find_map(|x| {
+                            self.ik_free(&ik, place_validator.checker(), &x, &q_lift)
+                                .map(|q| (q, x))
+                        });
+                    if let Some((_, x)) = &found {
+                        x_place = *x;
+                    }
+                    let Some(q_place) = found.map(|(q, _)| q) else {
+                        why[0] += 1;
+                        // For the message only: the closed form's whole sweep, collisions
+                        // ignored (a numeric fallback spent its full time budget on every
+                        // unreachable candidate).
+                        let o = whole_sweep(&q_lift);
+                        if last_plan.is_empty()
+                            && let Ok(sol) = ik.solve(&x_place, &o)
+                        {
+                            let c: Vec<String> = placing
+                                .contacts(&sol.q)
+                                .iter()
+                                .map(|c| {
+                                    format!(
+                                        "{} with {}",
+                                        placing.body_name(c.a),
+                                        placing.body_name(c.b)
+                                    )
+                                })
+                                .collect();
+                            last_plan = format!("first IK solution collides: {}", c.join(", "));
+                        }
+                        continue;
+                    };
+                    let Some(q_pre) =
+                        self.ik_free_near(&ik, &carrying, &up(&x_place, 0.10), &q_place)
+                    else {
+                        why[1] += 1;
+                        continue;
+                    };
+                    // Straight down in joint space, else planned: between two free ends the
+                    // straight edge can swing a link into a neighbour (seed 6000086).
+                    if !place_validator.edge_valid(&q_pre, &q_place)
+                        && self.motion(&placing, &q_pre, &q_place, report).is_err()
+                    {
+                        why[2] += 1;
+                        continue;
+                    }
+                    let start = arm_q(self, &chain);
+                    if let Err(e) = self.motion(&carrying, &start, &q_pre, report) {
+                        why[3] += 1;
+                        last_plan = e;
+                        continue;
+                    }
+                    // Descend, release, let it settle.
+                    report.actions += 1;
+                    set_arm_q(self, &chain, &q_place);
+                    let x_obj_true = x_place * x_tool_obj;
+                    let o = &mut self.scene.objects[oi];
+                    o.xyz = [
+                        x_obj_true.translation.x,
+                        x_obj_true.translation.y,
+                        x_obj_true.translation.z,
+                    ];
+                    let (roll, pitch, yaw) = x_obj_true.rotation.euler_angles();
+                    o.yaw = yaw;
+                    // A ball has no up to keep.
+                    let mut upright = o.category == Category::Ball
+                        || roll.abs() < 15f64.to_radians() && pitch.abs() < 15f64.to_radians();
+                    // Released just above what it lands on, then physics: it must come to rest
+                    // there, upright, and what it touched with it.
+                    let t_sim = Instant::now();
+                    let mut stable = settle(&mut self.scene, oi);
+                    let mut settled_by_physics = false;
+                    let mut rest_poses = Vec::new();
+                    if self.opts.physics {
+                        self.scene.objects[oi].xyz[2] += 0.005;
+                        match crate::world::physics::settle_scene(
+                            &mut self.scene,
+                            &crate::world::physics::PhysicsOptions::default(),
+                        ) {
+                            Ok((rest, poses)) => {
+                                let tilt: Vec<f64> =
+                                    poses.iter().map(crate::world::physics::tilt_of).collect();
+                                // Keep what is tilted, for the final poses.
+                                self.tilted = poses
+                                    .iter()
+                                    .zip(&tilt)
+                                    .map(|(x, t)| (*t > 1e-3).then_some(x.rotation))
+                                    .collect();
+                                stable = rest.settled;
+                                // Upright as it rests alone (a banana lies tilted on its side).
+                                let o = &self.scene.objects[oi];
+                                let natural = if tilt[oi] >= 15f64.to_radians() {
+                                    crate::world::physics::natural_tilt(
+                                        o.category,
+                                        o.size,
+                                        &crate::world::physics::PhysicsOptions::default(),
+                                    )
+                                } else {
+                                    0.0
+                                };
+                                // A ball has no up to keep.
+                                upright &= o.category == Category::Ball
+                                    || tilt[oi] - natural < 15f64.to_radians();
+                                settled_by_physics = rest.settled;
+                                rest_poses = poses;
+                            }
+                            Err(_) => stable = false,
+                        }
+                    }
+                    report.simulate_us += t_sim.elapsed().as_secs_f64() * 1e6;
+                    report.placement = Some([pl.body.centre.x, pl.body.centre.y, pl.body.centre.z]);
+                    // What physics brought to rest is supported, though a scene's upright boxes
+                    // cannot show how (a bottle leaning in a bowl "floats" as a box), and
+                    // clear of what it leans on or touches unless their true shapes meet (two
+                    // balls side by side in a box overlap as boxes).
+                    let scene = &self.scene;
+                    let meet = |i: usize, j: usize| {
+                        !settled_by_physics
+                            || crate::world::physics::penetration(
+                                &scene.objects[i],
+                                &rest_poses[i],
+                                &scene.objects[j],
+                                &rest_poses[j],
+                            ) > REST_PENETRATION
+                    };
+                    // At rest, what stands with its centre over the table top is on it, though
+                    // a nudge has moved its footprint past the edge.
+                    let validity = if settled_by_physics {
+                        scene.validate_at_rest(meet)
+                    } else {
+                        scene.validate_with(meet)
+                    };
+                    let validity = match validity {
+                        Err(crate::world::SceneError::Floating { .. }) if settled_by_physics => {
+                            Ok(())
+                        }
+                        v => v,
+                    };
+                    let valid = validity.is_ok();
+                    report.placed = valid && stable && upright;
+                    // The relation on the true geometry.
+                    let rid = report.reference_id.clone().unwrap_or_default();
+                    if let Some(ri) = self.scene.object_index(&rid) {
+                        let b = |o: &SceneObject| Body {
+                            centre: Vector3::from(o.xyz),
+                            size: Vector3::from(o.size),
+                            yaw: o.yaw,
+                        };
+                        let (r, pobj) = (&self.scene.objects[ri], &self.scene.objects[oi]);
+                        let support_ok = match (rel, self.scene.support(oi)) {
+                            (Relation::Inside, Ok(Support::Inside(k))) => k == ri,
+                            (Relation::OnTop, Ok(Support::OnTop(k))) => k == ri,
+                            // At rest by physics where no upright box rests: the relation's own
+                            // test (centre within, bottom below the rim or on the top) decides.
+                            (Relation::Inside | Relation::OnTop, Err(_)) => settled_by_physics,
+                            (Relation::Inside | Relation::OnTop, _) => false,
+                            _ => true,
+                        };
+                        report.relation_holds = report.placed
+                            && support_ok
+                            && relation_holds(rel, &b(r), &b(pobj), r.wall());
+                    }
+                    if !report.placed {
+                        let why = match validity {
+                            Err(e) => e.to_string(),
+                            Ok(()) if !upright => "tilted past 15 degrees".into(),
+                            Ok(()) => "its centre is not over its support".into(),
+                        };
+                        report.failure = Some(format!(
+                            "place: the object did not come to rest clear and upright: {why}"
+                        ));
+                    } else if report.reference_id.is_some() && !report.relation_holds {
+                        // Set down and at rest, but the perceived geometry misled the placement:
+                        // said, not left for the reader to find.
+                        let phrase = match rel {
+                            Relation::Left => "left of",
+                            Relation::Right => "right of",
+                            Relation::Behind => "behind",
+                            Relation::InFront => "in front of",
+                            Relation::OnTop => "on top of",
+                            Relation::Inside => "inside",
+                        };
+                        report.failure = Some(format!(
+                            "place: the object came to rest where it is not {phrase} {}",
+                            report.reference_id.as_deref().unwrap_or("the reference")
+                        ));
+                    }
+                    // Retreat.
+                    set_fingers(self, 0.088);
+                    let q_up = self
+                        .ik_free(&ik, &carrying, &up(&x_place, 0.10), &q_place)
+                        .unwrap_or(q_pre);
+                    set_arm_q(self, &chain, &q_up);
+                    // And home, out of the camera's view for the next look, around what it
+                    // set down.
+                    let home: Vec<f64> = chain.variables().iter().map(|&v| self.home[v]).collect();
+                    let placed = crate::collision::Obstacle::cuboid(
+                        "placed",
+                        pl.body.size,
+                        Isometry3::from_parts(
+                            Translation3::from(pl.body.centre),
+                            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pl.body.yaw),
+                        ),
+                    );
+                    if let Ok(free) = self.arm_checker(std::slice::from_ref(&placed), &others, &[])
+                        && self.motion(&free, &q_up, &home, report).is_ok()
+                    {
+                        set_arm_q(self, &chain, &home);
+                    }
+                    break 'fit;
+                }
+            }
+            // No placement reached.
             report.failure = Some(format!(
                 "place: no placement could be reached with the object in hand ({} without collision-free IK, {} without a pre-place, {} with a blocked descent, {} not planned{})",
                 why[0],
@@ -1356,6 +1377,9 @@ impl Task {
                     format!(": {last_plan}")
                 }
             ));
+            if strict {
+                continue 'fit;
+            }
             self.put_down(oi, &x_grasp, &x_tool_obj);
         }
         exec
