@@ -391,3 +391,44 @@ fn a_block_beside_a_bottle_is_aligned_by_what_surely_is_there() {
     assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
     assert!(task.scene.validate().is_ok());
 }
+
+#[test]
+fn a_block_half_hidden_by_a_bottle_is_still_a_candidate() {
+    // Generated episode 14,000,121: the green bottle hides most of the red block behind
+    // it, and what shows of the block looked like a mug (0.94) to the category model, so
+    // nothing matched "the block". A segment a nearer one hides is only part of its
+    // object: its categories are blended towards uniform, and the block is a candidate to
+    // confirm (by what it looks most like).
+    let mut task = Task::new(
+        tabletop(
+            r#"
+          {"id": "bowl1", "category": "bowl", "color": "red", "size": [0.14519341929462254, 0.14519341929462254, 0.0677569290041572],
+           "xyz": [0.7825795487636146, 0.18970840099091318, 0.7538784645020786], "yaw": 0.8962081919338525},
+          {"id": "bottle2", "category": "bottle", "color": "green", "size": [0.07395450681133782, 0.07395450681133782, 0.23242844997849027],
+           "xyz": [0.6653557594715588, -0.11710923025293812, 0.8362142249892451], "yaw": -0.5133485432518963},
+          {"id": "bottle3", "category": "bottle", "color": "brown", "size": [0.07142053875339155, 0.07142053875339155, 0.224464550367802],
+           "xyz": [0.7117140876834915, -0.3893874257080158, 0.832232275183901], "yaw": 0.4680246701478763},
+          {"id": "ball4", "category": "ball", "color": "red", "size": [0.06445556514334005, 0.06445556514334005, 0.06445556514334005],
+           "xyz": [0.5819038449692762, 0.21158804065505105, 0.75222778257167], "yaw": -1.0907638160378839},
+          {"id": "block5", "category": "block", "color": "red", "size": [0.06069431453414565, 0.06069431453414565, 0.06069431453414565],
+           "xyz": [0.7937595831956189, -0.17342203337378342, 0.7503471572670728], "yaw": 0.9853488169264626}"#,
+        ),
+        TaskOptions {
+            noise: false,
+            seed: 14_000_121,
+            ..TaskOptions::default()
+        },
+    )
+    .unwrap();
+    let r = task
+        .run(
+            "grab the block to the right of the red bowl and place it to the right of the brown bottle",
+            &mut Scripted::from_list("yes"),
+        )
+        .remove(0);
+    assert_eq!(r.questions, ["Do you mean the red mug?"]);
+    assert_eq!(r.target_id.as_deref(), Some("block5"), "{r:?}");
+    assert_eq!(r.reference_id.as_deref(), Some("bottle3"));
+    assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
+    assert!(task.scene.validate().is_ok());
+}

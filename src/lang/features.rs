@@ -573,6 +573,13 @@ pub fn view_segments(
     } else {
         [1.0; 3]
     };
+    // Which segment each pixel is in (0: none), for what hides part of each.
+    let mut owner = vec![0u32; w * h];
+    for s in segments {
+        for &i in &s.pixels {
+            owner[i] = s.label;
+        }
+    }
     segments
         .iter()
         .map(|s| {
@@ -589,7 +596,14 @@ pub fn view_segments(
                 bbox: s.bbox,
                 albedo,
                 color: colour_probabilities(&albedo),
-                category: at_border(s.bbox, w, h, model.probabilities(&shape)),
+                category: {
+                    let p = at_border(s.bbox, w, h, model.probabilities(&shape));
+                    if hidden_by_another(frame, &owner, s) {
+                        p.map(|v| 0.5 * v + 0.05)
+                    } else {
+                        p
+                    }
+                },
                 shape,
                 rect: {
                     let r = footprint_rect(&s.points).unwrap_or(FootprintRect {
@@ -608,6 +622,39 @@ pub fn view_segments(
             }
         })
         .collect()
+}
+
+/// Whether a nearer segment hides much of `s`'s outline: more than a sixth of its outline's
+/// pixels lie beside (within two pixels) another segment's pixels at least 2 cm nearer the
+/// camera. Such a segment shows only part of its object, as one cut off by the image's edge
+/// does ([`at_border`]).
+fn hidden_by_another(frame: &Frame, owner: &[u32], s: &Segment) -> bool {
+    let (w, h) = (frame.intrinsics.width, frame.intrinsics.height);
+    let (mut outline, mut hidden) = (0usize, 0usize);
+    for &i in &s.pixels {
+        let (u, v) = ((i % w) as i64, (i / w) as i64);
+        let d = frame.depth[i];
+        let mut edge = false;
+        let mut behind = false;
+        for (du, dv) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
+            for k in 1..=2 {
+                let (x, y) = (u + du * k, v + dv * k);
+                if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+                    break;
+                }
+                let j = y as usize * w + x as usize;
+                if owner[j] == s.label {
+                    continue;
+                }
+                edge |= k == 1;
+                let dj = frame.depth[j];
+                behind |= owner[j] != 0 && dj > 0.0 && dj < d - 0.02;
+            }
+        }
+        outline += usize::from(edge);
+        hidden += usize::from(edge && behind);
+    }
+    hidden * 6 > outline
 }
 
 /// A segment cut off by the image's edge shows only part of its object, so its shape says
