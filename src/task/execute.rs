@@ -774,7 +774,10 @@ impl Task {
         // The boxes as perceived are read strictly first: a side relation's alignment no
         // wider than each object's narrowest side, a round reference by the disc behind
         // what the camera sees of it. That leaves fewer placements to the arm: where none
-        // of them is within its reach, the boxes as seen.
+        // of them is within its reach, the boxes as seen (unless strictly changed nothing:
+        // neither a side relation nor a round reference).
+        let strict_differs =
+            rel.direction().is_some() || most_likely(&p.views[ref_view].category).is_round();
         'fit: for strict in [true, false] {
             let looks = [
                 (false, est, x_tool_est, true),
@@ -1046,7 +1049,7 @@ impl Task {
                 } else {
                     format!("place: {}", result.status.as_str())
                 });
-                if strict {
+                if strict && strict_differs {
                     continue 'fit;
                 }
                 self.put_down(oi, &x_grasp, &x_tool_obj);
@@ -1377,7 +1380,7 @@ impl Task {
                     format!(": {last_plan}")
                 }
             ));
-            if strict {
+            if strict && strict_differs {
                 continue 'fit;
             }
             self.put_down(oi, &x_grasp, &x_tool_obj);
