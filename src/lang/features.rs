@@ -538,16 +538,18 @@ pub fn view_segments(
 ) -> Vec<SegmentView> {
     // The table's lit colour against its albedo: the white balance and light level.
     let (w, h) = (frame.intrinsics.width, frame.intrinsics.height);
-    let mut used = vec![false; w * h];
+    // Which segment each pixel is in (0: none): the table's pixels are the rest, and what
+    // hides part of a segment is another one.
+    let mut owner = vec![0u32; w * h];
     for s in segments {
         for &i in &s.pixels {
-            used[i] = true;
+            owner[i] = s.label;
         }
     }
     let mut table_px = Vec::new();
     let mut zs = Vec::new();
     for i in (0..w * h).step_by(7) {
-        if used[i] {
+        if owner[i] != 0 {
             continue;
         }
         if let (Some(p), Some(pl)) = (frame.point(i % w, i / w), plane)
@@ -573,13 +575,6 @@ pub fn view_segments(
     } else {
         [1.0; 3]
     };
-    // Which segment each pixel is in (0: none), for what hides part of each.
-    let mut owner = vec![0u32; w * h];
-    for s in segments {
-        for &i in &s.pixels {
-            owner[i] = s.label;
-        }
-    }
     segments
         .iter()
         .map(|s| {
