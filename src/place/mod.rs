@@ -57,6 +57,19 @@ impl PlaceObject {
     /// `body` (this object's box, at any pose) as a side relation's alignment reads it:
     /// shrunk back by [`PlaceObject::grown`] and no wider than
     /// [`PlaceObject::narrowest`] either way.
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::Vector3;
+    /// use pickplace::place::{Body, PlaceObject};
+    /// let body = Body { centre: Vector3::new(0.7, 0.0, 0.78), size: Vector3::new(0.10, 0.09, 0.06), yaw: 0.0 };
+    /// let cube = PlaceObject {
+    ///     id: "cube".into(), body, category: None, wall: 0.0, grown: 0.01, narrowest: Some(0.06),
+    /// };
+    /// let a = cube.aligned(&body);
+    /// assert!((a.size.x - 0.06).abs() < 1e-12 && (a.size.y - 0.06).abs() < 1e-12);
+    /// assert_eq!(a.size.z, 0.06);
+    /// ```
     pub fn aligned(&self, body: &Body) -> Body {
         let mut b = body.shrunk(self.grown);
         if let Some(n) = self.narrowest {
