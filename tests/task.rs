@@ -272,6 +272,16 @@ fn the_left_arm_picks_what_the_right_cannot_reach() {
 /// One instruction of a generated episode: `objects` on the tabletop, the episode's seed,
 /// no noise. The task (as it left the world) and the step's report.
 fn episode(objects: &str, seed: u64, instruction: &str) -> (Task, pickplace::task::StepReport) {
+    episode_answering(objects, seed, instruction, "")
+}
+
+/// As [`episode`], the operator giving `answers` (`"no;yes"`) to the robot's questions.
+fn episode_answering(
+    objects: &str,
+    seed: u64,
+    instruction: &str,
+    answers: &str,
+) -> (Task, pickplace::task::StepReport) {
     let mut task = Task::new(
         tabletop(objects),
         TaskOptions {
@@ -281,7 +291,9 @@ fn episode(objects: &str, seed: u64, instruction: &str) -> (Task, pickplace::tas
         },
     )
     .unwrap();
-    let r = task.run(instruction, &mut Scripted::default()).remove(0);
+    let r = task
+        .run(instruction, &mut Scripted::from_list(answers))
+        .remove(0);
     (task, r)
 }
 
@@ -399,9 +411,8 @@ fn a_block_half_hidden_by_a_bottle_is_still_a_candidate() {
     // nothing matched "the block". A segment a nearer one hides is only part of its
     // object: its categories are blended towards uniform, and the block is a candidate to
     // confirm (by what it looks most like).
-    let mut task = Task::new(
-        tabletop(
-            r#"
+    let (task, r) = episode_answering(
+        r#"
           {"id": "bowl1", "category": "bowl", "color": "red", "size": [0.14519341929462254, 0.14519341929462254, 0.0677569290041572],
            "xyz": [0.7825795487636146, 0.18970840099091318, 0.7538784645020786], "yaw": 0.8962081919338525},
           {"id": "bottle2", "category": "bottle", "color": "green", "size": [0.07395450681133782, 0.07395450681133782, 0.23242844997849027],
@@ -412,20 +423,10 @@ fn a_block_half_hidden_by_a_bottle_is_still_a_candidate() {
            "xyz": [0.5819038449692762, 0.21158804065505105, 0.75222778257167], "yaw": -1.0907638160378839},
           {"id": "block5", "category": "block", "color": "red", "size": [0.06069431453414565, 0.06069431453414565, 0.06069431453414565],
            "xyz": [0.7937595831956189, -0.17342203337378342, 0.7503471572670728], "yaw": 0.9853488169264626}"#,
-        ),
-        TaskOptions {
-            noise: false,
-            seed: 14_000_121,
-            ..TaskOptions::default()
-        },
-    )
-    .unwrap();
-    let r = task
-        .run(
-            "grab the block to the right of the red bowl and place it to the right of the brown bottle",
-            &mut Scripted::from_list("yes"),
-        )
-        .remove(0);
+        14_000_121,
+        "grab the block to the right of the red bowl and place it to the right of the brown bottle",
+        "yes",
+    );
     assert_eq!(r.questions, ["Do you mean the red mug?"]);
     assert_eq!(r.target_id.as_deref(), Some("block5"), "{r:?}");
     assert_eq!(r.reference_id.as_deref(), Some("bottle3"));
