@@ -13,7 +13,8 @@
 //! Every segment is also described by the speaker network (beams re-ranked by
 //! comprehension) and by the templates; a description counts as resolved when the
 //! comprehension in use picks that segment without a question, and as right by the truth
-//! when grounding it on the scene's true objects picks the segment's object.
+//! when grounding it on the scene's true objects (by the hand-built rules, which need no
+//! pixels) picks the segment's object.
 //!
 //! With `--foreign`, every frame is lit and encoded another way (`Lighting::foreign`),
 //! standing in for frames from another renderer.
@@ -61,6 +62,13 @@ fn main() {
             .and_then(|s| s.parse().ok())
             .unwrap_or(GroundOptions::default().net_confident),
         ..GroundOptions::default()
+    };
+    // The truth's judge reads by the rules: the true objects carry categories, colours and
+    // sizes but none of the pixels' shape features or albedo that the listener network
+    // reads (with those left at zero, the network judged 38% of its own expressions wrong).
+    let truth_opts = GroundOptions {
+        comprehension: Comprehension::Rules,
+        ..opts
     };
     let (mut held, mut held_right) = (0, 0);
     let robot = Robot::pr2();
@@ -112,7 +120,9 @@ fn main() {
                 }
                 if let Some(o) = obj {
                     own_truth[h] += 1;
-                    if ground(&tviews, &e, None, &opts).is_ok_and(|g| g.best == o && !g.ambiguous) {
+                    if ground(&tviews, &e, None, &truth_opts)
+                        .is_ok_and(|g| g.best == o && !g.ambiguous)
+                    {
                         own_truth_right[h] += 1;
                     }
                 }
