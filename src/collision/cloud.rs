@@ -497,11 +497,19 @@ pub fn voxel_filter_labelled(cloud: &PointCloud, voxel: f64) -> PointCloud {
     let labels = cloud.labels.as_deref();
     let mut seen: std::collections::HashSet<(i64, i64, i64, u32), FastHash> =
         std::collections::HashSet::with_capacity_and_hasher(cloud.points.len() / 4, FastHash);
+    // A camera's neighbouring pixels mostly share a voxel: a key the same as the last
+    // point's was seen already, without a look-up.
+    let mut last = None;
     let keep: Vec<usize> = (0..cloud.points.len())
         .filter(|&i| {
             let p = &cloud.points[i];
             let l = labels.map_or(0, |l| l[i]);
-            seen.insert((floor(p.x * inv), floor(p.y * inv), floor(p.z * inv), l))
+            let key = (floor(p.x * inv), floor(p.y * inv), floor(p.z * inv), l);
+            if last == Some(key) {
+                return false;
+            }
+            last = Some(key);
+            seen.insert(key)
         })
         .collect();
     PointCloud {

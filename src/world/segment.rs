@@ -385,7 +385,13 @@ pub(crate) fn labelled_cloud_of(
         }
     }
     let normals = frame.normals_of(&all);
-    let (mut points, mut ns, mut colors, mut labels) = (vec![], vec![], vec![], vec![]);
+    let n = all.iter().filter(|p| p.is_some()).count();
+    let (mut points, mut ns, mut colors, mut labels) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
     for (i, p) in all.into_iter().enumerate() {
         if let Some(p) = p {
             points.push(p);
