@@ -15,6 +15,7 @@ use std::time::Instant;
 
 use pickplace::kinematics::Robot;
 use pickplace::lang::features::{CategoryModel, view_segments};
+use pickplace::lang::ground::side_beside;
 use pickplace::lang::ground::{Comprehension, GroundOptions, describe, ground, question, readings};
 use pickplace::lang::parse::{parse_expression, parse_instruction};
 use pickplace::world::Scene;
@@ -77,6 +78,7 @@ fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant
     };
     // An instruction with a place clause, or a plain referring expression.
     let mut alternatives = Vec::new();
+    let mut beside = false;
     let (target, place) = match parse_instruction(expr) {
         Ok(i) if i.steps[0].place.is_some() => {
             let mut rs = readings(views, &i.steps[0], None);
@@ -90,6 +92,7 @@ fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant
                 })
                 .collect();
             let r = rs.swap_remove(0);
+            beside = i.steps[0].beside && r.place == i.steps[0].place;
             (r.target, r.place)
         }
         _ => match parse_expression(expr) {
@@ -122,6 +125,8 @@ fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant
             match ground(views, rexpr, Some(g.best), &opts) {
                 Ok(r) => {
                     let rv = &views[r.best];
+                    // "Beside": the side the target stands on.
+                    let rel = if beside { side_beside(v, rv) } else { *rel };
                     (
                         json!(rel.name()),
                         json!({"xyz": [rv.centroid.x, rv.centroid.y, rv.centroid.z], "score": r.scores[r.best],

@@ -367,3 +367,175 @@ fn colours_and_categories_hold_under_other_lighting() {
         "category right for {category} of {n}"
     );
 }
+
+/// The target's (colour, categories) and the place clause's (relation, reference category)
+/// of the first step.
+fn read(
+    s: &str,
+) -> (
+    Option<Color>,
+    Vec<Category>,
+    Option<(Relation, Vec<Category>)>,
+) {
+    let i = parse_instruction(s).unwrap_or_else(|e| panic!("`{s}`: {e}"));
+    let st = &i.steps[0];
+    (
+        st.target.color,
+        st.target.categories.clone(),
+        st.place.as_ref().map(|(r, e)| (*r, e.categories.clone())),
+    )
+}
+
+#[test]
+fn rarer_phrasings_of_a_relation_mean_what_the_common_ones_do() {
+    use Category::{Bowl, Box, Mug};
+    let mug = (Some(Color::Red), vec![Mug]);
+    for (s, rel, reference) in [
+        (
+            "put the red mug in back of the bowl",
+            Relation::Behind,
+            Bowl,
+        ),
+        (
+            "place the red mug at the back of the bowl",
+            Relation::Behind,
+            Bowl,
+        ),
+        (
+            "set the red mug on the far side of the bowl",
+            Relation::Behind,
+            Bowl,
+        ),
+        (
+            "put the red mug right behind the bowl",
+            Relation::Behind,
+            Bowl,
+        ),
+        (
+            "put the red mug on the near side of the bowl",
+            Relation::InFront,
+            Bowl,
+        ),
+        (
+            "put the red mug at the front of the bowl",
+            Relation::InFront,
+            Bowl,
+        ),
+        (
+            "put the red mug on the left side of the bowl",
+            Relation::Left,
+            Bowl,
+        ),
+        (
+            "put the red mug to the left-hand side of the bowl",
+            Relation::Left,
+            Bowl,
+        ),
+        (
+            "put the red mug on the right hand side of the bowl",
+            Relation::Right,
+            Bowl,
+        ),
+        ("place the red mug left to the bowl", Relation::Left, Bowl),
+        ("put the red mug to the bowl's right", Relation::Right, Bowl),
+        (
+            "put the red mug on the blue bowl's left side",
+            Relation::Left,
+            Bowl,
+        ),
+        ("put the red mug above the box", Relation::OnTop, Box),
+        ("put the red mug over the box", Relation::OnTop, Box),
+        ("put the red mug on to the box", Relation::OnTop, Box),
+        ("stick the red mug in to the bowl", Relation::Inside, Bowl),
+        (
+            "could you put the red mug behind the bowl",
+            Relation::Behind,
+            Bowl,
+        ),
+        (
+            "I would like you to put the red mug behind the bowl",
+            Relation::Behind,
+            Bowl,
+        ),
+        (
+            "first pick up the red mug and stand it behind the bowl",
+            Relation::Behind,
+            Bowl,
+        ),
+        (
+            "put the mug that is red behind the bowl",
+            Relation::Behind,
+            Bowl,
+        ),
+    ] {
+        let (c, cats, place) = read(s);
+        assert_eq!((c, cats), mug, "`{s}`");
+        assert_eq!(place, Some((rel, vec![reference])), "`{s}`");
+    }
+    // "in back of" was read as "in" (inside) the bowl "at the back".
+    assert_eq!(
+        read("put the red mug in back of the bowl").2.unwrap().0,
+        Relation::Behind
+    );
+}
+
+#[test]
+fn beside_places_on_the_side_the_object_stands_on_and_picks_by_nearness() {
+    let scene = Scene::from_json(include_str!("../examples/data/scene.json")).unwrap();
+    let views = truth_views(&scene); // can (x 0.8, y 0), bowl (0.85, 0.3), mug (0.7, -0.25)
+    for s in [
+        "put the yellow mug next to the can",
+        "move the yellow mug beside the red can",
+        "place the mug close to the can",
+    ] {
+        let i = parse_instruction(s).unwrap();
+        let st = &i.steps[0];
+        assert!(st.beside, "`{s}`");
+        assert_eq!(st.target.categories, vec![Category::Mug], "`{s}`");
+        let (rel, r) = st.place.as_ref().unwrap();
+        assert_eq!(*rel, Relation::Left);
+        assert_eq!(r.categories, vec![Category::Can]);
+        // The mug stands right of the can: "beside" is its right.
+        assert_eq!(
+            pickplace::lang::ground::side_beside(&views[2], &views[0]),
+            Relation::Right
+        );
+    }
+    assert!(
+        !parse_instruction("put the mug left of the can")
+            .unwrap()
+            .steps[0]
+            .beside
+    );
+    // The thing next to the bowl is the can (the mug is farther), not the bowl itself
+    // ("beside" was ignored and "bowl" taken for the head noun).
+    let e = parse_expression("the thing next to the bowl").unwrap();
+    assert!(e.categories.is_empty() && e.beside.is_some());
+    let g = ground(&views, &e, None, &GroundOptions::default()).unwrap();
+    assert_eq!(g.best, 0);
+    // "Right next to": "right" stresses, it is no side.
+    let e = parse_expression("the cup right next to the bowl").unwrap();
+    assert!(e.locations.is_empty() && e.beside.is_some());
+}
+
+#[test]
+fn size_words_pick_among_the_candidates() {
+    let scene = Scene::from_json(include_str!("../examples/data/scene.json")).unwrap();
+    let views = truth_views(&scene);
+    let best = |s: &str| {
+        let e = parse_expression(s).unwrap_or_else(|e| panic!("`{s}`: {e}"));
+        ground(&views, &e, None, &GroundOptions::default())
+            .unwrap()
+            .best
+    };
+    // The bowl is the largest (16 x 16 x 7 cm) and the flattest, the can (7 x 7 x 12) the
+    // smallest and the tallest.
+    assert_eq!(best("the biggest object"), 1);
+    assert_eq!(best("the largest thing"), 1);
+    assert_eq!(best("the smallest object"), 0);
+    assert_eq!(best("the tallest one"), 0);
+    assert_eq!(best("the shortest object"), 1);
+    // With one candidate a size word changes nothing.
+    assert_eq!(best("the big mug"), 2);
+    assert_eq!(best("pick up the cylinder"), 0);
+}

@@ -9,7 +9,7 @@
 use thiserror::Error;
 
 use super::features::SegmentView;
-use super::parse::{Expr, Location};
+use super::parse::{Expr, Location, Size};
 use crate::place::Relation;
 use crate::world::{Category, Color};
 
@@ -169,6 +169,34 @@ fn location(views: &[SegmentView], subj: &[f64], i: usize, l: Location) -> f64 {
     }
 }
 
+/// How well view `i` is the biggest (smallest, tallest, shortest) of the views that fit the
+/// rest of the description (`subj`, as for [`location`]): by the ratio to the extreme, a
+/// quarter off scoring about 0.3. One candidate fits any size word.
+fn size(views: &[SegmentView], subj: &[f64], i: usize, z: Size) -> f64 {
+    let top = subj.iter().copied().fold(0.0, f64::max);
+    let set: Vec<usize> = (0..views.len()).filter(|&k| subj[k] >= 0.5 * top).collect();
+    if set.len() <= 1 {
+        return 1.0;
+    }
+    let measure = |k: usize| {
+        let v = &views[k];
+        match z {
+            Size::Big | Size::Small => (v.extent.x * v.extent.y * v.height).max(1e-9).ln(),
+            Size::Tall | Size::Short => v.height.max(1e-4).ln(),
+        }
+    };
+    let tau = match z {
+        Size::Big | Size::Small => 0.25,
+        Size::Tall | Size::Short => 0.12,
+    };
+    let m = set.iter().map(|&k| measure(k));
+    let off = match z {
+        Size::Big | Size::Tall => m.fold(f64::NEG_INFINITY, f64::max) - measure(i),
+        Size::Small | Size::Short => measure(i) - m.fold(f64::INFINITY, f64::min),
+    };
+    (-off.max(0.0) / tau).exp()
+}
+
 fn sigmoid(x: f64) -> f64 {
     1.0 / (1.0 + (-x).exp())
 }
@@ -222,6 +250,14 @@ pub fn scores(views: &[SegmentView], e: &Expr, referent: Option<usize>) -> Vec<f
             }
         }
     }
+    if !e.sizes.is_empty() {
+        let subj = s.clone();
+        for i in 0..n {
+            for &z in &e.sizes {
+                s[i] *= size(views, &subj, i, z);
+            }
+        }
+    }
     if let Some((rel, sub)) = &e.related {
         let o = scores(views, sub, referent);
         for i in 0..n {
@@ -232,11 +268,52 @@ pub fn scores(views: &[SegmentView], e: &Expr, referent: Option<usize>) -> Vec<f
             s[i] *= best;
         }
     }
+    if let Some(sub) = &e.beside {
+        let o = scores(views, sub, referent);
+        for i in 0..n {
+            let best = (0..n)
+                .filter(|&k| k != i)
+                .map(|k| o[k] * beside_score(&views[i], &views[k]))
+                .fold(0.0, f64::max);
+            s[i] *= best;
+        }
+    }
     s
 }
 
+/// How well view `a` stands beside view `b`, on any side: the gap between their footprints
+/// (as discs) against 20 cm.
+fn beside_score(a: &SegmentView, b: &SegmentView) -> f64 {
+    let gap = ((a.centre - b.centre).norm() - 0.5 * (a.extent.x + b.extent.x)).max(0.0);
+    (-(gap / 0.2).powi(2)).exp()
+}
+
+/// The side of `reference` that "beside" means for moving `target`: the side it already
+/// stands on ([`Relation::Left`] where its centre is at the reference's left or level with
+/// it, else [`Relation::Right`]), so that it moves least.
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::features::truth_views;
+/// use pickplace::lang::ground::side_beside;
+/// use pickplace::place::Relation;
+/// let scene = pickplace::world::Scene::from_json(include_str!("../../examples/data/scene.json")).unwrap();
+/// let v = truth_views(&scene); // the can (y 0), the bowl (y 0.3), the mug (y -0.25)
+/// assert_eq!(side_beside(&v[2], &v[0]), Relation::Right);
+/// assert_eq!(side_beside(&v[1], &v[0]), Relation::Left);
+/// ```
+pub fn side_beside(target: &SegmentView, reference: &SegmentView) -> Relation {
+    if target.centre.y >= reference.centre.y {
+        Relation::Left
+    } else {
+        Relation::Right
+    }
+}
+
 fn mentions_pronoun(e: &Expr) -> bool {
-    e.pronoun || e.related.as_ref().is_some_and(|(_, r)| mentions_pronoun(r))
+    e.pronoun
+        || e.related.as_ref().is_some_and(|(_, r)| mentions_pronoun(r))
+        || e.beside.as_ref().is_some_and(|r| mentions_pronoun(r))
 }
 
 /// Grounds `e` among `views`.

@@ -54,6 +54,34 @@ impl Location {
     }
 }
 
+/// A size word, relative to the other candidates (the biggest of them, the tallest ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Size {
+    /// Largest volume ("big", "largest").
+    Big,
+    /// Smallest volume ("small", "tiny").
+    Small,
+    /// Highest top ("tall", "tallest").
+    Tall,
+    /// Lowest top ("short", "flat").
+    Short,
+}
+
+fn size_word(w: &str) -> Option<Size> {
+    Some(match w {
+        "big" | "bigger" | "biggest" | "large" | "larger" | "largest" | "huge" | "giant" => {
+            Size::Big
+        }
+        "small" | "smaller" | "smallest" | "little" | "littlest" | "tiny" | "tiniest" => {
+            Size::Small
+        }
+        "tall" | "taller" | "tallest" | "high" | "higher" | "highest" => Size::Tall,
+        "short" | "shorter" | "shortest" | "low" | "lower" | "lowest" | "flat" | "flatter"
+        | "flattest" => Size::Short,
+        _ => return None,
+    })
+}
+
 /// A referring expression.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Expr {
@@ -65,8 +93,12 @@ pub struct Expr {
     pub categories: Vec<Category>,
     /// Location words.
     pub locations: Vec<Location>,
+    /// Size words.
+    pub sizes: Vec<Size>,
     /// A relation to another object ("the cup left of the bowl").
     pub related: Option<(Relation, Box<Expr>)>,
+    /// An object it stands beside, on either side ("the cup next to the bowl").
+    pub beside: Option<Box<Expr>>,
     /// The words it came from.
     pub text: String,
 }
@@ -78,7 +110,9 @@ impl Expr {
             && self.color.is_none()
             && self.categories.is_empty()
             && self.locations.is_empty()
+            && self.sizes.is_empty()
             && self.related.is_none()
+            && self.beside.is_none()
     }
 }
 
@@ -94,6 +128,10 @@ pub struct Step {
     /// Other readings of the same words ("put the cup left of the bowl in the box" splits
     /// at either relation), for the grounding to choose among by how well they fit the scene.
     pub alternatives: Vec<(Expr, Option<(Relation, Expr)>)>,
+    /// The place clause said "beside" ("next to", "close to"): `place` holds
+    /// [`Relation::Left`], and either side will do ([`crate::lang::ground::side_beside`]
+    /// picks one).
+    pub beside: bool,
 }
 
 /// A parsed instruction: steps in order.
@@ -144,6 +182,7 @@ fn category_word(w: &str) -> Option<Vec<Category>> {
         "plate" | "plates" | "dish" | "saucer" => vec![Plate],
         "block" | "blocks" | "cube" | "cubes" | "brick" => vec![Block],
         "container" | "containers" => vec![Bowl, Box],
+        "cylinder" | "cylinders" | "cylindrical" => vec![Can, Bottle, Cup],
         "fruit" => vec![Banana],
         // Generic nouns: any category.
         "thing" | "things" | "object" | "objects" | "one" | "item" | "items" | "toy" => vec![],
@@ -260,6 +299,22 @@ fn filler(w: &str) -> bool {
             | "gently"
             | "quickly"
             | "again"
+            | "away"
+            | "first"
+            | "stick"
+            | "stand"
+            | "store"
+            | "insert"
+            | "transfer"
+            | "relocate"
+            | "shift"
+            | "slide"
+            | "pop"
+            | "stash"
+            | "should"
+            | "must"
+            | "try"
+            | "able"
     )
 }
 
@@ -330,6 +385,233 @@ pub fn tokenize(s: &str) -> Vec<String> {
         .collect()
 }
 
+/// Whether `w` can begin a noun phrase (an article, a colour, an object word, a pronoun).
+fn starts_object(w: &str) -> bool {
+    matches!(w, "the" | "a" | "an" | "this" | "that" | "it" | "them")
+        || color_word(w).is_some()
+        || category_word(w).is_some()
+}
+
+/// Rewrites the many ways people say a relation or a clause into the forms the parser reads,
+/// so that rarer phrasings mean what the common ones do: "in back of", "at the rear of" and
+/// "on the far side of" become "behind"; "on the left-hand side of", "left side of" and
+/// "left to" become "to the left of"; "on the near side of" and "at the front of" become
+/// "in front of"; "above" and "over the" become "on top of"; "next to", "close to", "near
+/// the" and "alongside" become "beside"; "the bowl's left" becomes "to the left of the
+/// bowl"; "right" before a relation ("right behind") and the relative pronouns of "that is
+/// red" are dropped.
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::parse::{normalize, tokenize};
+/// let n = |s: &str| normalize(tokenize(s)).join(" ");
+/// assert_eq!(n("put it in back of the bowl"), "put it behind the bowl");
+/// assert_eq!(n("on the right-hand side of the box"), "to the right of the box");
+/// assert_eq!(n("put it to the bowl's left"), "put it to the left of the bowl");
+/// assert_eq!(n("the mug that is red right next to the can"), "the mug red beside the can");
+/// ```
+pub fn normalize(t: Vec<String>) -> Vec<String> {
+    let side = |w: &str| matches!(w, "left" | "right");
+    let mut out: Vec<String> = Vec::with_capacity(t.len());
+    let w = |i: usize| t.get(i).map(String::as_str).unwrap_or("");
+    let mut i = 0;
+    while i < t.len() {
+        let at = |k: usize| w(i + k);
+        let emit = |out: &mut Vec<String>, words: &[&str]| {
+            out.extend(words.iter().map(|x| (*x).to_owned()));
+        };
+        // A possessive side: "the (red) bowl's left (side)" -> "to the left of the (red) bowl".
+        if let Some(stem) = at(0).strip_suffix("'s")
+            && (category_word(stem).is_some() || color_word(stem).is_some())
+            && matches!(at(1), "left" | "right" | "front" | "back" | "rear")
+        {
+            // The noun phrase before it, and the preposition before that.
+            let mut start = out.len();
+            while start > 0
+                && (color_word(&out[start - 1]).is_some()
+                    || location_word(&out[start - 1]).is_some()
+                    || matches!(out[start - 1].as_str(), "the" | "a" | "an"))
+            {
+                start -= 1;
+            }
+            let np: Vec<String> = out[start..]
+                .iter()
+                .filter(|x| !matches!(x.as_str(), "the" | "a" | "an"))
+                .cloned()
+                .collect();
+            if start > 0 && matches!(out[start - 1].as_str(), "to" | "on" | "at" | "in" | "by") {
+                start -= 1;
+            }
+            out.truncate(start);
+            match at(1) {
+                "left" | "right" => emit(&mut out, &["to", "the", at(1), "of"]),
+                "front" => emit(&mut out, &["in", "front", "of"]),
+                _ => emit(&mut out, &["behind"]),
+            }
+            out.push("the".into());
+            out.extend(np);
+            out.push(stem.to_owned());
+            i += match (at(2), at(3)) {
+                ("hand", "side") => 4,
+                ("side", _) => 3,
+                _ => 2,
+            };
+            continue;
+        }
+        let prep = matches!(at(0), "on" | "to" | "at" | "by" | "in");
+        // "(on|to|at) the left(-hand) side of", "left(-hand) side of".
+        let (lead, s) = if prep && at(1) == "the" {
+            (2, at(2))
+        } else {
+            (0, at(0))
+        };
+        if side(s) || matches!(s, "lefthand" | "righthand") {
+            let word = if s.starts_with("left") {
+                "left"
+            } else {
+                "right"
+            };
+            let k = i + lead + 1;
+            let used = match (w(k), w(k + 1), w(k + 2)) {
+                ("hand", "side", "of") => Some(lead + 4),
+                ("side", "of", _) => Some(lead + 3),
+                _ if s.ends_with("hand") && w(k) == "side" && w(k + 1) == "of" => Some(lead + 3),
+                // "left to the bowl" (not "to the left to").
+                ("to", next, _) if lead == 0 && s == word && starts_object(next) => Some(1 + 1),
+                _ => None,
+            };
+            if let Some(used) = used {
+                emit(&mut out, &["to", "the", word, "of"]);
+                i += used;
+                continue;
+            }
+        }
+        // Behind.
+        let behind = if at(0) == "in" && at(1) == "back" && at(2) == "of" {
+            Some(3)
+        } else if prep && at(1) == "the" && matches!(at(2), "back" | "rear") && at(3) == "of" {
+            Some(4)
+        } else if prep
+            && at(1) == "the"
+            && matches!(at(2), "far" | "other" | "opposite" | "farther" | "further")
+            && at(3) == "side"
+            && at(4) == "of"
+        {
+            Some(5)
+        } else if at(0) == "beyond" {
+            Some(1)
+        } else {
+            None
+        };
+        if let Some(used) = behind {
+            emit(&mut out, &["behind"]);
+            i += used;
+            continue;
+        }
+        // In front.
+        let front = if prep
+            && at(1) == "the"
+            && matches!(at(2), "near" | "nearer" | "close" | "closer" | "front")
+            && at(3) == "side"
+            && at(4) == "of"
+        {
+            Some(5)
+        } else if (prep && at(1) == "this" && at(2) == "side" && at(3) == "of")
+            || (matches!(at(0), "at" | "to" | "in")
+                && at(1) == "the"
+                && at(2) == "front"
+                && at(3) == "of")
+        {
+            Some(4)
+        } else {
+            None
+        };
+        if let Some(used) = front {
+            emit(&mut out, &["in", "front", "of"]);
+            i += used;
+            continue;
+        }
+        // On top.
+        if at(0) == "above" || (at(0) == "over" && starts_object(at(1)) && at(1) != "that") {
+            emit(&mut out, &["on", "top", "of"]);
+            i += 1;
+            continue;
+        }
+        if at(0) == "on" && at(1) == "the" && at(2) == "top" && at(3) == "of" {
+            emit(&mut out, &["on", "top", "of"]);
+            i += 4;
+            continue;
+        }
+        if (at(0) == "on" || at(0) == "up") && at(1) == "to" && starts_object(at(2)) {
+            emit(&mut out, &["onto"]);
+            i += 2;
+            continue;
+        }
+        if at(0) == "in" && at(1) == "to" && starts_object(at(2)) {
+            emit(&mut out, &["into"]);
+            i += 2;
+            continue;
+        }
+        // Beside.
+        let beside = match (at(0), at(1)) {
+            ("next" | "close" | "closer" | "adjacent" | "near" | "nearer", "to") => Some(2),
+            ("beside" | "besides" | "alongside", _) => Some(1),
+            // "near the bowl" (not "the near cup").
+            ("near" | "nearby" | "by", "the" | "a" | "an" | "it" | "this" | "that" | "them")
+                if !out.is_empty() =>
+            {
+                Some(1)
+            }
+            _ => None,
+        };
+        if let Some(used) = beside {
+            emit(&mut out, &["beside"]);
+            i += used;
+            continue;
+        }
+        // "right behind", "right next to": "right" only stresses the relation.
+        if matches!(at(0), "right" | "just" | "directly" | "immediately")
+            && (matches!(
+                at(1),
+                "behind"
+                    | "beside"
+                    | "besides"
+                    | "next"
+                    | "above"
+                    | "over"
+                    | "inside"
+                    | "into"
+                    | "onto"
+                    | "alongside"
+                    | "beyond"
+            ) || (at(1) == "in" && at(2) == "front")
+                || (at(1) == "on" && at(2) == "top"))
+        {
+            i += 1;
+            continue;
+        }
+        // "the mug that is red", "the one which is on the left".
+        if matches!(at(0), "that" | "which" | "who")
+            && matches!(at(1), "is" | "are" | "was" | "stands" | "sits" | "lies")
+            && !out.is_empty()
+        {
+            i += 2;
+            continue;
+        }
+        if matches!(at(0), "that's" | "which's")
+            && !out.is_empty()
+            && at(1) != "it"
+            && !at(1).is_empty()
+        {
+            i += 1;
+            continue;
+        }
+        out.push(t[i].clone());
+        i += 1;
+    }
+    out
+}
+
 /// Relation phrases at token position `i`: the relation and the number of tokens used.
 fn relation_at(t: &[String], i: usize) -> Option<(Relation, usize)> {
     let w = |k: usize| t.get(i + k).map(String::as_str).unwrap_or("");
@@ -396,10 +678,14 @@ fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
         ..Expr::default()
     };
     let mut i = 0;
+    // Whether a noun (a generic one too: "the thing left of the bowl"), a colour or a
+    // pronoun came already: what follows a relation word is then another object.
+    let mut head = false;
     while i < t.len() {
+        let has_head = head || e.color.is_some() || !e.categories.is_empty() || e.pronoun;
         // A relation to another object: the rest is its expression.
         if let Some((rel, used)) = relation_at(t, i)
-            && (e.color.is_some() || !e.categories.is_empty() || e.pronoun)
+            && has_head
         {
             let rest = &t[i + used..];
             let sub = expr_of(rest, unknown);
@@ -408,9 +694,14 @@ fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
                 break;
             }
         }
-        // "next to", "near", "beside": a relation without a side; keep it as a location-free
-        // reference through `Behind`-less proximity is not a contract relation, so parse the
-        // object and ignore the side.
+        // "beside" (the normal form of "next to", "close to"): either side of another object.
+        if t[i] == "beside" && has_head {
+            let sub = expr_of(&t[i + 1..], unknown);
+            if !sub.is_empty() {
+                e.beside = Some(Box::new(sub));
+                break;
+            }
+        }
         let w = t[i].as_str();
         // "can you ...", "could you ...": the verb, not the object.
         if w == "can" && t.get(i + 1).map(String::as_str) == Some("you") {
@@ -420,11 +711,14 @@ fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
         if let Some(c) = color_word(w) {
             e.color = Some(c);
         } else if let Some(c) = category_word(w) {
+            head = true;
             if !c.is_empty() {
                 e.categories = c;
             }
         } else if let Some(l) = location_word(w) {
             e.locations.push(l);
+        } else if let Some(z) = size_word(w) {
+            e.sizes.push(z);
         } else if is_pronoun(w) {
             e.pronoun = true;
         } else if w == "top" || w == "bottom" {
@@ -453,7 +747,7 @@ fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
 /// assert!(parse_expression("the glorp").is_err());
 /// ```
 pub fn parse_expression(s: &str) -> Result<Expr, ParseError> {
-    let t = tokenize(s);
+    let t = normalize(tokenize(s));
     if t.is_empty() {
         return Err(ParseError::Empty);
     }
@@ -465,8 +759,9 @@ pub fn parse_expression(s: &str) -> Result<Expr, ParseError> {
     Ok(e)
 }
 
-const PLACE_VERBS: [&str; 10] = [
-    "place", "put", "set", "drop", "move", "leave", "lay", "position", "bring", "carry",
+const PLACE_VERBS: [&str; 20] = [
+    "place", "put", "set", "drop", "move", "leave", "lay", "position", "bring", "carry", "stick",
+    "stand", "store", "insert", "transfer", "relocate", "shift", "slide", "pop", "stash",
 ];
 
 /// Splits a sentence into steps at "then", "after that", "next" and sentence ends.
@@ -515,7 +810,8 @@ fn relation_positions(t: &[String]) -> Vec<(usize, usize)> {
         }
         if seen_object
             && i > 0
-            && let Some((_, used)) = relation_at(t, i)
+            && let Some((_, used)) =
+                relation_at(t, i).or((t[i] == "beside").then_some((Relation::Left, 1)))
         {
             out.push((i, used));
             i += used;
@@ -532,10 +828,13 @@ fn place_clause(
     unknown: &mut Vec<String>,
 ) -> Result<Option<(Relation, Expr)>, ParseError> {
     let mut i = 0;
-    while i < p.len() && (is_pronoun(&p[i]) || filler(&p[i]) && relation_at(p, i).is_none()) {
+    while i < p.len()
+        && (is_pronoun(&p[i]) || filler(&p[i]) && relation_at(p, i).is_none() && p[i] != "beside")
+    {
         i += 1;
     }
-    match relation_at(p, i) {
+    let beside = (p.get(i).map(String::as_str) == Some("beside")).then_some((Relation::Left, 1));
+    match relation_at(p, i).or(beside) {
         Some((rel, used)) => {
             let reference = expr_of(&p[i + used..], unknown);
             if reference.is_empty() {
@@ -553,10 +852,51 @@ fn place_clause(
     }
 }
 
-/// Parses one step's tokens.
-fn step_of(t: &[String]) -> Result<Step, ParseError> {
-    let text = t.join(" ");
+/// Parses one step's tokens (normalised), said as `text`.
+fn step_of(t: &[String], text: String) -> Result<Step, ParseError> {
     let mut unknown = Vec::new();
+    // Politeness before the verb ("could you put ...", "I would like you to put ...").
+    let lead = t
+        .iter()
+        .enumerate()
+        .take_while(|(k, w)| {
+            matches!(
+                w.as_str(),
+                "could"
+                    | "would"
+                    | "will"
+                    | "you"
+                    | "please"
+                    | "pls"
+                    | "kindly"
+                    | "robot"
+                    | "hey"
+                    | "now"
+                    | "i"
+                    | "want"
+                    | "like"
+                    | "need"
+                    | "to"
+                    | "first"
+                    | "ok"
+                    | "okay"
+                    | "so"
+                    | "let's"
+                    | "let"
+                    | "us"
+                    | "go"
+                    | "ahead"
+                    | "just"
+                    | "also"
+                    | "should"
+                    | "must"
+                    | "try"
+                    | "able"
+                    | "and"
+            ) || (w.as_str() == "can" && t.get(k + 1).map(String::as_str) == Some("you"))
+        })
+        .count();
+    let t = &t[lead..];
     // The place clause starts at a place verb that follows the pick clause ("... and put it
     // behind ..."), or, with a single leading place verb, at a relation phrase: every such
     // split is a reading, the last one first.
@@ -568,15 +908,24 @@ fn step_of(t: &[String]) -> Result<Step, ParseError> {
         .map(|(i, _)| i);
     let leading_place_verb = t.first().is_some_and(|w| PLACE_VERBS.contains(&w.as_str()));
     let mut readings: Vec<(Expr, Option<(Relation, Expr)>)> = Vec::new();
+    // Whether each reading's place clause said "beside".
+    let mut beside: Vec<bool> = Vec::new();
+    let says_beside = |p: &[String]| {
+        p.iter()
+            .find(|w| !(is_pronoun(w) || filler(w) && w.as_str() != "beside"))
+            .is_some_and(|w| w == "beside")
+    };
     match verb_at {
         Some(i) => {
             let target = expr_of(&t[..i], &mut unknown);
             let place = place_clause(&t[i + 1..], &mut unknown)?;
+            beside.push(place.is_some() && says_beside(&t[i + 1..]));
             readings.push((target, place));
         }
         None if leading_place_verb => {
             let splits = relation_positions(t);
             if splits.is_empty() {
+                beside.push(false);
                 readings.push((expr_of(t, &mut unknown), None));
             }
             for &(i, _) in splits.iter().rev() {
@@ -585,6 +934,7 @@ fn step_of(t: &[String]) -> Result<Step, ParseError> {
                 let place = place_clause(&t[i..], &mut u);
                 match place {
                     Ok(Some(p)) if u.is_empty() && !target.is_empty() => {
+                        beside.push(says_beside(&t[i..]));
                         readings.push((target, Some(p)))
                     }
                     Ok(_) | Err(_) if readings.is_empty() && i == splits[splits.len() - 1].0 => {
@@ -596,7 +946,10 @@ fn step_of(t: &[String]) -> Result<Step, ParseError> {
                 }
             }
         }
-        None => readings.push((expr_of(t, &mut unknown), None)),
+        None => {
+            beside.push(false);
+            readings.push((expr_of(t, &mut unknown), None));
+        }
     }
     if !unknown.is_empty() {
         return Err(ParseError::UnknownWords(unknown));
@@ -617,6 +970,7 @@ fn step_of(t: &[String]) -> Result<Step, ParseError> {
         place,
         text,
         alternatives: readings,
+        beside: beside.first().copied().unwrap_or(false),
     })
 }
 
@@ -641,7 +995,8 @@ pub fn parse_instruction(s: &str) -> Result<Instruction, ParseError> {
         if p.is_empty() {
             continue;
         }
-        steps.push(step_of(&p)?);
+        let text = p.join(" ");
+        steps.push(step_of(&normalize(p), text)?);
     }
     if steps.is_empty() {
         return Err(ParseError::Empty);
@@ -659,7 +1014,8 @@ pub fn parse_instruction(s: &str) -> Result<Instruction, ParseError> {
             let reading = std::iter::once((s.target.clone(), s.place.clone()))
                 .chain(s.alternatives.iter().cloned())
                 .find(|(t, p)| bare(t) && p.is_some());
-            if let Some((_, place)) = reading {
+            if let Some((t, place)) = reading {
+                prev.beside = s.beside && place == s.place && t == s.target;
                 prev.place = place;
                 prev.text = format!("{} then {}", prev.text, s.text);
                 continue;
@@ -739,6 +1095,7 @@ pub fn parse_reply(s: &str) -> Result<Reply, ParseError> {
         })
         .cloned()
         .collect();
+    let rest = normalize(rest);
     let said_no = no.contains(&first) || t.iter().any(|w| no.contains(&w.as_str()));
     let mut unknown = Vec::new();
     let e = expr_of(&rest, &mut unknown);

@@ -558,6 +558,8 @@ impl Task {
                     }
                 }
             }
+            // "Beside": the side it stands on already (decided once the reference is known).
+            let beside = step.beside && place == step.place;
             let place = match place {
                 None => None,
                 Some((rel, rexpr)) => {
@@ -578,6 +580,12 @@ impl Task {
                         }
                         Ok(r) => {
                             report.reference_id = self.object_of(&p.views[r]);
+                            let rel = if beside {
+                                crate::lang::ground::side_beside(&p.views[target], &p.views[r])
+                            } else {
+                                rel
+                            };
+                            report.relation = Some(rel.name().to_owned());
                             Some((rel, r))
                         }
                         Err(why) => {
