@@ -539,3 +539,35 @@ fn size_words_pick_among_the_candidates() {
     assert_eq!(best("the big mug"), 2);
     assert_eq!(best("pick up the cylinder"), 0);
 }
+
+#[test]
+fn two_place_steps_can_share_one_verb_and_that_can_be_a_determiner() {
+    let i =
+        parse_instruction("put the cup to the left of the bowl and the ball in the box").unwrap();
+    assert_eq!(i.steps.len(), 2);
+    assert_eq!(i.steps[0].target.categories, vec![Category::Cup]);
+    assert_eq!(i.steps[0].place.as_ref().unwrap().0, Relation::Left);
+    assert_eq!(i.steps[1].target.categories, vec![Category::Ball]);
+    assert_eq!(i.steps[1].place.as_ref().unwrap().0, Relation::Inside);
+    assert_eq!(i.steps[1].text, "put the ball in the box");
+    // "and" before a verb still joins the pick and the place of one step.
+    assert_eq!(
+        parse_instruction("pick up the cup and put it in the box")
+            .unwrap()
+            .steps
+            .len(),
+        1
+    );
+    let e = parse_expression("that red mug").unwrap();
+    assert!(!e.pronoun && e.color == Some(Color::Red));
+    assert!(parse_expression("that").unwrap().pronoun);
+    let (c, cats, place) = read("give me that red mug");
+    assert_eq!(
+        (c, cats, place),
+        (Some(Color::Red), vec![Category::Mug], None)
+    );
+    assert_eq!(
+        read("place the red mug towards the left of the bowl").2,
+        Some((Relation::Left, vec![Category::Bowl]))
+    );
+}

@@ -252,6 +252,9 @@ fn filler(w: &str) -> bool {
             | "one's"
             | "side"
             | "hand"
+            | "give"
+            | "towards"
+            | "toward"
             | "place"
             | "put"
             | "set"
@@ -458,7 +461,10 @@ pub fn normalize(t: Vec<String>) -> Vec<String> {
             };
             continue;
         }
-        let prep = matches!(at(0), "on" | "to" | "at" | "by" | "in");
+        let prep = matches!(
+            at(0),
+            "on" | "to" | "at" | "by" | "in" | "towards" | "toward"
+        );
         // "(on|to|at) the left(-hand) side of", "left(-hand) side of".
         let (lead, s) = if prep && at(1) == "the" {
             (2, at(2))
@@ -719,6 +725,15 @@ fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
             e.locations.push(l);
         } else if let Some(z) = size_word(w) {
             e.sizes.push(z);
+        } else if matches!(w, "that" | "this")
+            && t.get(i + 1).is_some_and(|n| {
+                color_word(n).is_some()
+                    || category_word(n).is_some()
+                    || size_word(n).is_some()
+                    || location_word(n).is_some()
+            })
+        {
+            // "that red mug": a determiner, not "it".
         } else if is_pronoun(w) {
             e.pronoun = true;
         } else if w == "top" || w == "bottom" {
@@ -974,6 +989,36 @@ fn step_of(t: &[String], text: String) -> Result<Step, ParseError> {
     })
 }
 
+/// "Put the cup left of the bowl and the ball in the box": two place steps sharing the verb,
+/// where both halves read as a complete step with a place clause; else the tokens as one
+/// step. Each with its text (the words said: `said` when not split).
+fn conjoined(t: Vec<String>, said: &[String]) -> Vec<(Vec<String>, String)> {
+    let verb = t
+        .first()
+        .filter(|w| PLACE_VERBS.contains(&w.as_str()))
+        .cloned();
+    if let Some(verb) = verb {
+        let complete = |x: &[String]| step_of(x, String::new()).is_ok_and(|s| s.place.is_some());
+        for j in 2..t.len().saturating_sub(2) {
+            if t[j] != "and" || !starts_object(&t[j + 1]) || is_pronoun(&t[j + 1]) {
+                continue;
+            }
+            let first = t[..j].to_vec();
+            let rest: Vec<String> = std::iter::once(verb.clone())
+                .chain(t[j + 1..].iter().cloned())
+                .collect();
+            if complete(&first) && complete(&rest) {
+                let text = first.join(" ");
+                let mut out = vec![(first, text)];
+                let rest_said = rest.clone();
+                out.extend(conjoined(rest, &rest_said));
+                return out;
+            }
+        }
+    }
+    vec![(t, said.join(" "))]
+}
+
 /// Parses an instruction into steps.
 ///
 /// # Examples
@@ -995,8 +1040,9 @@ pub fn parse_instruction(s: &str) -> Result<Instruction, ParseError> {
         if p.is_empty() {
             continue;
         }
-        let text = p.join(" ");
-        steps.push(step_of(&normalize(p), text)?);
+        for (t, text) in conjoined(normalize(p.clone()), &p) {
+            steps.push(step_of(&t, text)?);
+        }
     }
     if steps.is_empty() {
         return Err(ParseError::Empty);
