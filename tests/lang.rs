@@ -571,3 +571,23 @@ fn two_place_steps_can_share_one_verb_and_that_can_be_a_determiner() {
         Some((Relation::Left, vec![Category::Bowl]))
     );
 }
+
+#[test]
+fn more_ways_of_saying_yes() {
+    for s in [
+        "that's the one",
+        "absolutely",
+        "okay",
+        "yes, the red one",
+        "this one",
+    ] {
+        assert_eq!(parse_reply(s).unwrap(), Reply::Yes, "`{s}`");
+    }
+    for s in ["no, the other one", "no that's wrong", "wrong one"] {
+        assert_eq!(parse_reply(s).unwrap(), Reply::No, "`{s}`");
+    }
+    assert!(matches!(
+        parse_reply("no, the cup next to the bowl").unwrap(),
+        Reply::Correction(e) if e.beside.is_some()
+    ));
+}

@@ -1097,15 +1097,31 @@ pub fn parse_reply(s: &str) -> Result<Reply, ParseError> {
         "affirmative",
         "indeed",
         "right",
+        "absolutely",
+        "definitely",
+        "certainly",
+        "ok",
+        "okay",
+        "yea",
+        "ya",
+        "aye",
+        "perfect",
     ];
     let no = ["no", "nope", "nah", "wrong", "incorrect", "not", "negative"];
     let first = t[0].as_str();
-    if yes.contains(&first)
-        && t.len() <= 3
-        && !t
-            .iter()
-            .skip(1)
-            .any(|w| category_word(w).is_some() || color_word(w).is_some())
+    let any_no = t.iter().any(|w| no.contains(&w.as_str()));
+    // "yes", "yes please", and "yes, the red one" (the description only agrees).
+    if yes.contains(&first) && !any_no {
+        return Ok(Reply::Yes);
+    }
+    // "that one", "that's the one", "this one".
+    if t.iter().any(|w| w == "one")
+        && t.iter().all(|w| {
+            matches!(
+                w.as_str(),
+                "that" | "that's" | "this" | "the" | "one" | "it" | "is" | "exactly" | "just"
+            )
+        })
     {
         return Ok(Reply::Yes);
     }
