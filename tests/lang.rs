@@ -591,3 +591,38 @@ fn more_ways_of_saying_yes() {
         Reply::Correction(e) if e.beside.is_some()
     ));
 }
+
+#[test]
+fn shades_materials_and_compound_nouns_keep_the_head_noun_and_the_colour() {
+    for (s, color, cat) in [
+        ("pick up the dark red mug", Some(Color::Red), Category::Mug),
+        (
+            "grab the light blue bowl",
+            Some(Color::Blue),
+            Category::Bowl,
+        ),
+        ("take the magenta ball", Some(Color::Pink), Category::Ball),
+        ("pick up the cyan cup", Some(Color::Blue), Category::Cup),
+        ("pick up the beige box", Some(Color::Brown), Category::Box),
+        ("pick up the mug in red", Some(Color::Red), Category::Mug),
+        ("pick up the coke can", None, Category::Can),
+        ("pick up the water bottle", None, Category::Bottle),
+        ("pick up the wine glass", None, Category::Cup),
+        ("pick up the tennis ball", None, Category::Ball),
+        ("pick up the wooden block", None, Category::Block),
+        ("pick up the dinner plate", None, Category::Plate),
+        ("pick up the red cuboid", Some(Color::Red), Category::Block),
+    ] {
+        let (c, cats, _) = read(s);
+        assert_eq!((c, cats), (color, vec![cat]), "`{s}`");
+    }
+    assert_eq!(
+        read("pick up the pink ball and throw it in the box").2,
+        Some((Relation::Inside, vec![Category::Box]))
+    );
+    // A colour outside the palette is still an error, never a guess.
+    assert!(matches!(
+        parse_instruction("pick up the grey can"),
+        Err(ParseError::UnknownWords(_))
+    ));
+}

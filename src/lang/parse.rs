@@ -154,16 +154,16 @@ pub enum Reply {
 
 fn color_word(w: &str) -> Option<Color> {
     Some(match w {
-        "red" | "crimson" | "scarlet" => Color::Red,
-        "green" | "lime" => Color::Green,
-        "blue" | "navy" => Color::Blue,
-        "yellow" | "golden" => Color::Yellow,
-        "orange" => Color::Orange,
-        "purple" | "violet" | "lilac" => Color::Purple,
-        "white" => Color::White,
-        "black" => Color::Black,
-        "pink" | "rose" => Color::Pink,
-        "brown" => Color::Brown,
+        "red" | "crimson" | "scarlet" | "maroon" | "burgundy" | "cherry" | "reddish" => Color::Red,
+        "green" | "lime" | "olive" | "emerald" | "greenish" => Color::Green,
+        "blue" | "navy" | "cyan" | "turquoise" | "teal" | "azure" | "bluish" => Color::Blue,
+        "yellow" | "golden" | "gold" | "amber" | "lemon" | "yellowish" => Color::Yellow,
+        "orange" | "tangerine" | "orangish" => Color::Orange,
+        "purple" | "violet" | "lilac" | "lavender" | "mauve" | "purplish" => Color::Purple,
+        "white" | "ivory" | "cream" => Color::White,
+        "black" | "ebony" | "charcoal" => Color::Black,
+        "pink" | "rose" | "magenta" | "fuchsia" | "pinkish" => Color::Pink,
+        "brown" | "beige" | "tan" | "chocolate" | "brownish" => Color::Brown,
         _ => return None,
     })
 }
@@ -173,16 +173,19 @@ fn category_word(w: &str) -> Option<Vec<Category>> {
     Some(match w {
         "mug" | "mugs" | "coffeemug" => vec![Mug],
         "cup" | "cups" | "glass" | "tumbler" | "beaker" => vec![Cup],
-        "bowl" | "bowls" => vec![Bowl],
-        "box" | "boxes" | "crate" | "bin" | "tray" | "basket" => vec![Box],
+        "bowl" | "bowls" | "pot" | "tub" => vec![Bowl],
+        "box" | "boxes" | "crate" | "bin" | "tray" | "basket" | "carton" | "package" | "parcel" => {
+            vec![Box]
+        }
         "ball" | "balls" | "sphere" | "orb" => vec![Ball],
         "banana" | "bananas" => vec![Banana],
-        "bottle" | "bottles" | "flask" => vec![Bottle],
+        "bottle" | "bottles" | "flask" | "vase" => vec![Bottle],
         "can" | "cans" | "tin" | "soda" => vec![Can],
         "plate" | "plates" | "dish" | "saucer" => vec![Plate],
-        "block" | "blocks" | "cube" | "cubes" | "brick" => vec![Block],
+        "block" | "blocks" | "cube" | "cubes" | "brick" | "bricks" | "cuboid" => vec![Block],
         "container" | "containers" => vec![Bowl, Box],
         "cylinder" | "cylinders" | "cylindrical" => vec![Can, Bottle, Cup],
+        "jar" | "jars" => vec![Can, Bottle],
         "fruit" => vec![Banana],
         // Generic nouns: any category.
         "thing" | "things" | "object" | "objects" | "one" | "item" | "items" | "toy" => vec![],
@@ -255,6 +258,64 @@ fn filler(w: &str) -> bool {
             | "give"
             | "towards"
             | "toward"
+            // Shades and materials, and the first word of compound nouns ("soda can",
+            // "tennis ball"): the head noun and the colour carry the meaning.
+            | "dark"
+            | "light"
+            | "bright"
+            | "pale"
+            | "deep"
+            | "vivid"
+            | "pastel"
+            | "shiny"
+            | "glossy"
+            | "matte"
+            | "plain"
+            | "solid"
+            | "round"
+            | "square"
+            | "rectangular"
+            | "spherical"
+            | "cubic"
+            | "curved"
+            | "long"
+            | "empty"
+            | "open"
+            | "hollow"
+            | "plastic"
+            | "paper"
+            | "metal"
+            | "metallic"
+            | "ceramic"
+            | "rubber"
+            | "wooden"
+            | "cardboard"
+            | "coke"
+            | "cola"
+            | "beer"
+            | "juice"
+            | "milk"
+            | "tea"
+            | "water"
+            | "wine"
+            | "drinking"
+            | "tennis"
+            | "soccer"
+            | "cereal"
+            | "shoe"
+            | "storage"
+            | "salad"
+            | "soup"
+            | "dinner"
+            | "lego"
+            | "colour"
+            | "color"
+            | "throw"
+            | "toss"
+            | "chuck"
+            | "dump"
+            | "plop"
+            | "deposit"
             | "place"
             | "put"
             | "set"
@@ -537,6 +598,11 @@ pub fn normalize(t: Vec<String>) -> Vec<String> {
             i += used;
             continue;
         }
+        // "the mug in red": a colour, not a container.
+        if at(0) == "in" && color_word(at(1)).is_some() && category_word(at(2)).is_none() {
+            i += 1;
+            continue;
+        }
         // On top.
         if at(0) == "above" || (at(0) == "over" && starts_object(at(1)) && at(1) != "that") {
             emit(&mut out, &["on", "top", "of"]);
@@ -774,9 +840,10 @@ pub fn parse_expression(s: &str) -> Result<Expr, ParseError> {
     Ok(e)
 }
 
-const PLACE_VERBS: [&str; 20] = [
+const PLACE_VERBS: [&str; 26] = [
     "place", "put", "set", "drop", "move", "leave", "lay", "position", "bring", "carry", "stick",
-    "stand", "store", "insert", "transfer", "relocate", "shift", "slide", "pop", "stash",
+    "stand", "store", "insert", "transfer", "relocate", "shift", "slide", "pop", "stash", "throw",
+    "toss", "chuck", "dump", "plop", "deposit",
 ];
 
 /// Splits a sentence into steps at "then", "after that", "next" and sentence ends.
