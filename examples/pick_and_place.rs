@@ -153,10 +153,7 @@ fn main() {
             }
         };
         eprintln!("[{}] {instruction}", k + 1);
-        let tidy = {
-            let l = instruction.to_lowercase();
-            l.contains("tidy") || l.contains("the rest") || l.contains(" all the ")
-        };
+        let tidy = Task::is_tidy_request(&instruction);
         let reports = if tidy {
             task.run_tidy_up(&instruction)
         } else if interactive {

@@ -433,3 +433,42 @@ fn a_block_half_hidden_by_a_bottle_is_still_a_candidate() {
     assert!(r.grasped && r.placed && r.relation_holds, "{r:?}");
     assert!(task.scene.validate().is_ok());
 }
+
+#[test]
+fn tidy_up_reads_other_wordings_of_the_request() {
+    use pickplace::world::Color;
+    let scene = pickplace::world::scenes::tidy_scene(8_000_009, 0.04);
+    let (left, right) = pickplace::world::scenes::tidy_boxes(&scene).expect("two boxes");
+    let opts = TaskOptions {
+        seed: 8_000_009,
+        noise: false,
+        ..TaskOptions::default()
+    };
+    let mut task = Task::new(scene.clone(), opts).unwrap();
+    let at = |i: usize| nalgebra::Vector2::new(scene.objects[i].xyz[0], scene.objects[i].xyz[1]);
+    let near = |p: &nalgebra::Point3<f64>, i: usize| (p.xy().coords - at(i)).norm() < 0.06;
+    for request in [
+        "put the colorful things into the left bin and everything else into the right one",
+        "clean up: the coloured objects go in the left box, all others in the right box",
+    ] {
+        assert!(Task::is_tidy_request(request), "`{request}`");
+        let moves = pickplace::task::tidy_up(&mut task, request).unwrap();
+        let objects = scene.objects.len() - 2;
+        assert_eq!(moves.len(), objects, "`{request}`: {moves:?}");
+        for (from, to) in &moves {
+            let i = (0..scene.objects.len())
+                .find(|&i| near(from, i))
+                .expect("an object");
+            let coloured = !matches!(
+                scene.objects[i].color,
+                Color::White | Color::Black | Color::Brown
+            );
+            let want = if coloured { left } else { right };
+            assert!(
+                near(to, want),
+                "`{request}`: {} to {to:?}",
+                scene.objects[i].id
+            );
+        }
+    }
+}

@@ -152,7 +152,7 @@ pub enum Reply {
     Correction(Expr),
 }
 
-fn color_word(w: &str) -> Option<Color> {
+pub(crate) fn color_word(w: &str) -> Option<Color> {
     Some(match w {
         "red" | "crimson" | "scarlet" | "maroon" | "burgundy" | "cherry" | "reddish" => Color::Red,
         "green" | "lime" | "olive" | "emerald" | "greenish" => Color::Green,
@@ -168,7 +168,7 @@ fn color_word(w: &str) -> Option<Color> {
     })
 }
 
-fn category_word(w: &str) -> Option<Vec<Category>> {
+pub(crate) fn category_word(w: &str) -> Option<Vec<Category>> {
     use Category::*;
     Some(match w {
         "mug" | "mugs" | "coffeemug" => vec![Mug],

@@ -620,6 +620,36 @@ impl Task {
         out
     }
 
+    /// Whether `request` asks for a tidy-up ([`Task::run_tidy_up`]) rather than one
+    /// pick-and-place: "tidy up", "clean up the table", "... and the rest in the right one",
+    /// "... and everything else ...", "put all the ...".
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::task::Task;
+    /// assert!(Task::is_tidy_request("put the coloured objects in the left box and everything else in the right one"));
+    /// assert!(Task::is_tidy_request("Clean up the table"));
+    /// assert!(!Task::is_tidy_request("put the red mug in the left box"));
+    /// ```
+    pub fn is_tidy_request(request: &str) -> bool {
+        let l = format!(" {} ", request.to_lowercase());
+        [
+            "tidy",
+            "clean up",
+            "clear the table",
+            "the rest",
+            "everything else",
+            "all other",
+            "the others",
+            "the remaining",
+            " all the ",
+            " all of the ",
+            "everything",
+        ]
+        .iter()
+        .any(|p| l.contains(p))
+    }
+
     /// Runs a tidy-up request ([`tidy_up`]): one pick-and-place into a container per
     /// object, each step looking again (things move). One report per move.
     pub fn run_tidy_up(&mut self, request: &str) -> Vec<StepReport> {
@@ -799,10 +829,21 @@ pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point
     } else {
         (right, left)
     };
-    let colour = words.iter().find_map(|w| crate::world::Color::from_name(w));
-    let category = words
+    // What goes first: the colour or kind named before the first container ("the bottles
+    // in the left box"), by the parser's synonyms.
+    let before = words
         .iter()
-        .find_map(|w| crate::world::Category::from_name(w.trim_end_matches('s')));
+        .position(|w| matches!(w.as_str(), "in" | "into" | "inside"))
+        .unwrap_or(words.len());
+    let colour = words[..before]
+        .iter()
+        .find_map(|w| crate::lang::parse::color_word(w));
+    let category = words[..before].iter().find_map(|w| {
+        match crate::lang::parse::category_word(w).as_deref() {
+            Some([c]) => Some(*c),
+            _ => None,
+        }
+    });
     let coloured = words
         .iter()
         .any(|w| w == "coloured" || w == "colored" || w == "colourful" || w == "colorful");
@@ -824,9 +865,12 @@ pub fn tidy_up(task: &mut Task, request: &str) -> Result<Vec<(Point3<f64>, Point
             true
         }
     };
-    let rest = words
-        .iter()
-        .any(|w| w == "rest" || w == "others" || w == "other");
+    let rest = words.iter().any(|w| {
+        matches!(
+            w.as_str(),
+            "rest" | "others" | "other" | "else" | "remaining" | "remainder"
+        )
+    });
     let mut moves = Vec::new();
     // What already stands in a container is put away (asking again finishes the rest).
     let put_away = |k: usize| {
