@@ -368,15 +368,16 @@ fn colours_and_categories_hold_under_other_lighting() {
     );
 }
 
-/// The target's (colour, categories) and the place clause's (relation, reference category)
-/// of the first step.
-fn read(
-    s: &str,
-) -> (
+/// A step read back: the target's colour and categories, the place clause's relation and
+/// reference categories.
+type Reading = (
     Option<Color>,
     Vec<Category>,
     Option<(Relation, Vec<Category>)>,
-) {
+);
+
+/// The first step of `s`, read back.
+fn read(s: &str) -> Reading {
     let i = parse_instruction(s).unwrap_or_else(|e| panic!("`{s}`: {e}"));
     let st = &i.steps[0];
     (
