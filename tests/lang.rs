@@ -627,3 +627,16 @@ fn shades_materials_and_compound_nouns_keep_the_head_noun_and_the_colour() {
         Err(ParseError::UnknownWords(_))
     ));
 }
+
+#[test]
+fn far_left_is_the_leftmost_and_closest_to_an_object_is_beside_it() {
+    let e = parse_expression("the cup on the far left").unwrap();
+    assert_eq!(e.locations, vec![Location::Left]);
+    let e = parse_expression("the cup closest to the bowl").unwrap();
+    assert!(e.locations.is_empty() && e.beside.is_some());
+    assert_eq!(e.categories, vec![Category::Cup]);
+    let e = parse_expression("the one nearest to you").unwrap();
+    assert_eq!(e.locations, vec![Location::Front]);
+    let e = parse_expression("the cup closest to the robot").unwrap();
+    assert_eq!(e.locations, vec![Location::Front]);
+}

@@ -624,6 +624,22 @@ pub fn normalize(t: Vec<String>) -> Vec<String> {
             i += 2;
             continue;
         }
+        // "the far left": the leftmost, not the back.
+        if matches!(at(0), "far" | "very" | "extreme") && side(at(1)) {
+            i += 1;
+            continue;
+        }
+        // "the cup closest to the bowl" (not "closest to you", "nearest to the robot").
+        if matches!(at(0), "closest" | "nearest")
+            && at(1) == "to"
+            && starts_object(at(2))
+            && !matches!(at(2), "it" | "them" | "this" | "that")
+            && !(at(2) == "the" && matches!(at(3), "robot" | "camera" | "edge"))
+        {
+            emit(&mut out, &["beside"]);
+            i += 2;
+            continue;
+        }
         // Beside.
         let beside = match (at(0), at(1)) {
             ("next" | "close" | "closer" | "adjacent" | "near" | "nearer", "to") => Some(2),
