@@ -640,3 +640,25 @@ fn far_left_is_the_leftmost_and_closest_to_an_object_is_beside_it() {
     let e = parse_expression("the cup closest to the robot").unwrap();
     assert_eq!(e.locations, vec![Location::Front]);
 }
+
+#[test]
+fn ordinals_count_from_the_side_said() {
+    let scene = demo(); // red bowls at y 0.24, 0, -0.24 (indices 0, 1, 2)
+    let views = truth_views(&scene);
+    let best = |s: &str| {
+        let e = parse_expression(s).unwrap_or_else(|e| panic!("`{s}`: {e}"));
+        let g = ground(&views, &e, None, &GroundOptions::default()).unwrap();
+        (g.best, g.ambiguous)
+    };
+    assert_eq!(best("the second bowl from the left"), (1, false));
+    assert_eq!(best("the first bowl from the right"), (2, false));
+    assert_eq!(best("the third red bowl from the left"), (2, false));
+    assert_eq!(best("the second bowl from the right"), (1, false));
+    assert_eq!(best("the first bowl"), (0, false));
+    // No fourth bowl: nothing matches.
+    let e = parse_expression("the fourth bowl from the left").unwrap();
+    assert!(ground(&views, &e, None, &GroundOptions::default()).is_err());
+    // "first" as a word of sequence is no ordinal.
+    let i = parse_instruction("first pick up the banana and put it in the box").unwrap();
+    assert!(i.steps[0].target.nth.is_none());
+}

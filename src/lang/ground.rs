@@ -197,6 +197,30 @@ fn size(views: &[SegmentView], subj: &[f64], i: usize, z: Size) -> f64 {
     (-off.max(0.0) / tau).exp()
 }
 
+/// How well view `i` is the `k`-th (from 1) counted from side `from` among the views that
+/// fit the rest of the description (`subj`, as for [`location`]): by its distance, along
+/// the counting axis, from the `k`-th one's position. None if there are fewer than `k`.
+fn nth(views: &[SegmentView], subj: &[f64], i: usize, k: usize, from: Location) -> f64 {
+    let top = subj.iter().copied().fold(0.0, f64::max);
+    let set: Vec<usize> = (0..views.len()).filter(|&j| subj[j] >= 0.5 * top).collect();
+    if k == 0 || set.len() < k {
+        return 0.0;
+    }
+    // The coordinate that grows away from the side counted from.
+    let key = |j: usize| {
+        let c = views[j].centre;
+        match from {
+            Location::Left | Location::Middle => -c.y,
+            Location::Right => c.y,
+            Location::Front => c.x,
+            Location::Back => -c.x,
+        }
+    };
+    let mut order: Vec<f64> = set.iter().map(|&j| key(j)).collect();
+    order.sort_by(f64::total_cmp);
+    (-(key(i) - order[k - 1]).abs() / 0.04).exp()
+}
+
 fn sigmoid(x: f64) -> f64 {
     1.0 / (1.0 + (-x).exp())
 }
@@ -248,6 +272,12 @@ pub fn scores(views: &[SegmentView], e: &Expr, referent: Option<usize>) -> Vec<f
             for &l in &e.locations {
                 s[i] *= location(views, &subj, i, l);
             }
+        }
+    }
+    if let Some((k, from)) = e.nth {
+        let subj = s.clone();
+        for i in 0..n {
+            s[i] *= nth(views, &subj, i, k, from);
         }
     }
     if !e.sizes.is_empty() {

@@ -67,6 +67,17 @@ pub enum Size {
     Short,
 }
 
+fn ordinal_word(w: &str) -> Option<usize> {
+    Some(match w {
+        "first" | "1st" => 1,
+        "second" | "2nd" => 2,
+        "third" | "3rd" => 3,
+        "fourth" | "4th" => 4,
+        "fifth" | "5th" => 5,
+        _ => return None,
+    })
+}
+
 fn size_word(w: &str) -> Option<Size> {
     Some(match w {
         "big" | "bigger" | "biggest" | "large" | "larger" | "largest" | "huge" | "giant" => {
@@ -95,6 +106,9 @@ pub struct Expr {
     pub locations: Vec<Location>,
     /// Size words.
     pub sizes: Vec<Size>,
+    /// An ordinal counted from a side ("the second cup from the left": `(2, Left)`; without
+    /// a side, from the left).
+    pub nth: Option<(usize, Location)>,
     /// A relation to another object ("the cup left of the bowl").
     pub related: Option<(Relation, Box<Expr>)>,
     /// An object it stands beside, on either side ("the cup next to the bowl").
@@ -111,6 +125,7 @@ impl Expr {
             && self.categories.is_empty()
             && self.locations.is_empty()
             && self.sizes.is_empty()
+            && self.nth.is_none()
             && self.related.is_none()
             && self.beside.is_none()
     }
@@ -791,6 +806,19 @@ fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
             }
         }
         let w = t[i].as_str();
+        // "the second cup (from the left)": an ordinal before a noun, a colour or "from".
+        if let Some(n) = ordinal_word(w)
+            && t.get(i + 1).is_some_and(|x| {
+                category_word(x).is_some()
+                    || color_word(x).is_some()
+                    || size_word(x).is_some()
+                    || x == "from"
+            })
+        {
+            e.nth = Some((n, Location::Left));
+            i += 1;
+            continue;
+        }
         // "can you ...", "could you ...": the verb, not the object.
         if w == "can" && t.get(i + 1).map(String::as_str) == Some("you") {
             i += 2;
@@ -804,7 +832,11 @@ fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
                 e.categories = c;
             }
         } else if let Some(l) = location_word(w) {
-            e.locations.push(l);
+            // The side an ordinal counts from ("second from the left").
+            match &mut e.nth {
+                Some((_, side)) if *side == Location::Left && l != Location::Middle => *side = l,
+                _ => e.locations.push(l),
+            }
         } else if let Some(z) = size_word(w) {
             e.sizes.push(z);
         } else if matches!(w, "that" | "this")
