@@ -662,3 +662,14 @@ fn ordinals_count_from_the_side_said() {
     let i = parse_instruction("first pick up the banana and put it in the box").unwrap();
     assert!(i.steps[0].target.nth.is_none());
 }
+
+#[test]
+fn only_fillers_before_the_place_verb_let_it_lead() {
+    let (c, cats, place) = read("carefully place the yellow banana inside the black bin");
+    assert_eq!((c, cats), (Some(Color::Yellow), vec![Category::Banana]));
+    assert_eq!(place, Some((Relation::Inside, vec![Category::Box])));
+    // An object before the verb is the pick clause's.
+    let (_, cats, place) = read("take the big one and put it in the box");
+    assert!(cats.is_empty());
+    assert_eq!(place, Some((Relation::Inside, vec![Category::Box])));
+}

@@ -1030,12 +1030,27 @@ fn step_of(t: &[String], text: String) -> Result<Step, ParseError> {
     // The place clause starts at a place verb that follows the pick clause ("... and put it
     // behind ..."), or, with a single leading place verb, at a relation phrase: every such
     // split is a reading, the last one first.
-    let verb_at = t
+    let mut verb_at = t
         .iter()
         .enumerate()
         .skip(1)
         .find(|(_, w)| PLACE_VERBS.contains(&w.as_str()))
         .map(|(i, _)| i);
+    // Nothing but fillers before the place verb ("carefully place ..."): it leads.
+    let mut t = t;
+    if let Some(i) = verb_at
+        && t[..i]
+            .iter()
+            .all(|w| filler(w) && category_word(w).is_none())
+    {
+        t = &t[i..];
+        verb_at = t
+            .iter()
+            .enumerate()
+            .skip(1)
+            .find(|(_, w)| PLACE_VERBS.contains(&w.as_str()))
+            .map(|(i, _)| i);
+    }
     let leading_place_verb = t.first().is_some_and(|w| PLACE_VERBS.contains(&w.as_str()));
     let mut readings: Vec<(Expr, Option<(Relation, Expr)>)> = Vec::new();
     // Whether each reading's place clause said "beside".
