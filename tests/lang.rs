@@ -674,9 +674,9 @@ fn only_fillers_before_the_place_verb_let_it_lead() {
     assert_eq!(place, Some((Relation::Inside, vec![Category::Box])));
 }
 
-/// Instructions written after the phrasing rules, before checking them: of the 30, 27 read
-/// as meant then (the first 26 here and the last), "in between" was refused as it should be,
-/// "carefully place ..." failed and was fixed after, and "I want the white cube behind the
+/// Instructions written after the phrasing rules, before checking them. Of the 30, 27 read
+/// as meant then (all of these but "carefully place ...", which failed and was fixed
+/// after); "in between" was refused as it should be; "I want the white cube behind the
 /// bottle" (no verb) is still read as a pick only, so it is not here.
 #[test]
 fn a_held_out_list_of_instructions_reads_as_meant() {
