@@ -668,6 +668,16 @@ fn only_fillers_before_the_place_verb_let_it_lead() {
     let (c, cats, place) = read("carefully place the yellow banana inside the black bin");
     assert_eq!((c, cats), (Some(Color::Yellow), vec![Category::Banana]));
     assert_eq!(place, Some((Relation::Inside, vec![Category::Box])));
+    // A wish, and "goes" or "belongs", say where it goes.
+    assert_eq!(
+        read("I want the white cube behind the bottle").2,
+        Some((Relation::Behind, vec![Category::Bottle]))
+    );
+    assert_eq!(
+        read("the red mug goes in the box").2,
+        Some((Relation::Inside, vec![Category::Box]))
+    );
+    assert_eq!(read("I want the red mug").2, None);
     // An object before the verb is the pick clause's.
     let (_, cats, place) = read("take the big one and put it in the box");
     assert!(cats.is_empty());

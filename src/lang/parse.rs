@@ -331,6 +331,8 @@ fn filler(w: &str) -> bool {
             | "dump"
             | "plop"
             | "deposit"
+            | "goes"
+            | "belongs"
             | "place"
             | "put"
             | "set"
@@ -888,10 +890,10 @@ pub fn parse_expression(s: &str) -> Result<Expr, ParseError> {
     Ok(e)
 }
 
-const PLACE_VERBS: [&str; 26] = [
+const PLACE_VERBS: [&str; 28] = [
     "place", "put", "set", "drop", "move", "leave", "lay", "position", "bring", "carry", "stick",
     "stand", "store", "insert", "transfer", "relocate", "shift", "slide", "pop", "stash", "throw",
-    "toss", "chuck", "dump", "plop", "deposit",
+    "toss", "chuck", "dump", "plop", "deposit", "goes", "belongs",
 ];
 
 /// Splits a sentence into steps at "then", "after that", "next" and sentence ends.
@@ -1026,6 +1028,10 @@ fn step_of(t: &[String], text: String) -> Result<Step, ParseError> {
             ) || (w.as_str() == "can" && t.get(k + 1).map(String::as_str) == Some("you"))
         })
         .count();
+    // "I want the cube behind the bottle": a wish for where it goes, with no verb.
+    let wish = t[..lead]
+        .iter()
+        .any(|w| matches!(w.as_str(), "want" | "need" | "like"));
     let t = &t[lead..];
     // The place clause starts at a place verb that follows the pick clause ("... and put it
     // behind ..."), or, with a single leading place verb, at a relation phrase: every such
@@ -1051,7 +1057,8 @@ fn step_of(t: &[String], text: String) -> Result<Step, ParseError> {
             .find(|(_, w)| PLACE_VERBS.contains(&w.as_str()))
             .map(|(i, _)| i);
     }
-    let leading_place_verb = t.first().is_some_and(|w| PLACE_VERBS.contains(&w.as_str()));
+    let leading_place_verb = t.first().is_some_and(|w| PLACE_VERBS.contains(&w.as_str()))
+        || (wish && verb_at.is_none() && !relation_positions(t).is_empty());
     let mut readings: Vec<(Expr, Option<(Relation, Expr)>)> = Vec::new();
     // Whether each reading's place clause said "beside".
     let mut beside: Vec<bool> = Vec::new();
