@@ -937,3 +937,87 @@ fn a_held_out_list_of_instructions_reads_as_meant() {
     // Not a relation of the contract: refused, never guessed.
     assert!(parse_instruction("place the cup in between the two bowls").is_err());
 }
+
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Words the parser's rules look at, and some it does not know.
+    const WORDS: [&str; 48] = [
+        "put",
+        "the",
+        "red",
+        "mug",
+        "in",
+        "back",
+        "of",
+        "to",
+        "left",
+        "right",
+        "side",
+        "hand",
+        "bowl's",
+        "beside",
+        "next",
+        "close",
+        "near",
+        "by",
+        "on",
+        "top",
+        "over",
+        "above",
+        "that",
+        "is",
+        "which",
+        "it",
+        "and",
+        "then",
+        "far",
+        "second",
+        "from",
+        "biggest",
+        "one",
+        "could",
+        "you",
+        "carefully",
+        "want",
+        "goes",
+        ",",
+        ".",
+        "front",
+        "at",
+        "rear",
+        "this",
+        "can",
+        "glorp",
+        "no",
+        "yes",
+    ];
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Any sequence of these words parses or fails with a typed error, never a panic;
+        /// a parsed instruction has steps, each naming something to pick.
+        #[test]
+        fn word_salad_never_panics(ws in proptest::collection::vec(0..WORDS.len(), 0..14)) {
+            let s: String = ws.iter().map(|&k| WORDS[k]).collect::<Vec<_>>().join(" ");
+            if let Ok(i) = parse_instruction(&s) {
+                prop_assert!(!i.steps.is_empty());
+                for st in &i.steps {
+                    prop_assert!(!st.target.is_empty(), "`{}`", s);
+                }
+            }
+            let _ = parse_expression(&s);
+            let _ = parse_reply(&s);
+        }
+
+        /// Arbitrary text too.
+        #[test]
+        fn any_text_never_panics(s in "\\PC{0,80}") {
+            let _ = parse_instruction(&s);
+            let _ = parse_expression(&s);
+            let _ = parse_reply(&s);
+        }
+    }
+}
