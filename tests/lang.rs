@@ -693,14 +693,16 @@ fn a_held_out_list_of_instructions_reads_as_meant() {
     use Category::*;
     use Relation::*;
     let c = |s: &str| pickplace::world::Color::from_name(s);
-    let cases: [(
-        &str,
+    // (instruction, target colour and category, relation, reference colour and category)
+    type Case = (
+        &'static str,
         Option<Color>,
         Category,
         Relation,
         Option<Color>,
         Category,
-    ); 27] = [
+    );
+    let cases: [Case; 27] = [
         (
             "would you please set the green cube on top of the white box",
             c("green"),
