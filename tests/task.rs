@@ -472,3 +472,25 @@ fn tidy_up_reads_other_wordings_of_the_request() {
         }
     }
 }
+
+#[test]
+fn beside_takes_the_other_side_where_its_own_has_no_room() {
+    // The mug stands right of the can, and a long box fills the can's right side up to
+    // the table's edge: "next to the can" puts it on the can's left.
+    let objects = r#"
+      {"id": "can", "category": "can", "color": "red", "size": [0.066, 0.066, 0.12],
+       "xyz": [0.72, 0.05, 0.78], "yaw": 0.0},
+      {"id": "box", "category": "box", "color": "blue", "size": [0.2, 0.58, 0.1],
+       "xyz": [0.75, -0.34, 0.77], "yaw": 0.0},
+      {"id": "mug", "category": "mug", "color": "yellow", "size": [0.11, 0.08, 0.1],
+       "xyz": [0.56, -0.02, 0.77], "yaw": 0.0}"#;
+    let (task, r) = episode(objects, 7, "put the yellow mug next to the red can");
+    assert!(r.placed && r.relation_holds, "{r:?}");
+    assert_eq!(r.relation.as_deref(), Some("left"), "{r:?}");
+    let mug = task.scene.object_index("mug").unwrap();
+    assert!(
+        task.scene.objects[mug].xyz[1] > 0.05,
+        "{:?}",
+        task.scene.objects[mug].xyz
+    );
+}

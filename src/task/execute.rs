@@ -778,7 +778,21 @@ impl Task {
         // neither a side relation nor a round reference).
         let strict_differs =
             rel.direction().is_some() || most_likely(&p.views[ref_view].category).is_round();
-        'fit: for strict in [true, false] {
+        // "Beside" ([`Task::beside`]): the side it stands on first, then the other side, the
+        // object still in hand.
+        let sides = match (self.beside, rel) {
+            (true, Relation::Left) => vec![Relation::Left, Relation::Right],
+            (true, Relation::Right) => vec![Relation::Right, Relation::Left],
+            _ => vec![rel],
+        };
+        let tries: Vec<(Relation, bool)> = sides
+            .iter()
+            .flat_map(|&side| [(side, true), (side, false)])
+            .filter(|&(_, strict)| strict || strict_differs)
+            .collect();
+        'fit: for (ti, &(rel, strict)) in tries.iter().enumerate() {
+            let more = ti + 1 < tries.len();
+            report.relation = Some(rel.name().to_owned());
             let looks = [
                 (false, est, x_tool_est, true),
                 (false, est, x_tool_est, false),
@@ -1049,7 +1063,7 @@ impl Task {
                 } else {
                     format!("place: {}", result.status.as_str())
                 });
-                if strict && strict_differs {
+                if more {
                     continue 'fit;
                 }
                 self.put_down(oi, &x_grasp, &x_tool_obj);
@@ -1380,7 +1394,7 @@ impl Task {
                     format!(": {last_plan}")
                 }
             ));
-            if strict && strict_differs {
+            if more {
                 continue 'fit;
             }
             self.put_down(oi, &x_grasp, &x_tool_obj);

@@ -287,6 +287,9 @@ pub struct Task {
     pub(crate) no_room: Vec<(Point3<f64>, Point3<f64>, usize)>,
     /// Objects the tidy-up has put away.
     pub(crate) put_away: usize,
+    /// The step under way said "beside": where its side has no placement within reach,
+    /// the other side is tried with the object still in hand.
+    pub(crate) beside: bool,
 }
 
 impl Task {
@@ -308,6 +311,7 @@ impl Task {
             bins: Vec::new(),
             no_room: Vec::new(),
             put_away: 0,
+            beside: false,
             state,
             last: None,
             opts,
@@ -596,7 +600,10 @@ impl Task {
                 }
             };
             let exec = if report.failure.is_none() {
-                self.execute(&p, target, place, &mut report)
+                self.beside = beside;
+                let e = self.execute(&p, target, place, &mut report);
+                self.beside = false;
+                e
             } else {
                 Execution::default()
             };
