@@ -1023,3 +1023,43 @@ mod fuzz {
         }
     }
 }
+
+#[test]
+fn a_later_object_shares_the_place_or_the_verb_and_a_source_is_no_head_noun() {
+    let i = parse_instruction(
+        "pick up the red mug and put it in the blue box, and the green cup next to it",
+    )
+    .unwrap();
+    assert_eq!(i.steps.len(), 2);
+    assert_eq!(
+        i.steps[0].place.as_ref().unwrap().1.categories,
+        vec![Category::Box]
+    );
+    assert_eq!(i.steps[1].target.categories, vec![Category::Cup]);
+    assert!(i.steps[1].beside);
+    // A verbless object goes where the one before it went.
+    let i = parse_instruction("put the red mug in the box and then the green cup").unwrap();
+    assert_eq!(i.steps.len(), 2);
+    assert_eq!(i.steps[1].place, i.steps[0].place);
+    // ... but "then pick up the cup" is a pick.
+    let i = parse_instruction("put the red mug in the box, then pick up the green cup").unwrap();
+    assert!(i.steps[1].place.is_none());
+    let (_, cats, place) = read("take the cup off the plate and put it in the bowl");
+    assert_eq!(cats, vec![Category::Cup]);
+    assert_eq!(place, Some((Relation::Inside, vec![Category::Bowl])));
+    let (_, cats, _) = read("move the cup from the red box to the left of the bowl");
+    assert_eq!(cats, vec![Category::Cup]);
+    let e = parse_instruction("put the cup back on the plate")
+        .unwrap()
+        .steps[0]
+        .target
+        .clone();
+    assert!(e.locations.is_empty(), "{e:?}");
+    assert_eq!(
+        read("put the cup a bit further to the left of the bowl").2,
+        Some((Relation::Left, vec![Category::Bowl]))
+    );
+    // "From the left" still counts an ordinal.
+    let e = parse_expression("the second cup from the left").unwrap();
+    assert_eq!(e.nth, Some((2, Location::Left)));
+}

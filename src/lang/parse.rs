@@ -271,6 +271,13 @@ fn filler(w: &str) -> bool {
             | "side"
             | "hand"
             | "give"
+            | "further"
+            | "farther"
+            | "bit"
+            | "slightly"
+            | "somewhat"
+            | "more"
+            | "off"
             | "towards"
             | "toward"
             // Shades and materials, and the first word of compound nouns ("soda can",
@@ -615,6 +622,19 @@ pub fn normalize(t: Vec<String>) -> Vec<String> {
             i += used;
             continue;
         }
+        // "put the cup back on the plate": a return, not the back row.
+        if at(0) == "back"
+            && matches!(
+                at(1),
+                "on" | "in" | "into" | "onto" | "inside" | "behind" | "beside" | "next" | "to"
+            )
+            && out
+                .last()
+                .is_some_and(|p| is_pronoun(p) || category_word(p).is_some_and(|c| !c.is_empty()))
+        {
+            i += 1;
+            continue;
+        }
         // "the mug in red": a colour, not a container.
         if at(0) == "in" && color_word(at(1)).is_some() && category_word(at(2)).is_none() {
             i += 1;
@@ -797,6 +817,25 @@ fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
             if !sub.is_empty() {
                 e.related = Some((rel, Box::new(sub)));
                 break;
+            }
+        }
+        // "the cup off the plate", "the cup from the box": where it is taken from, which
+        // describes nothing the rest does not (and must not take over the head noun).
+        if matches!(t[i].as_str(), "off" | "from") && has_head {
+            let np = t[i + 1..]
+                .iter()
+                .take_while(|x| {
+                    matches!(x.as_str(), "the" | "a" | "an" | "of")
+                        || color_word(x).is_some()
+                        || category_word(x).is_some_and(|c| !c.is_empty())
+                })
+                .count();
+            if t[i + 1..i + 1 + np]
+                .iter()
+                .any(|x| category_word(x).is_some_and(|c| !c.is_empty()))
+            {
+                i += 1 + np;
+                continue;
             }
         }
         // "beside" (the normal form of "next to", "close to"): either side of another object.
@@ -1130,16 +1169,22 @@ fn step_of(t: &[String], text: String) -> Result<Step, ParseError> {
 /// where both halves read as a complete step with a place clause; else the tokens as one
 /// step. Each with its text (the words said: `said` when not split).
 fn conjoined(t: Vec<String>, said: &[String]) -> Vec<(Vec<String>, String)> {
-    let verb = t
-        .first()
-        .filter(|w| PLACE_VERBS.contains(&w.as_str()))
-        .cloned();
-    if let Some(verb) = verb {
-        let complete = |x: &[String]| step_of(x, String::new()).is_ok_and(|s| s.place.is_some());
-        for j in 2..t.len().saturating_sub(2) {
-            if t[j] != "and" || !starts_object(&t[j + 1]) || is_pronoun(&t[j + 1]) {
-                continue;
-            }
+    let complete = |x: &[String]| step_of(x, String::new()).is_ok_and(|s| s.place.is_some());
+    for j in 2..t.len().saturating_sub(2) {
+        if t[j] != "and" || !starts_object(&t[j + 1]) || is_pronoun(&t[j + 1]) {
+            continue;
+        }
+        // The place verb the second half shares: the last one before the "and" ("pick up
+        // the mug and put it in the box, and the cup next to it").
+        let Some(verb) = t[..j]
+            .iter()
+            .rev()
+            .find(|w| PLACE_VERBS.contains(&w.as_str()))
+            .cloned()
+        else {
+            continue;
+        };
+        {
             let first = t[..j].to_vec();
             let rest: Vec<String> = std::iter::once(verb.clone())
                 .chain(t[j + 1..].iter().cloned())
@@ -1189,7 +1234,24 @@ pub fn parse_instruction(s: &str) -> Result<Instruction, ParseError> {
     let mut merged: Vec<Step> = Vec::new();
     let bare =
         |e: &Expr| e.pronoun && e.color.is_none() && e.categories.is_empty() && e.related.is_none();
-    for s in steps {
+    for mut s in steps {
+        // "Put the mug in the box, then the cup": a step of an object alone, with no verb,
+        // goes where the step before it went.
+        if s.place.is_none()
+            && let Some(prev) = merged.last()
+            && prev.place.is_some()
+            && !s.target.pronoun
+            && !tokenize(&s.text).iter().any(|w| {
+                PLACE_VERBS.contains(&w.as_str())
+                    || matches!(
+                        w.as_str(),
+                        "pick" | "grab" | "take" | "lift" | "get" | "fetch" | "grasp" | "hold"
+                    )
+            })
+        {
+            s.place = prev.place.clone();
+            s.beside = prev.beside;
+        }
         if let Some(prev) = merged.last_mut()
             && prev.place.is_none()
         {
