@@ -16,6 +16,10 @@
 //! when grounding it on the scene's true objects (by the hand-built rules, which need no
 //! pixels) picks the segment's object.
 //!
+//! Every instruction is also said in rarer words (relation phrasings such as "in back of"
+//! and "on the left-hand side of", polite openings, shades; `paraphrase`), and counted as
+//! read alike when it parses to the same steps, targets and places.
+//!
 //! With `--foreign`, every frame is lit and encoded another way (`Lighting::foreign`),
 //! standing in for frames from another renderer.
 //!
@@ -71,6 +75,8 @@ fn main() {
         ..opts
     };
     let (mut held, mut held_right) = (0, 0);
+    let (mut para_n, mut para_same) = (0, 0);
+    let mut para_rng = ChaCha8Rng::seed_from_u64(first ^ 0x5eed);
     let robot = Robot::pr2();
     let model = CategoryModel::pr2();
     let (mut total, mut top1, mut resolved_right, mut questions, mut unseg, mut parse_fail) =
@@ -153,6 +159,18 @@ fn main() {
             };
             let (text, unique) = instruction(&scene, t, place, ambiguous, &mut rng);
             total += 1;
+            // The same instruction in rarer words (its own random stream: the figures above
+            // stay as they were) must read the same.
+            let para = paraphrase(&text, &mut para_rng);
+            if para != text {
+                para_n += 1;
+                let (a, b) = (parse_instruction(&text), parse_instruction(&para));
+                if a.is_ok() && same_reading(a.as_ref().unwrap(), b.as_ref().ok()) {
+                    para_same += 1;
+                } else if verbose {
+                    println!("  paraphrase `{para}` of `{text}` reads otherwise: {b:?}");
+                }
+            }
             let step = match parse_instruction(&text) {
                 Ok(i) => {
                     let mut s = i.steps[0].clone();
@@ -281,6 +299,10 @@ fn main() {
         1e3 * t_views / n as f64
     );
     println!(
+        "paraphrased instructions (rarer relation phrasings, polite openings, shades): {:.1}% of {para_n} read as the original",
+        100.0 * para_same as f64 / para_n.max(1) as f64
+    );
+    println!(
         "unique expressions with a form held out of the listener's training: {:.1}% correct of {held}",
         100.0 * held_right as f64 / held.max(1) as f64
     );
@@ -295,6 +317,92 @@ fn main() {
 
 /// Whether an expression fits some object besides `t` by the scene's truth (colour and
 /// category only: what makes a description ambiguous).
+/// `text` with some of its phrases said in rarer ways (the forms
+/// `lang::parse::normalize` reads): relation phrasings, polite openings, shades.
+fn paraphrase(text: &str, rng: &mut ChaCha8Rng) -> String {
+    let subs: [(&str, &[&str]); 9] = [
+        (
+            " on the left of ",
+            &[" on the left-hand side of ", " at the left side of "],
+        ),
+        (
+            " on the right of ",
+            &[" on the right hand side of ", " to the right side of "],
+        ),
+        (
+            " to the left of ",
+            &[
+                " on the left-hand side of ",
+                " on the left side of ",
+                " left to ",
+            ],
+        ),
+        (
+            " to the right of ",
+            &[" on the right hand side of ", " to the right side of "],
+        ),
+        (
+            " behind ",
+            &[" in back of ", " at the back of ", " on the far side of "],
+        ),
+        (
+            " in front of ",
+            &[" on the near side of ", " at the front of "],
+        ),
+        (" on top of ", &[" above ", " over "]),
+        (" left of ", &[" to the left side of "]),
+        (" right of ", &[" on the right-hand side of "]),
+    ];
+    let mut s = format!(" {} ", text.to_lowercase());
+    for (from, to) in subs {
+        // A bare "left of" only where no "the" comes before it (not "on the left of").
+        let at = s
+            .match_indices(from)
+            .map(|(k, _)| k)
+            .find(|&k| !s[..k].ends_with(" the") && !s[..k].ends_with(" the "));
+        if let Some(k) = at
+            && rng.random_bool(0.7)
+        {
+            let to = to[rng.random_range(0..to.len())];
+            s = format!("{}{}{}", &s[..k], to, &s[k + from.len()..]);
+        }
+    }
+    for c in ["red", "green", "blue", "yellow", "purple", "pink", "orange"] {
+        let w = format!(" {c} ");
+        if s.contains(&w) && rng.random_bool(0.3) {
+            s = s.replacen(&w, &format!(" bright {c} "), 1);
+        }
+    }
+    if rng.random_bool(0.3) {
+        s = format!(" could you{s}");
+    }
+    s.trim().to_owned()
+}
+
+/// Whether `b` reads as `a` does: the same steps, targets and places (their words aside).
+fn same_reading(
+    a: &pickplace::lang::parse::Instruction,
+    b: Option<&pickplace::lang::parse::Instruction>,
+) -> bool {
+    use pickplace::lang::parse::Expr;
+    fn bare(e: &Expr) -> Expr {
+        Expr {
+            text: String::new(),
+            related: e.related.as_ref().map(|(r, x)| (*r, Box::new(bare(x)))),
+            beside: e.beside.as_ref().map(|x| Box::new(bare(x))),
+            ..e.clone()
+        }
+    }
+    let Some(b) = b else { return false };
+    a.steps.len() == b.steps.len()
+        && a.steps.iter().zip(&b.steps).all(|(x, y)| {
+            bare(&x.target) == bare(&y.target)
+                && x.place.as_ref().map(|(r, e)| (*r, bare(e)))
+                    == y.place.as_ref().map(|(r, e)| (*r, bare(e)))
+                && x.beside == y.beside
+        })
+}
+
 fn instruction_fits_others(scene: &Scene, e: &pickplace::lang::parse::Expr, t: usize) -> bool {
     if !e.locations.is_empty() || e.related.is_some() {
         return false;
