@@ -55,6 +55,13 @@ impl Location {
 }
 
 /// A size word, relative to the other candidates (the biggest of them, the tallest ...).
+///
+/// # Examples
+/// ```
+/// use pickplace::lang::parse::{Size, parse_expression};
+/// assert_eq!(parse_expression("the tallest bottle").unwrap().sizes, vec![Size::Tall]);
+/// assert_eq!(parse_expression("the tiny red cup").unwrap().sizes, vec![Size::Small]);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Size {
     /// Largest volume ("big", "largest").
