@@ -21,8 +21,8 @@ use super::shapes::{
     kernel_hits, kernel_radius, obb_overlap,
 };
 use super::spheres::{LinkSpheres, RobotSpheres};
-use crate::kinematics::sin_cos;
 use crate::kinematics::{Chain, DisableReason, FkWorkspace, JointId, LinkId, Robot};
+use crate::kinematics::{sin_cos, sin_cos8};
 
 /// Options of [`GroupChecker`]. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq)]
@@ -245,30 +245,33 @@ impl MatChain {
         mut out: impl FnMut(usize, &Matrix3<f64>, &Vector3<f64>),
     ) {
         let (mut r, mut t) = (Matrix3::identity(), Vector3::zeros());
-        let compose = |r: &mut Matrix3<f64>,
-                       t: &mut Vector3<f64>,
-                       f: &(Option<Matrix3<f64>>, Vector3<f64>)| {
-            *t += *r * f.1;
-            if let Some(fr) = &f.0 {
-                *r *= fr;
-            }
-        };
         compose(&mut r, &mut t, &self.fixed[0]);
-        for i in 0..joints.min(self.axes.len()) {
+        let n = joints.min(self.axes.len());
+        // The sines and cosines first: they do not depend on each other, and the chain's
+        // products that follow do.
+        let mut x = [0.0; 8];
+        let m = n.min(8);
+        x[..m].copy_from_slice(&q[..m]);
+        let (sines, cosines) = sin_cos8(&x);
+        for i in 0..n {
             let u = &self.axes[i];
+            let (s, c) = if i < 8 {
+                (sines[i], cosines[i])
+            } else {
+                sin_cos(q[i])
+            };
             if self.prismatic[i] {
                 t += r * (u * q[i]);
             } else if let Some((k, sign)) = self.unit_axes[i] {
                 // A rotation about coordinate axis k: columns a and b turn, k stays.
-                let (s, c) = sin_cos(q[i]);
                 let s = s * sign;
-                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-                let (ca, cb) = (r.column(a).into_owned(), r.column(b).into_owned());
-                r.set_column(a, &(ca * c + cb * s));
-                r.set_column(b, &(cb * c - ca * s));
+                match k {
+                    0 => turn_columns::<1, 2>(&mut r, c, s),
+                    1 => turn_columns::<2, 0>(&mut r, c, s),
+                    _ => turn_columns::<0, 1>(&mut r, c, s),
+                }
             } else {
                 // Rodrigues: cos I + sin [u]x + (1 - cos) u u^T.
-                let (s, c) = sin_cos(q[i]);
                 let v = 1.0 - c;
                 let m = Matrix3::new(
                     c + v * u.x * u.x,
@@ -286,6 +289,26 @@ impl MatChain {
             out(i, &r, &t);
             compose(&mut r, &mut t, &self.fixed[i + 1]);
         }
+    }
+}
+
+/// (`r`, `t`) followed by the fixed transform `f`.
+#[inline(always)]
+fn compose(r: &mut Matrix3<f64>, t: &mut Vector3<f64>, f: &(Option<Matrix3<f64>>, Vector3<f64>)) {
+    *t += *r * f.1;
+    if let Some(fr) = &f.0 {
+        *r *= fr;
+    }
+}
+
+/// `r` turned by the angle of cosine `c` and sine `s` about the coordinate axis whose
+/// neighbours (in cyclic order) are columns `A` and `B`.
+#[inline(always)]
+fn turn_columns<const A: usize, const B: usize>(r: &mut Matrix3<f64>, c: f64, s: f64) {
+    for row in 0..3 {
+        let (ra, rb) = (r[(row, A)], r[(row, B)]);
+        r[(row, A)] = ra * c + rb * s;
+        r[(row, B)] = rb * c - ra * s;
     }
 }
 

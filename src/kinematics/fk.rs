@@ -26,37 +26,64 @@ impl FkWorkspace {
     }
 }
 
+// Fdlibm's kernels `__kernel_sin` / `__kernel_cos`, without the tail term.
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // the first 33 bits of pi/2
+const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // pi/2 - PIO2_1
+#[allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit
+const S: [f64; 6] = [
+    -1.666_666_666_666_663_243_48e-1,
+    8.333_333_333_322_489_461_24e-3,
+    -1.984_126_982_985_794_931_34e-4,
+    2.755_731_370_707_006_767_89e-6,
+    -2.505_076_025_340_686_341_95e-8,
+    1.589_690_995_211_550_102_21e-10,
+];
+#[allow(clippy::excessive_precision)]
+const C: [f64; 6] = [
+    4.166_666_666_666_660_190_37e-2,
+    -1.388_888_888_887_410_957_49e-3,
+    2.480_158_728_947_672_941_78e-5,
+    -2.755_731_435_139_066_330_35e-7,
+    2.087_572_321_298_174_827_90e-9,
+    -1.135_964_755_778_819_482_65e-11,
+];
+
+/// Whether [`sin_cos`] hands `x` to the library.
+#[inline]
+fn beyond_kernel(x: f64) -> bool {
+    x.is_nan() || x.abs() > 1e5
+}
+
+/// The quadrant of `x`: `x * 2/pi` rounded half away from zero (by truncation:
+/// `f64::round` is a library call).
+#[inline]
+fn quadrant(x: f64) -> i64 {
+    (x * std::f64::consts::FRAC_2_PI + 0.5f64.copysign(x)) as i64
+}
+
+/// `(sin, cos)` from the kernels' values on the remainder, by the quadrant: `(sr, cr)`,
+/// `(cr, -sr)`, `(-sr, -cr)`, `(-cr, sr)`. Without branches: the quadrant of a joint's
+/// angle is as good as random, and a mispredicted branch on it cost more than the kernels.
+#[inline(always)]
+fn by_quadrant(q: i64, sr: f64, cr: f64) -> (f64, f64) {
+    let (sr, cr) = (sr.to_bits(), cr.to_bits());
+    let swap = ((q & 1) as u64).wrapping_neg();
+    let (s, c) = ((sr & !swap) | (cr & swap), (cr & !swap) | (sr & swap));
+    let neg_s = ((q as u64 >> 1) & 1) << 63;
+    let neg_c = (((q as u64).wrapping_add(1) >> 1) & 1) << 63;
+    (f64::from_bits(s ^ neg_s), f64::from_bits(c ^ neg_c))
+}
+
 /// `(sin x, cos x)` within an ulp or two of the library's, without its call: the
 /// quadrant by `x * 2/pi` rounded, the remainder by a two-part `pi/2` (exact products for
 /// quadrants below 2^20), then the fdlibm kernel polynomials on `[-pi/4, pi/4]`. Values
 /// beyond 10^5 and non-finite ones go to `f64::sin_cos`.
 #[inline]
-#[allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    // (Fdlibm's kernels `__kernel_sin` / `__kernel_cos`, without the tail term.)
-    const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // the first 33 bits of pi/2
-    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // pi/2 - PIO2_1
-    const S: [f64; 6] = [
-        -1.666_666_666_666_663_243_48e-1,
-        8.333_333_333_322_489_461_24e-3,
-        -1.984_126_982_985_794_931_34e-4,
-        2.755_731_370_707_006_767_89e-6,
-        -2.505_076_025_340_686_341_95e-8,
-        1.589_690_995_211_550_102_21e-10,
-    ];
-    const C: [f64; 6] = [
-        4.166_666_666_666_660_190_37e-2,
-        -1.388_888_888_887_410_957_49e-3,
-        2.480_158_728_947_672_941_78e-5,
-        -2.755_731_435_139_066_330_35e-7,
-        2.087_572_321_298_174_827_90e-9,
-        -1.135_964_755_778_819_482_65e-11,
-    ];
-    if x.is_nan() || x.abs() > 1e5 {
+    if beyond_kernel(x) {
         return x.sin_cos();
     }
-    // (Rounding half away from zero by truncation: `f64::round` is a library call.)
-    let q = (x * std::f64::consts::FRAC_2_PI + 0.5f64.copysign(x)) as i64;
+    let q = quadrant(x);
     let k = q as f64;
     let r = (x - k * PIO2_1) - k * PIO2_1T;
     let z = r * r;
@@ -66,12 +93,73 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     let cr = w + (((1.0 - w) - hz) + z * z * pc);
-    match q & 3 {
-        0 => (sr, cr),
-        1 => (cr, -sr),
-        2 => (-sr, -cr),
-        _ => (-cr, sr),
+    by_quadrant(q, sr, cr)
+}
+
+/// The kernels of [`sin_cos`] on eight values `x` with quadrants `k`, two to a register
+/// and the four registers' steps interleaved.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn kernels_sse2(x: &[f64; 8], k: &[f64; 8]) -> ([f64; 8], [f64; 8]) {
+    use std::arch::x86_64::*;
+    // SAFETY (of every intrinsic below): SSE2 is part of every x86-64 target.
+    unsafe {
+        let load = |v: &[f64; 8], i: usize| _mm_set_pd(v[2 * i + 1], v[2 * i]);
+        let x: [__m128d; 4] = std::array::from_fn(|i| load(x, i));
+        let k: [__m128d; 4] = std::array::from_fn(|i| load(k, i));
+        let r: [__m128d; 4] = std::array::from_fn(|i| {
+            _mm_sub_pd(
+                _mm_sub_pd(x[i], _mm_mul_pd(k[i], _mm_set1_pd(PIO2_1))),
+                _mm_mul_pd(k[i], _mm_set1_pd(PIO2_1T)),
+            )
+        });
+        let z = r.map(|r| _mm_mul_pd(r, r));
+        let (mut ps, mut pc) = ([_mm_set1_pd(S[5]); 4], [_mm_set1_pd(C[5]); 4]);
+        for j in (0..5).rev() {
+            for i in 0..4 {
+                ps[i] = _mm_add_pd(_mm_set1_pd(S[j]), _mm_mul_pd(z[i], ps[i]));
+                pc[i] = _mm_add_pd(_mm_set1_pd(C[j]), _mm_mul_pd(z[i], pc[i]));
+            }
+        }
+        let one = _mm_set1_pd(1.0);
+        let (mut sin, mut cos) = ([0.0; 8], [0.0; 8]);
+        for i in 0..4 {
+            let sr = _mm_add_pd(r[i], _mm_mul_pd(_mm_mul_pd(r[i], z[i]), ps[i]));
+            let hz = _mm_mul_pd(_mm_set1_pd(0.5), z[i]);
+            let w = _mm_sub_pd(one, hz);
+            let cr = _mm_add_pd(
+                w,
+                _mm_add_pd(
+                    _mm_sub_pd(_mm_sub_pd(one, w), hz),
+                    _mm_mul_pd(_mm_mul_pd(z[i], z[i]), pc[i]),
+                ),
+            );
+            _mm_storeu_pd(sin[2 * i..].as_mut_ptr(), sr);
+            _mm_storeu_pd(cos[2 * i..].as_mut_ptr(), cr);
+        }
+        (sin, cos)
     }
+}
+
+/// [`sin_cos`] of eight values at once, bit for bit the same values: on x86-64 the
+/// kernels' steps run on two values per SSE2 register, four registers side by side, so a
+/// chain's joints, whose products wait on these, get them sooner.
+#[inline(always)]
+pub(crate) fn sin_cos8(x: &[f64; 8]) -> ([f64; 8], [f64; 8]) {
+    #[cfg(target_arch = "x86_64")]
+    if !x.iter().any(|&v| beyond_kernel(v)) {
+        let q = x.map(quadrant);
+        let (mut sin, mut cos) = kernels_sse2(x, &q.map(|q| q as f64));
+        for i in 0..8 {
+            (sin[i], cos[i]) = by_quadrant(q[i], sin[i], cos[i]);
+        }
+        return (sin, cos);
+    }
+    let (mut sin, mut cos) = ([0.0; 8], [0.0; 8]);
+    for i in 0..8 {
+        (sin[i], cos[i]) = sin_cos(x[i]);
+    }
+    (sin, cos)
 }
 
 impl Robot {
@@ -386,7 +474,7 @@ pub fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
 
 #[cfg(test)]
 mod tests {
-    use super::sin_cos;
+    use super::{sin_cos, sin_cos8};
 
     #[test]
     fn the_fast_sine_and_cosine_agree_with_the_library_s() {
@@ -415,5 +503,33 @@ mod tests {
             assert!((s - s0).abs() < 1e-11 && (c - c0).abs() < 1e-11, "{x}");
         }
         assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
+    }
+
+    #[test]
+    fn sines_and_cosines_eight_at_once_are_the_single_ones_bit_for_bit() {
+        let bits = |s: f64, c: f64| (s.to_bits(), c.to_bits());
+        let mut v = -40.0;
+        while v < 40.0 {
+            let x: [f64; 8] =
+                std::array::from_fn(|i| v * (1.0 - 0.23 * i as f64) + 0.01 * i as f64);
+            let (s, c) = sin_cos8(&x);
+            for i in 0..8 {
+                let (s1, c1) = sin_cos(x[i]);
+                assert_eq!(bits(s[i], c[i]), bits(s1, c1), "{}", x[i]);
+            }
+            v += 0.000_731;
+        }
+        // A value past the kernel's range, or not a number, sends all to the scalar path.
+        let mut x = [0.3; 8];
+        x[2] = 2e5;
+        x[5] = f64::NAN;
+        let (s, c) = sin_cos8(&x);
+        assert_eq!(bits(s[0], c[0]), {
+            let (s1, c1) = sin_cos(0.3);
+            bits(s1, c1)
+        });
+        let (s2, c2) = 2e5f64.sin_cos();
+        assert_eq!(bits(s[2], c[2]), bits(s2, c2));
+        assert!(s[5].is_nan() && c[5].is_nan());
     }
 }

@@ -12,8 +12,8 @@ mod model;
 mod srdf;
 
 pub use error::KinematicsError;
-pub(crate) use fk::sin_cos;
 pub use fk::{Chain, FkWorkspace, pose_error};
+pub(crate) use fk::{sin_cos, sin_cos8};
 pub use ik::{IkMode, IkOptions, IkSolution, IkSolver, Seed};
 pub use model::{
     Collision, Geometry, Joint, JointId, JointType, Limits, Link, LinkId, Mimic, Robot,
