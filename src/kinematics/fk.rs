@@ -27,9 +27,12 @@ impl FkWorkspace {
 }
 
 // Fdlibm's kernels `__kernel_sin` / `__kernel_cos`, without the tail term.
+// (Fdlibm's constants, digit for digit.)
+#[allow(clippy::excessive_precision)]
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // the first 33 bits of pi/2
+#[allow(clippy::excessive_precision)]
 const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // pi/2 - PIO2_1
-#[allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit
+#[allow(clippy::excessive_precision)]
 const S: [f64; 6] = [
     -1.666_666_666_666_663_243_48e-1,
     8.333_333_333_322_489_461_24e-3,
