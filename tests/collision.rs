@@ -59,9 +59,12 @@ fn exact_obstacle_collision(
             let p = pose_to_parry(&(x * o));
             obstacles.iter().any(|ob| {
                 let (xo, so) = ob.exact_shape();
-                parry3d::query::intersection_test(&p, s.as_ref(), &pose_to_parry(&xo), so.as_ref())
+                // (By distance: parry 0.31's intersection test between two cuboids reports
+                // some pairs millimetres apart as intersecting.)
+                parry3d::query::distance(&p, s.as_ref(), &pose_to_parry(&xo), so.as_ref())
                     .unwrap()
-                    .intersecting
+                    .distance
+                    <= 0.0
             })
         })
     })
@@ -108,6 +111,45 @@ fn obstacle_checks_agree_with_parry() {
         agree as f64 >= 0.995 * total as f64,
         "agreement {agree}/{total}"
     );
+}
+
+/// A gripper a few millimetres above a box on the table (tabletop problem 1006): box
+/// against box is decided under separating axes, not by parry's intersection test, which
+/// calls this pair intersecting.
+#[test]
+fn a_box_millimetres_from_an_obstacle_is_free() {
+    let robot = Robot::pr2();
+    let spheres = RobotSpheres::pr2(&robot).unwrap();
+    let geom = RobotGeometry::new(&robot);
+    let p = tabletop_problem(&robot, &spheres, 1006);
+    let c = checker(
+        &robot,
+        &p.state,
+        &p.obstacles,
+        None,
+        &[],
+        &CheckerOptions::default(),
+    );
+    let q = [
+        0.31125369936410596,
+        0.340488509353138,
+        -0.027468491514317073,
+        -0.9509957221217975,
+        2.5001071972782674,
+        -1.7628009460694958,
+        1.8778537358033347,
+    ];
+    let mut state = p.state.clone();
+    c.chain().insert(&q, &mut state);
+    assert!(!exact_obstacle_collision(
+        &robot,
+        &geom,
+        &state,
+        &p.obstacles
+    ));
+    assert!(c.is_free(&q), "{:?}", c.contacts(&q));
+    // Near: 5 mm of padding meets the box.
+    assert!(!c.with_padding(0.005).is_free(&q));
 }
 
 #[test]

@@ -357,6 +357,10 @@ pub struct GroupChecker {
     statics: Vec<StaticBody>,
     obstacles: Vec<CompiledObstacle>,
     obstacle_exact: Vec<Vec<(Isometry3<f64>, SharedShape)>>,
+    /// Each obstacle as an oriented box with its kernel and bound radius (exact for a box,
+    /// bounding for a cylinder, sphere or capsule; empty for a hull or mesh): a body whose
+    /// shapes all have primitives meets it under separating axes before parry's test.
+    obstacle_obbs: Vec<Vec<(Kernel, Obb, f64)>>,
     obstacle_ids: Vec<String>,
     attached_ids: Vec<String>,
     link_names: Vec<String>,
@@ -1253,6 +1257,21 @@ impl GroupChecker {
             chain,
             moving,
             statics,
+            obstacle_obbs: compiled
+                .iter()
+                .map(|o| match o.kind {
+                    Kernel::Parry => Vec::new(),
+                    k => vec![(
+                        k,
+                        Obb {
+                            c: o.origin,
+                            r: o.rot_inv.transpose(),
+                            h: kernel_box(k),
+                        },
+                        kernel_radius(k),
+                    )],
+                })
+                .collect(),
             obstacles: compiled,
             obstacle_exact: obstacles.iter().map(|o| vec![o.exact_shape()]).collect(),
             obstacle_ids,
@@ -1581,9 +1600,28 @@ impl GroupChecker {
                     centres.extend(m.spheres.centres[..n].iter().map(|c| r * c + t));
                     posed = true;
                 }
-                if (0..n).any(|k| o.sphere_hits(&centres[k], m.spheres.radii[k] + pad))
-                    && shapes_within(&m.shapes, &iso(i), &self.obstacle_exact[oi], &ident, pad)
-                {
+                if !(0..n).any(|k| o.sphere_hits(&centres[k], m.spheres.radii[k] + pad)) {
+                    continue;
+                }
+                let exact = &self.obstacle_exact[oi];
+                let hits = if m.exact_prims && !self.obstacle_obbs[oi].is_empty() {
+                    if obbs_posed & (1 << i) == 0 {
+                        pose_obbs(&mut obbs[i], &m.prims_mat, r, t);
+                        obbs_posed |= 1 << i;
+                    }
+                    obbs_within(
+                        &obbs[i],
+                        &self.obstacle_obbs[oi],
+                        u64::MAX,
+                        pad,
+                        |ia, ib| {
+                            shapes_within(&m.shapes[ia..=ia], &iso(i), &exact[ib..=ib], &ident, pad)
+                        },
+                    )
+                } else {
+                    shapes_within(&m.shapes, &iso(i), exact, &ident, pad)
+                };
+                if hits {
                     hit!(m.body, Body::Obstacle(oi));
                 }
             }
