@@ -184,6 +184,8 @@ struct Scratch {
     /// Each moving body's primitives as world boxes with bound radii, posed when first
     /// needed in a check.
     obbs: Vec<Vec<(Kernel, Obb, f64)>>,
+    /// Each moving body's bound centre in the world.
+    bounds_at: Vec<Vector3<f64>>,
 }
 
 thread_local! {
@@ -1450,6 +1452,7 @@ impl GroupChecker {
             prims: wp,
             bounds: wbounds,
             obbs,
+            bounds_at,
         } = sc;
         if obbs.len() < nb {
             obbs.resize(nb, Vec::new());
@@ -1467,15 +1470,17 @@ impl GroupChecker {
         let iso = |i: usize| to_isometry(&poses[self.moving[i].joint]);
         let ident = Isometry3::identity();
         // Each body's bound centre in the world, once: the pairs and the body loop share it.
-        let mut bound_at = [Vector3::zeros(); MAX_BODIES];
+        // (A buffer kept between checks: clearing a fixed array of them cost a call.)
+        if bounds_at.len() < nb {
+            bounds_at.resize(nb, Vector3::zeros());
+        }
+        let bound_at = &mut bounds_at[..nb];
         for (c, m) in bound_at.iter_mut().zip(&self.moving) {
             let (r, t) = &poses[m.joint];
             *c = r * m.spheres.bound_centre + t;
         }
-        let mut pad_of = [self.padding; MAX_BODIES];
-        if let Some((p, _)) = pads {
-            pad_of[..nb].copy_from_slice(&p[..nb]);
-        }
+        let bound_at = &*bound_at;
+        let pad_of = |i: usize| pads.map_or(self.padding, |(p, _)| p[i]);
         // The pairs ruled out by `near_hull` hold within the joints' limits.
         let in_far_box = self
             .far_box
@@ -1569,7 +1574,7 @@ impl GroupChecker {
         }
         for (i, m) in self.moving.iter().enumerate() {
             let (r, t) = &poses[m.joint];
-            let pad = pad_of[i];
+            let pad = pad_of(i);
             let bc = bound_at[i];
             let br = m.spheres.bound_radius + pad;
             let n = m.spheres.len().min(MAX_SPHERES);
