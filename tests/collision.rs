@@ -113,9 +113,10 @@ fn obstacle_checks_agree_with_parry() {
     );
 }
 
-/// A gripper a few millimetres above a box on the table (tabletop problem 1006): box
-/// against box is decided under separating axes, not by parry's intersection test, which
-/// calls this pair intersecting.
+/// A gripper a few millimetres above a box on the table (tabletop problem 1006): the
+/// palm's cylinder is cleared by its bounding box under separating axes. Parry's
+/// intersection test, which the checker used to confirm with, calls this pair
+/// intersecting 3.5 mm apart.
 #[test]
 fn a_box_millimetres_from_an_obstacle_is_free() {
     let robot = Robot::pr2();

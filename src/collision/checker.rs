@@ -427,15 +427,15 @@ fn shapes_within(
         let pa = pose_to_parry(&(xa * oa));
         b.iter().any(|(ob, sb)| {
             let pb = pose_to_parry(&(xb * ob));
-            if pad <= 0.0 {
-                parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref())
-                    .map(|r| r.intersecting)
-                    .unwrap_or(true)
-            } else {
-                parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
-                    .map(|d| (d.distance as f64) <= pad)
-                    .unwrap_or(true)
-            }
+            // By distance also without padding: within a few millimetres of contact,
+            // parry 0.31's intersection test of a cylinder against a box or a cylinder
+            // answers either way (13 and 37 disagreements with its distance query in
+            // 200,000 random pairs of each; box pairs none). Where the distance said apart,
+            // sampling the volumes agreed; where it said touching (12 of them), the test
+            // said apart, so the distance is the safe side.
+            parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
+                .map(|d| (d.distance as f64) <= pad.max(0.0))
+                .unwrap_or(true)
         })
     })
 }
