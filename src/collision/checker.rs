@@ -1332,12 +1332,6 @@ impl GroupChecker {
         });
     }
 
-    /// `x_world_child_k` of each active joint at `q`: the poses of the moving bodies.
-    #[inline]
-    fn joint_poses(&self, q: &[f64], out: &mut [(Matrix3<f64>, Vector3<f64>)]) {
-        self.mat_chain.frames(q, |k, rk, tk| out[k] = (*rk, *tk));
-    }
-
     /// True when configuration `q` (chain order) collides with nothing.
     ///
     /// # Examples
@@ -1460,25 +1454,30 @@ impl GroupChecker {
         // Which bodies' boxes are posed, one bit per moving body.
         const _: () = assert!(MAX_BODIES <= u32::BITS as usize);
         let mut obbs_posed: u32 = 0;
-        // (joint_poses writes every entry: no clearing.)
+        // (The chain's frames write every entry: no clearing.)
         let dof = self.chain.dof();
         if poses.len() != dof {
             poses.resize(dof, (Matrix3::zeros(), Vector3::zeros()));
         }
-        self.joint_poses(q, &mut poses[..dof]);
-        let poses = &poses[..];
-        let iso = |i: usize| to_isometry(&poses[self.moving[i].joint]);
-        let ident = Isometry3::identity();
-        // Each body's bound centre in the world, once: the pairs and the body loop share it.
-        // (A buffer kept between checks: clearing a fixed array of them cost a call.)
+        // Each body's bound centre in the world, once, with the poses: the pairs and the
+        // body loop share it. (A buffer kept between checks: clearing a fixed array of them
+        // cost a call.)
         if bounds_at.len() < nb {
             bounds_at.resize(nb, Vector3::zeros());
         }
         let bound_at = &mut bounds_at[..nb];
-        for (c, m) in bound_at.iter_mut().zip(&self.moving) {
-            let (r, t) = &poses[m.joint];
-            *c = r * m.spheres.bound_centre + t;
+        {
+            let poses = &mut poses[..dof];
+            self.mat_chain.frames(q, |k, rk, tk| {
+                poses[k] = (*rk, *tk);
+                for &i in &self.joint_bodies[k] {
+                    bound_at[i] = rk * self.moving[i].spheres.bound_centre + tk;
+                }
+            });
         }
+        let poses = &poses[..];
+        let iso = |i: usize| to_isometry(&poses[self.moving[i].joint]);
+        let ident = Isometry3::identity();
         let bound_at = &*bound_at;
         let pad_of = |i: usize| pads.map_or(self.padding, |(p, _)| p[i]);
         // The pairs ruled out by `near_hull` hold within the joints' limits.
