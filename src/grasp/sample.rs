@@ -471,8 +471,15 @@ impl Scene<'_> {
                     }
                     // Both offsets are positive here: truncation is the floor, and a
                     // product spares the division.
-                    let row = (((hx - gx0) * inv) as i32 as usize).min(last_row);
-                    let col = (((hy + gy) * inv) as i32 as usize).min(last_col);
+                    // SAFETY: `keep` holds `gx0 <= hx < gx1` and `|hy| < gy` (so neither is
+                    // NaN), which put both products in `[0, 2^31)`: no saturation needed.
+                    let (row, col) = unsafe {
+                        (
+                            ((hx - gx0) * inv).to_int_unchecked::<u32>() as usize,
+                            ((hy + gy) * inv).to_int_unchecked::<u32>() as usize,
+                        )
+                    };
+                    let (row, col) = (row.min(last_row), col.min(last_col));
                     win = (
                         win.0.min(row),
                         win.1.max(row),
