@@ -719,8 +719,10 @@ impl Scene<'_> {
             let r = ((h.x - x0) / BIN) as usize;
             let z = ((h.z - z0) / BIN) as usize;
             let k = r.min(nr - 1) * nz + z.min(nz - 1);
-            hi[k] = hi[k].max(h.y);
-            lo[k] = lo[k].min(h.y);
+            // (Selects, which compile to one instruction each: no value here is NaN, and
+            // `f64::max` pays for them.)
+            hi[k] = if h.y > hi[k] { h.y } else { hi[k] };
+            lo[k] = if h.y < lo[k] { h.y } else { lo[k] };
         }
         if n == 0 {
             return (std::f64::consts::FRAC_PI_2, 0);
