@@ -8,7 +8,7 @@ use pickplace::collision::{
 };
 use pickplace::kinematics::ik::random_config;
 use pickplace::kinematics::{FkWorkspace, Robot};
-use pickplace::plan::scenarios::{tabletop_problem, tabletop_state};
+use pickplace::plan::scenarios::{TabletopProblem, tabletop_problem, tabletop_state};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -34,6 +34,18 @@ fn checker(
         opts,
     )
     .unwrap()
+}
+
+/// The right arm's checker for a tabletop problem's scene, default options.
+fn problem_checker(robot: &Robot, p: &TabletopProblem) -> GroupChecker {
+    checker(
+        robot,
+        &p.state,
+        &p.obstacles,
+        None,
+        &[],
+        &CheckerOptions::default(),
+    )
 }
 
 /// parry's exact answer: any right-arm-moved link primitive intersecting any obstacle.
@@ -123,14 +135,7 @@ fn a_box_millimetres_from_an_obstacle_is_free() {
     let spheres = RobotSpheres::pr2(&robot).unwrap();
     let geom = RobotGeometry::new(&robot);
     let p = tabletop_problem(&robot, &spheres, 1006);
-    let c = checker(
-        &robot,
-        &p.state,
-        &p.obstacles,
-        None,
-        &[],
-        &CheckerOptions::default(),
-    );
+    let c = problem_checker(&robot, &p);
     let q = [
         0.31125369936410596,
         0.340488509353138,
@@ -158,14 +163,7 @@ fn padding_is_monotone_and_contacts_are_named() {
     let robot = Robot::pr2();
     let spheres = RobotSpheres::pr2(&robot).unwrap();
     let p = tabletop_problem(&robot, &spheres, 3);
-    let c0 = checker(
-        &robot,
-        &p.state,
-        &p.obstacles,
-        None,
-        &[],
-        &CheckerOptions::default(),
-    );
+    let c0 = problem_checker(&robot, &p);
     let c1 = c0.with_padding(0.02);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     for _ in 0..500 {
