@@ -432,7 +432,7 @@ fn shapes_within(
             // answers either way (13 and 37 disagreements with its distance query in
             // 200,000 random pairs of each; box pairs none). Where the distance said apart,
             // sampling the volumes agreed; where it said touching (12 of them), the test
-            // said apart, so the distance is the safe side.
+            // said apart, so the distance is the safe side. (`examples/parry_near_contact`.)
             parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
                 .map(|d| (d.distance as f64) <= pad.max(0.0))
                 .unwrap_or(true)
