@@ -125,6 +125,67 @@ fn obstacle_checks_agree_with_parry() {
     );
 }
 
+/// Every primitive obstacle kind, turned off the axes, in the arm's reach: the checker
+/// (boxes under separating axes, then parry's distance) never calls free what parry's
+/// distance puts in contact, and agrees with it nearly always.
+#[test]
+fn every_obstacle_kind_is_checked_as_parry_measures_it() {
+    let robot = Robot::pr2();
+    let geom = RobotGeometry::new(&robot);
+    let state = tabletop_state(&robot);
+    let turn = |x: f64, y: f64, z: f64, r: Vector3<f64>| Isometry3::new(Vector3::new(x, y, z), r);
+    let obstacles = [
+        Obstacle::cuboid(
+            "box",
+            Vector3::new(0.12, 0.08, 0.2),
+            turn(0.6, -0.35, 0.95, Vector3::new(0.3, 0.5, 0.7)),
+        ),
+        Obstacle::cylinder(
+            "cylinder",
+            0.05,
+            0.25,
+            turn(0.55, -0.05, 1.05, Vector3::new(1.1, -0.4, 0.2)),
+        ),
+        Obstacle::sphere("sphere", 0.08, turn(0.45, -0.55, 0.8, Vector3::zeros())),
+        Obstacle {
+            id: "capsule".into(),
+            shape: ObstacleShape::Capsule {
+                radius: 0.04,
+                length: 0.3,
+            },
+            pose: turn(0.7, -0.2, 0.75, Vector3::new(-0.6, 0.9, 0.0)),
+        },
+    ];
+    let c = checker(
+        &robot,
+        &state,
+        &obstacles,
+        None,
+        &[],
+        &CheckerOptions {
+            self_collision: false,
+            ..CheckerOptions::default()
+        },
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(24);
+    let (mut agree, mut hits, n) = (0, 0, 3000);
+    for _ in 0..n {
+        let q = random_config(c.chain(), &mut rng);
+        let mut s = state.clone();
+        c.chain().insert(&q, &mut s);
+        let exact = exact_obstacle_collision(&robot, &geom, &s, &obstacles);
+        let fast = !c.is_free(&q);
+        assert!(
+            !exact || fast,
+            "parry's distance touches, the checker says free at {q:?}"
+        );
+        agree += (exact == fast) as usize;
+        hits += exact as usize;
+    }
+    assert!(hits > 150, "obstacles too far: {hits} contacts");
+    assert!(agree as f64 >= 0.995 * n as f64, "agreement {agree}/{n}");
+}
+
 /// A gripper a few millimetres above a box on the table (tabletop problem 1006): the
 /// palm's cylinder is cleared by its bounding box under separating axes. Parry's
 /// intersection test, which the checker used to confirm with, calls this pair
