@@ -189,8 +189,11 @@ struct Scratch {
     /// The pad points' exact extent across each cell, for widths finer than a cell.
     ymin: Vec<f32>,
     ymax: Vec<f32>,
-    /// The target's points near the pads' slab, in the hand frame.
+    /// The target's points near the pads' slab, in the hand frame: the first `slab_len`
+    /// (the buffer holds one more than the target has points, so that a point is written
+    /// before the test whether it counts).
     slab: Vec<[f32; 3]>,
+    slab_len: usize,
 }
 
 impl Scratch {
@@ -205,7 +208,7 @@ impl Scratch {
             self.ymax.clear();
             self.ymax.resize(n, f32::NEG_INFINITY);
         }
-        self.slab.clear();
+        self.slab_len = 0;
     }
 
     /// Empties the window of rows `r0..r1` and columns `c0..c1` of a grid `stride` wide.
@@ -300,6 +303,140 @@ impl Soa {
             v.resize(padded, FILL);
         }
         s
+    }
+}
+
+/// A hand's grid and slabs in single precision: what binning points needs.
+struct Binner {
+    /// The hand's axes in the world frame.
+    ax: [f32; 3],
+    ay: [f32; 3],
+    az: [f32; 3],
+    palm_z: f32,
+    finger_z: f32,
+    pad_z: f32,
+    /// The contact test's region: half its thickness, and its extent along the approach.
+    cz: f32,
+    cx0: f32,
+    cx1: f32,
+    /// The grid's extent and the inverse of its cell.
+    gx0: f32,
+    gx1: f32,
+    gy: f32,
+    inv: f32,
+    last_row: f32,
+    last_col: f32,
+    cols: usize,
+}
+
+impl Binner {
+    /// Counts `pts` (the target's when `SOLID`, else the obstacles') into the grids of
+    /// `scratch` for a hand at `p`, widening `win` (first and last row, first and last
+    /// column) to the cells they fell in.
+    ///
+    /// A block at a time: its bounding sphere against the grid's slab first, then its
+    /// points into hand-frame coordinates, through the same test and to their cells
+    /// (arithmetic the compiler vectorises), and the points kept, one set bit of a mask at
+    /// a time, counted into their cells. The counts do not depend on the order.
+    fn bin<const SOLID: bool>(
+        &self,
+        pts: &Soa,
+        p: &Vector3<f64>,
+        scratch: &mut Scratch,
+        win: &mut [u32; 4],
+    ) {
+        let o = p - pts.origin;
+        let (px, py, pz) = (o.x as f32, o.y as f32, o.z as f32);
+        let Scratch {
+            counts,
+            ymin,
+            ymax,
+            slab,
+            slab_len,
+        } = scratch;
+        let (ax, ay, az) = (self.ax, self.ay, self.az);
+        let (gx0, gx1, gy, inv) = (self.gx0, self.gx1, self.gy, self.inv);
+        let (palm_z, finger_z, pad_z) = (self.palm_z, self.finger_z, self.pad_z);
+        let (cz, cx0, cx1) = (self.cz, self.cx0, self.cx1);
+        let cols = self.cols;
+        let mut n = *slab_len;
+        let [mut r0, mut r1, mut c0, mut c1] = *win;
+        let (mut hx, mut hy, mut hz) = ([0f32; BLOCK], [0f32; BLOCK], [0f32; BLOCK]);
+        let (mut row, mut col) = ([0u32; BLOCK], [0u32; BLOCK]);
+        for (bi, b) in pts.blocks.iter().enumerate() {
+            let d = [b[0] - px, b[1] - py, b[2] - pz];
+            let bz = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
+            let bx = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
+            let by = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
+            let r = b[3];
+            if bz.abs() > palm_z + r || bx < gx0 - r || bx >= gx1 + r || by.abs() >= gy + r {
+                continue;
+            }
+            let base = bi * BLOCK;
+            let (xs, ys, zs) = (
+                &pts.x[base..base + BLOCK],
+                &pts.y[base..base + BLOCK],
+                &pts.z[base..base + BLOCK],
+            );
+            let mut mask = 0u32;
+            for l in 0..BLOCK {
+                let d = [xs[l] - px, ys[l] - py, zs[l] - pz];
+                hz[l] = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
+                hx[l] = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
+                hy[l] = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
+                let keep =
+                    (hz[l].abs() <= palm_z) & (hx[l] >= gx0) & (hx[l] < gx1) & (hy[l].abs() < gy);
+                mask |= u32::from(keep) << l;
+                // A kept point's offsets are positive: truncation is the floor, and a
+                // product spares the division. Clamping first to the last cell is taking
+                // the last cell after truncating.
+                let (fr, fc) = (
+                    ((hx[l] - gx0) * inv).max(0.0).min(self.last_row),
+                    ((hy[l] + gy) * inv).max(0.0).min(self.last_col),
+                );
+                // SAFETY: `max` and `min` return their other operand where one is NaN, so
+                // both values lie in `[0, last]` (at most 65), which an `i32` holds.
+                (row[l], col[l]) = unsafe {
+                    (
+                        fr.to_int_unchecked::<i32>() as u32,
+                        fc.to_int_unchecked::<i32>() as u32,
+                    )
+                };
+            }
+            while mask != 0 {
+                let l = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let (x, y, z) = (hx[l], hy[l], hz[l]);
+                let (rw, cl) = (row[l], col[l]);
+                r0 = r0.min(rw);
+                r1 = r1.max(rw);
+                c0 = c0.min(cl);
+                c1 = c1.max(cl);
+                let k = rw as usize * cols + cl as usize;
+                let finger = u32::from(z.abs() <= finger_z);
+                let cell = &mut counts[k];
+                cell[PALM] += 1;
+                if SOLID {
+                    let pad = z.abs() <= pad_z;
+                    cell[FINGER] += finger;
+                    cell[PAD] += u32::from(pad);
+                    let (lo, hi) = if pad {
+                        (y, y)
+                    } else {
+                        (f32::INFINITY, f32::NEG_INFINITY)
+                    };
+                    ymin[k] = if lo < ymin[k] { lo } else { ymin[k] };
+                    ymax[k] = if hi > ymax[k] { hi } else { ymax[k] };
+                    // Written first, kept by counting it.
+                    slab[n] = [x, y, z];
+                    n += usize::from((z.abs() < cz) & (x >= cx0) & (x < cx1));
+                } else {
+                    cell[OBSTACLE] += finger;
+                }
+            }
+        }
+        *slab_len = n;
+        *win = [r0, r1, c0, c1];
     }
 }
 
@@ -413,106 +550,40 @@ impl Scene<'_> {
         );
         let (gx0, gx1, gy) = (GX0 as f32, GX1 as f32, GY as f32);
         let inv = INV_CELL as f32;
-        let (last_row, last_col) = (rows - 1, cols - 1);
-        // The window of cells that points fell in: only it is summed and emptied again.
-        let mut win = (usize::MAX, 0usize, usize::MAX, 0usize);
-        // A block at a time: its bounding sphere against the grid's slab first, then its
-        // points into hand-frame coordinates and through the same test (arithmetic the
-        // compiler vectorises), the points inside counted into their cells.
-        let mut bin = |pts: &Soa, solid: bool, scratch: &mut Scratch| {
-            let o = p.coords - pts.origin;
-            let (px, py, pz) = (o.x as f32, o.y as f32, o.z as f32);
-            let Scratch {
-                counts,
-                ymin,
-                ymax,
-                slab,
-                ..
-            } = scratch;
-            let (mut hx, mut hy, mut hz) = ([0f32; BLOCK], [0f32; BLOCK], [0f32; BLOCK]);
-            let mut keep = [false; BLOCK];
-            for (bi, b) in pts.blocks.iter().enumerate() {
-                let d = [b[0] - px, b[1] - py, b[2] - pz];
-                let bz = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
-                let bx = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
-                let by = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
-                let r = b[3];
-                if bz.abs() > palm_z + r || bx < gx0 - r || bx >= gx1 + r || by.abs() >= gy + r {
-                    continue;
-                }
-                let base = bi * BLOCK;
-                let (xs, ys, zs) = (
-                    &pts.x[base..base + BLOCK],
-                    &pts.y[base..base + BLOCK],
-                    &pts.z[base..base + BLOCK],
-                );
-                let mut any = false;
-                for l in 0..BLOCK {
-                    let d = [xs[l] - px, ys[l] - py, zs[l] - pz];
-                    hz[l] = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
-                    hx[l] = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
-                    hy[l] = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
-                    keep[l] = (hz[l].abs() <= palm_z)
-                        & (hx[l] >= gx0)
-                        & (hx[l] < gx1)
-                        & (hy[l].abs() < gy);
-                    any |= keep[l];
-                }
-                if !any {
-                    continue;
-                }
-                for l in 0..BLOCK {
-                    if !keep[l] {
-                        continue;
-                    }
-                    let (hx, hy, hz) = (hx[l], hy[l], hz[l]);
-                    if solid && (hz.abs() < cz) & (hx >= cx0) & (hx < cx1) {
-                        slab.push([hx, hy, hz]);
-                    }
-                    // Both offsets are positive here: truncation is the floor, and a
-                    // product spares the division.
-                    // SAFETY: `keep` holds `gx0 <= hx < gx1` and `|hy| < gy` (so neither is
-                    // NaN), which put both products in `[0, 2^31)`: no saturation needed.
-                    let (row, col) = unsafe {
-                        (
-                            ((hx - gx0) * inv).to_int_unchecked::<u32>() as usize,
-                            ((hy + gy) * inv).to_int_unchecked::<u32>() as usize,
-                        )
-                    };
-                    let (row, col) = (row.min(last_row), col.min(last_col));
-                    win = (
-                        win.0.min(row),
-                        win.1.max(row),
-                        win.2.min(col),
-                        win.3.max(col),
-                    );
-                    let k = row * cols + col;
-                    let finger = hz.abs() <= finger_z;
-                    let cell = &mut counts[k];
-                    cell[PALM] += 1;
-                    if solid {
-                        let pad = hz.abs() <= pad_z;
-                        cell[FINGER] += u32::from(finger);
-                        cell[PAD] += u32::from(pad);
-                        if pad {
-                            ymin[k] = ymin[k].min(hy);
-                            ymax[k] = ymax[k].max(hy);
-                        }
-                    } else {
-                        cell[OBSTACLE] += u32::from(finger);
-                    }
-                }
-            }
+        let binner = Binner {
+            ax,
+            ay,
+            az,
+            palm_z,
+            finger_z,
+            pad_z,
+            cz,
+            cx0,
+            cx1,
+            gx0,
+            gx1,
+            gy,
+            inv,
+            last_row: (rows - 1) as f32,
+            last_col: (cols - 1) as f32,
+            cols,
         };
-        bin(&self.solid, true, &mut scratch);
-        bin(&self.obstacles, false, &mut scratch);
+        // The window of cells that points fell in: only it is summed and emptied again.
+        let mut win = [u32::MAX, 0, u32::MAX, 0];
+        scratch.slab_len = 0;
+        if scratch.slab.len() <= self.solid.x.len() {
+            scratch.slab.resize(self.solid.x.len() + 1, [0.0; 3]);
+        }
+        binner.bin::<true>(&self.solid, &p.coords, &mut scratch, &mut win);
+        binner.bin::<false>(&self.obstacles, &p.coords, &mut scratch, &mut win);
+        let win = win.map(|v| v as usize);
         let Scratch {
             counts, ymin, ymax, ..
         } = &mut scratch;
-        let (wr, wc) = if win.0 > win.1 {
+        let (wr, wc) = if win[0] > win[1] {
             ((0, 0), (0, 0))
         } else {
-            ((win.0, win.1 + 1), (win.2, win.3 + 1))
+            ((win[0], win[1] + 1), (win[2], win[3] + 1))
         };
         let sat = Sat::new(counts, cols, wr.0, wr.1 - wr.0, wc.0, wc.1 - wc.0);
         let (pad_s, fing_s, obst_s, palm_s) = (
@@ -665,7 +736,7 @@ impl Scene<'_> {
         let found: Vec<(Placement, (f64, usize))> = all
             .into_iter()
             .map(|pl| {
-                let t = self.antipodal(&pl, &scratch.slab);
+                let t = self.antipodal(&pl, &scratch.slab[..scratch.slab_len]);
                 (pl, t)
             })
             .collect();
