@@ -87,83 +87,87 @@ fn voxelize(
         .unzip()
 }
 
-/// The four occupancy grids of a search, one cell's counts together: pad, finger, obstacle
-/// and palm slabs.
-const PAD: usize = 0;
-const FINGER: usize = 1;
-const OBSTACLE: usize = 2;
-const PALM: usize = 3;
+/// The classes of a hand-frame point in a search's grids, one bit each in a class set:
+/// the target's points in the pads' slab, the target's in the fingers' slab outside the
+/// pads', other things' points in the fingers' slab, and anything in the palm's slab
+/// outside the fingers'. The pads' slab lies inside the fingers', and theirs inside the
+/// palm's.
+const PAD_PTS: u32 = 1;
+const FINGER_PTS: u32 = 2;
+const OBSTACLE_PTS: u32 = 4;
+const PALM_PTS: u32 = 8;
+/// What each part of the hand must not meet, or (the pads) must hold.
+const AT_PADS: u32 = PAD_PTS;
+const AT_FINGERS: u32 = PAD_PTS | FINGER_PTS;
+const AT_OBSTACLES: u32 = OBSTACLE_PTS;
+const AT_PALM: u32 = PAD_PTS | FINGER_PTS | OBSTACLE_PTS | PALM_PTS;
 
-/// Summed-area tables of four counts per cell over the window `rows x cols` at row `r0`,
-/// column `c0` of a grid `stride` columns wide (the cells outside it are empty), built in
-/// one pass.
-struct Sat {
-    r0: i64,
-    c0: i64,
-    rows: i64,
-    cols: usize,
-    sums: Vec<[u32; 4]>,
+/// Grid rows held as bits of two words per column and class.
+const ROW_WORDS: usize = 2;
+/// Words per column: every class's.
+const COLUMN_WORDS: usize = 4 * ROW_WORDS;
+
+/// Bits `r0..r1` (`0 <= r0 < r1 <= 128`) of a two-word row set.
+fn row_bits(r0: usize, r1: usize) -> [u64; ROW_WORDS] {
+    let mut m = [0u64; ROW_WORDS];
+    for (w, word) in m.iter_mut().enumerate() {
+        let (lo, hi) = (r0.max(64 * w), r1.min(64 * (w + 1)));
+        if lo < hi {
+            *word = (u64::MAX >> (64 - (hi - lo))) << (lo - 64 * w);
+        }
+    }
+    m
 }
 
-impl Sat {
-    fn new(
-        counts: &[[u32; 4]],
-        stride: usize,
-        r0: usize,
-        rows: usize,
-        c0: usize,
-        cols: usize,
-    ) -> Sat {
-        let w = cols + 1;
-        let mut sums = vec![[0u32; 4]; (rows + 1) * w];
-        for r in 0..rows {
-            let mut run = [0u32; 4];
-            let line = &counts[(r0 + r) * stride + c0..][..cols];
-            for (c, cell) in line.iter().enumerate() {
-                let above = sums[r * w + c + 1];
-                let mut out = [0u32; 4];
-                for l in 0..4 {
-                    run[l] += cell[l];
-                    out[l] = above[l] + run[l];
+/// A search's grids: per column and point class, the set of rows with a point; and the
+/// target's points per cell in the pads' slab. Only the pads' test counts points; every
+/// other test asks whether a rectangle of cells holds any point of some classes, a few
+/// columns' words or-ed together.
+struct Grids<'a> {
+    bits: &'a [u64],
+    pad: &'a [u32],
+    rows: i64,
+    cols: i64,
+}
+
+impl Grids<'_> {
+    /// Rows `r0..r1` and columns `c0..c1`, half open, clamped to the grid; `None` if empty.
+    #[inline]
+    fn clamp(&self, r0: i64, r1: i64, c0: i64, c1: i64) -> Option<(usize, usize, usize, usize)> {
+        let (r0, r1) = (r0.clamp(0, self.rows), r1.clamp(0, self.rows));
+        let (c0, c1) = (c0.clamp(0, self.cols), c1.clamp(0, self.cols));
+        (r1 > r0 && c1 > c0).then_some((r0 as usize, r1 as usize, c0 as usize, c1 as usize))
+    }
+
+    /// Whether rows `r0..r1`, columns `c0..c1` hold a point of a class in `classes`.
+    #[inline]
+    fn any(&self, classes: u32, r0: i64, r1: i64, c0: i64, c1: i64) -> bool {
+        let Some((r0, r1, c0, c1)) = self.clamp(r0, r1, c0, c1) else {
+            return false;
+        };
+        let mut acc = [0u64; ROW_WORDS];
+        for column in self.bits[c0 * COLUMN_WORDS..c1 * COLUMN_WORDS].chunks_exact(COLUMN_WORDS) {
+            for class in 0..4 {
+                if classes >> class & 1 == 1 {
+                    for w in 0..ROW_WORDS {
+                        acc[w] |= column[class * ROW_WORDS + w];
+                    }
                 }
-                sums[(r + 1) * w + c + 1] = out;
             }
         }
-        Sat {
-            r0: r0 as i64,
-            c0: c0 as i64,
-            rows: rows as i64,
-            cols,
-            sums,
-        }
+        let m = row_bits(r0, r1);
+        (acc[0] & m[0]) | (acc[1] & m[1]) != 0
     }
 
-    /// One grid's table.
-    fn lane(&self, lane: usize) -> Lane<'_> {
-        Lane { sat: self, lane }
-    }
-}
-
-/// One of a [`Sat`]'s four tables.
-struct Lane<'a> {
-    sat: &'a Sat,
-    lane: usize,
-}
-
-impl Lane<'_> {
-    /// Count in rows `r0..r1`, cols `c0..c1` of the whole grid (half open, clamped).
-    #[inline]
-    fn rect(&self, r0: i64, r1: i64, c0: i64, c1: i64) -> u32 {
-        let s = self.sat;
-        let (r0, r1) = ((r0 - s.r0).clamp(0, s.rows), (r1 - s.r0).clamp(0, s.rows));
-        let cols = s.cols as i64;
-        let (c0, c1) = ((c0 - s.c0).clamp(0, cols), (c1 - s.c0).clamp(0, cols));
-        if r1 <= r0 || c1 <= c0 {
+    /// The target's points in the pads' slab in rows `r0..r1`, columns `c0..c1`.
+    fn pad_points(&self, r0: i64, r1: i64, c0: i64, c1: i64) -> u32 {
+        let Some((r0, r1, c0, c1)) = self.clamp(r0, r1, c0, c1) else {
             return 0;
-        }
-        let w = s.cols + 1;
-        let at = |r: i64, c: i64| s.sums[r as usize * w + c as usize][self.lane];
-        at(r1, c1) + at(r0, c0) - at(r0, c1) - at(r1, c0)
+        };
+        let cols = self.cols as usize;
+        (r0..r1)
+            .map(|r| self.pad[r * cols + c0..r * cols + c1].iter().sum::<u32>())
+            .sum()
     }
 }
 
@@ -184,8 +188,10 @@ fn col_of(y: f64) -> i64 {
 /// The occupancy grids of one search, kept per thread between searches.
 #[derive(Default)]
 struct Scratch {
-    /// Points per cell in the pad, finger, obstacle and palm slabs.
-    counts: Vec<[u32; 4]>,
+    /// Per column, per point class, the rows with a point ([`Grids`]).
+    bits: Vec<u64>,
+    /// The target's points per cell in the pads' slab.
+    pad: Vec<u32>,
     /// The pad points' exact extent across each cell, for widths finer than a cell.
     ymin: Vec<f32>,
     ymax: Vec<f32>,
@@ -199,10 +205,13 @@ struct Scratch {
 impl Scratch {
     /// Grids of `n` empty cells. A search empties the cells it filled when it ends, so
     /// only a grid of another size is filled anew.
-    fn reset(&mut self, n: usize) {
-        if self.counts.len() != n {
-            self.counts.clear();
-            self.counts.resize(n, [0; 4]);
+    fn reset(&mut self, rows: usize, cols: usize) {
+        let n = rows * cols;
+        if self.pad.len() != n {
+            self.bits.clear();
+            self.bits.resize(cols * COLUMN_WORDS, 0);
+            self.pad.clear();
+            self.pad.resize(n, 0);
             self.ymin.clear();
             self.ymin.resize(n, f32::INFINITY);
             self.ymax.clear();
@@ -213,9 +222,10 @@ impl Scratch {
 
     /// Empties the window of rows `r0..r1` and columns `c0..c1` of a grid `stride` wide.
     fn clear(&mut self, stride: usize, (r0, r1): (usize, usize), (c0, c1): (usize, usize)) {
+        self.bits[c0 * COLUMN_WORDS..c1 * COLUMN_WORDS].fill(0);
         for r in r0..r1 {
             let span = r * stride + c0..r * stride + c1;
-            self.counts[span.clone()].fill([0; 4]);
+            self.pad[span.clone()].fill(0);
             self.ymin[span.clone()].fill(f32::INFINITY);
             self.ymax[span].fill(f32::NEG_INFINITY);
         }
@@ -348,7 +358,8 @@ impl Binner {
         let o = p - pts.origin;
         let (px, py, pz) = (o.x as f32, o.y as f32, o.z as f32);
         let Scratch {
-            counts,
+            bits,
+            pad,
             ymin,
             ymax,
             slab,
@@ -412,26 +423,28 @@ impl Binner {
                 r1 = r1.max(rw);
                 c0 = c0.min(cl);
                 c1 = c1.max(cl);
-                let k = rw as usize * cols + cl as usize;
-                let finger = u32::from(z.abs() <= finger_z);
-                let cell = &mut counts[k];
-                cell[PALM] += 1;
+                let az = z.abs();
+                // The class: 0, 1 or 3 (pads', fingers', palm's slab) for the target, 2 or
+                // 3 (fingers', palm's) for other things.
+                let class = if SOLID {
+                    u32::from(az > pad_z) + 2 * u32::from(az > finger_z)
+                } else {
+                    2 + u32::from(az > finger_z)
+                } as usize;
+                let (rw, cl) = (rw as usize, cl as usize);
+                bits[cl * COLUMN_WORDS + class * ROW_WORDS + (rw >> 6)] |= 1 << (rw & 63);
                 if SOLID {
-                    let pad = z.abs() <= pad_z;
-                    cell[FINGER] += finger;
-                    cell[PAD] += u32::from(pad);
-                    let (lo, hi) = if pad {
-                        (y, y)
-                    } else {
-                        (f32::INFINITY, f32::NEG_INFINITY)
-                    };
-                    ymin[k] = if lo < ymin[k] { lo } else { ymin[k] };
-                    ymax[k] = if hi > ymax[k] { hi } else { ymax[k] };
+                    if class == 0 {
+                        let k = rw * cols + cl;
+                        pad[k] += 1;
+                        // (Selects, which compile to one instruction each: `f32::min` pays
+                        // for NaN, and no value here is NaN.)
+                        ymin[k] = if y < ymin[k] { y } else { ymin[k] };
+                        ymax[k] = if y > ymax[k] { y } else { ymax[k] };
+                    }
                     // Written first, kept by counting it.
                     slab[n] = [x, y, z];
-                    n += usize::from((z.abs() < cz) & (x >= cx0) & (x < cx1));
-                } else {
-                    cell[OBSTACLE] += finger;
+                    n += usize::from((az < cz) & (x >= cx0) & (x < cx1));
                 }
             }
         }
@@ -530,7 +543,7 @@ impl Scene<'_> {
         let cols = (2.0 * GY / CELL).ceil() as usize;
         // The grids, reused from the thread's last search (hundreds run per object).
         let mut scratch = SCRATCH.with(|s| s.take());
-        scratch.reset(rows * cols);
+        scratch.reset(rows, cols);
         // Hand-frame coordinates one axis at a time: the slab's thickness (z) rules out
         // most points after one dot product.
         let m = r.matrix();
@@ -577,21 +590,24 @@ impl Scene<'_> {
         binner.bin::<true>(&self.solid, &p.coords, &mut scratch, &mut win);
         binner.bin::<false>(&self.obstacles, &p.coords, &mut scratch, &mut win);
         let win = win.map(|v| v as usize);
-        let Scratch {
-            counts, ymin, ymax, ..
-        } = &mut scratch;
         let (wr, wc) = if win[0] > win[1] {
             ((0, 0), (0, 0))
         } else {
             ((win[0], win[1] + 1), (win[2], win[3] + 1))
         };
-        let sat = Sat::new(counts, cols, wr.0, wr.1 - wr.0, wc.0, wc.1 - wc.0);
-        let (pad_s, fing_s, obst_s, palm_s) = (
-            sat.lane(PAD),
-            sat.lane(FINGER),
-            sat.lane(OBSTACLE),
-            sat.lane(PALM),
-        );
+        let Scratch {
+            bits,
+            pad,
+            ymin,
+            ymax,
+            ..
+        } = &scratch;
+        let grids = Grids {
+            bits,
+            pad,
+            rows: rows as i64,
+            cols: cols as i64,
+        };
         let max_w = g.max_opening - 2.0 * MIN_CLEARANCE;
         let (mut any_fit, mut any_points) = (false, false);
         let steps = (MAX_DEPTH / CELL).round() as i64;
@@ -613,7 +629,7 @@ impl Scene<'_> {
             // Runs of occupied columns in the pad rows (none outside the window).
             let mut occupied = [false; 64];
             for c in wc.0..wc.1 {
-                occupied[c] = pad_s.rect(pr0, pr1, c as i64, c as i64 + 1) > 0;
+                occupied[c] = grids.any(AT_PADS, pr0, pr1, c as i64, c as i64 + 1);
             }
             let mut c = wc.0;
             let mut found = Vec::new();
@@ -655,7 +671,7 @@ impl Scene<'_> {
                 };
                 // Silhouette pixels are the first a depth camera drops: allow for them.
                 let width = y1 - y0 + SILHOUETTE;
-                let npts = pad_s.rect(pr0, pr1, start as i64, end as i64 + 1);
+                let npts = grids.pad_points(pr0, pr1, start as i64, end as i64 + 1);
                 if npts < self.opts.min_points as u32 {
                     continue;
                 }
@@ -676,25 +692,26 @@ impl Scene<'_> {
                     col_of(cy - opening / 2.0 - t),
                     col_of(cy - opening / 2.0) + 1,
                 );
-                let hits =
-                    |sat: &Lane| sat.rect(fr0, fr1, fl.0, fl.1) + sat.rect(fr0, fr1, fr.0, fr.1);
-                if hits(&fing_s) > 0 || hits(&obst_s) > 0 {
+                let at_fingers = AT_FINGERS | AT_OBSTACLES;
+                if grids.any(at_fingers, fr0, fr1, fl.0, fl.1)
+                    || grids.any(at_fingers, fr0, fr1, fr.0, fr.1)
+                {
                     continue;
                 }
                 // Nothing foreign between the fingers.
                 let inner = (col_of(cy - opening / 2.0), col_of(cy + opening / 2.0) + 1);
-                if obst_s.rect(fr0, fr1, inner.0, inner.1) > 0 {
+                if grids.any(AT_OBSTACLES, fr0, fr1, inner.0, inner.1) {
                     continue;
                 }
                 // Palm: nothing at all.
                 let (qr0, qr1) = (row_of(s + g.palm_x[0]), row_of(s + g.palm_x[1]) + 1);
-                if palm_s.rect(
+                if grids.any(
+                    AT_PALM,
                     qr0,
                     qr1,
                     col_of(cy - g.palm_half_y),
                     col_of(cy + g.palm_half_y) + 1,
-                ) > 0
-                {
+                ) {
                     continue;
                 }
                 let pose = Isometry3::from_parts(
@@ -712,10 +729,8 @@ impl Scene<'_> {
                         let (a, b) = (fl.0, fl.1 + j);
                         let (c, d) = (fr.0 - j, fr.1);
                         let rows = (fr0, fr1 + j);
-                        let n = |sat: &Lane| {
-                            sat.rect(rows.0, rows.1, a, b) + sat.rect(rows.0, rows.1, c, d)
-                        };
-                        n(&fing_s) + n(&obst_s) == 0
+                        !grids.any(at_fingers, rows.0, rows.1, a, b)
+                            && !grids.any(at_fingers, rows.0, rows.1, c, d)
                     })
                     .count() as f64
                     * CELL;
@@ -1885,6 +1900,57 @@ mod tests {
             assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
             x += 0.0137;
         }
+    }
+
+    #[test]
+    fn grid_queries_are_what_a_count_of_the_cells_says() {
+        // Random points of random classes in a grid of the search's size, some in rows past
+        // the first word's 64; every rectangle query, clamped at the edges as the search's
+        // are, against a count of the points inside it.
+        let (rows, cols) = (66usize, 52usize);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut s = Scratch::default();
+        s.reset(rows, cols);
+        let mut pts: Vec<(usize, usize, u32)> = Vec::new();
+        for _ in 0..150 {
+            let (r, c) = (rng.random_range(0..rows), rng.random_range(0..cols));
+            let class = rng.random_range(0..4usize);
+            s.bits[c * COLUMN_WORDS + class * ROW_WORDS + (r >> 6)] |= 1 << (r & 63);
+            if class == 0 {
+                s.pad[r * cols + c] += 1;
+            }
+            pts.push((r, c, 1 << class));
+        }
+        let grids = Grids {
+            bits: &s.bits,
+            pad: &s.pad,
+            rows: rows as i64,
+            cols: cols as i64,
+        };
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..4000 {
+            let r0 = rng.random_range(-3..rows as i64 + 3);
+            let r1 = r0 + rng.random_range(-1..30);
+            let c0 = rng.random_range(-3..cols as i64 + 3);
+            let c1 = c0 + rng.random_range(-1..20);
+            let classes = rng.random_range(1..16u32);
+            let inside = |&&(r, c, _): &&(usize, usize, u32)| {
+                (r0..r1).contains(&(r as i64)) && (c0..c1).contains(&(c as i64))
+            };
+            let want = pts.iter().filter(inside).any(|p| p.2 & classes != 0);
+            assert_eq!(
+                grids.any(classes, r0, r1, c0, c1),
+                want,
+                "{r0} {r1} {c0} {c1}"
+            );
+            let pads = pts.iter().filter(inside).filter(|p| p.2 == PAD_PTS).count();
+            assert_eq!(grids.pad_points(r0, r1, c0, c1) as usize, pads);
+            if want { hits += 1 } else { misses += 1 }
+        }
+        assert!(hits > 500 && misses > 500, "{hits} {misses}");
+        // Emptying the window leaves nothing.
+        s.clear(cols, (0, rows), (0, cols));
+        assert!(s.bits.iter().all(|&w| w == 0) && s.pad.iter().all(|&n| n == 0));
     }
 
     #[test]
