@@ -3,6 +3,7 @@
 #![allow(clippy::needless_range_loop, clippy::type_complexity)]
 
 pub mod collision;
+mod cpu;
 pub mod grasp;
 pub mod kinematics;
 pub mod lang;

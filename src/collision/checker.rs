@@ -18,7 +18,7 @@ use super::convert::{geometry_to_parry, pose_to_parry};
 use super::fit::{Primitive, Shape, cover_with_spheres};
 use super::shapes::{
     CompiledObstacle, Kernel, Obb, Obstacle, ObstacleShape, geometry_kernel, kernel_box,
-    kernel_hits, kernel_radius, obb_overlap,
+    kernel_hits, kernel_radius, obb_overlap, obb_overlap_in,
 };
 use super::spheres::{LinkSpheres, RobotSpheres};
 use crate::kinematics::{Chain, DisableReason, FkWorkspace, JointId, LinkId, Robot};
@@ -523,12 +523,54 @@ fn pose_obbs(
 /// shapes within `pad` share the midpoint of their closest points), then `exact(ia, ib)`
 /// for pairs with another kernel. Only the primitives of `b` whose bit is set in `of_b`
 /// (all from the 64th on) are tested.
-fn obbs_within(
+fn obbs_within<F: FnMut(usize, usize) -> bool>(
     a: &[(Kernel, Obb, f64)],
     b: &[(Kernel, Obb, f64)],
     of_b: u64,
     pad: f64,
-    mut exact: impl FnMut(usize, usize) -> bool,
+    exact: F,
+) -> bool {
+    obbs_within_in::<false, F>(a, b, of_b, pad, exact)
+}
+
+/// [`obbs_within`] compiled for AVX2 ([`GroupChecker::run_in_wide`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+fn obbs_within_wide<F: FnMut(usize, usize) -> bool>(
+    a: &[(Kernel, Obb, f64)],
+    b: &[(Kernel, Obb, f64)],
+    of_b: u64,
+    pad: f64,
+    exact: F,
+) -> bool {
+    obbs_within_in::<true, F>(a, b, of_b, pad, exact)
+}
+
+/// [`obbs_within`] in its AVX2 build when `WIDE` (which only a caller that checked the
+/// processor passes).
+#[inline(always)]
+fn obbs_within_as<const WIDE: bool, F: FnMut(usize, usize) -> bool>(
+    a: &[(Kernel, Obb, f64)],
+    b: &[(Kernel, Obb, f64)],
+    of_b: u64,
+    pad: f64,
+    exact: F,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if WIDE {
+        // SAFETY: `WIDE` is set only under `cpu::wide_vectors()`.
+        return unsafe { obbs_within_wide(a, b, of_b, pad, exact) };
+    }
+    obbs_within(a, b, of_b, pad, exact)
+}
+
+#[inline(always)]
+fn obbs_within_in<const WIDE: bool, F: FnMut(usize, usize) -> bool>(
+    a: &[(Kernel, Obb, f64)],
+    b: &[(Kernel, Obb, f64)],
+    of_b: u64,
+    pad: f64,
+    mut exact: F,
 ) -> bool {
     for (ia, (ka, oa, ra)) in a.iter().enumerate() {
         for (ib, (kb, ob, rb)) in b.iter().enumerate() {
@@ -546,7 +588,11 @@ fn obbs_within(
             let (ta, tb) = (oa.r.tr_mul(&d), ob.r.tr_mul(&d));
             let (sa, sb) = (rb + h, ra + h);
             if (0..3).any(|k| ta[k].abs() > oa.h[k] + h + sa || tb[k].abs() > ob.h[k] + h + sb)
-                || !obb_overlap(oa, ob, h)
+                || !(if WIDE {
+                    obb_overlap_in(oa, ob, h)
+                } else {
+                    obb_overlap(oa, ob, h)
+                })
             {
                 continue;
             }
@@ -1429,10 +1475,36 @@ impl GroupChecker {
         pads: Option<(&[f64], &[f64])>,
         out: Option<&mut Vec<Contact>>,
     ) -> bool {
-        SCRATCH.with_borrow_mut(|sc| self.run_in(q, pads, out, sc))
+        SCRATCH.with_borrow_mut(|sc| {
+            #[cfg(target_arch = "x86_64")]
+            if crate::cpu::wide_vectors() {
+                // SAFETY: the processor has every feature `run_in_wide` is compiled for.
+                return unsafe { self.run_in_wide(q, pads, out, sc) };
+            }
+            self.run_in::<false>(q, pads, out, sc)
+        })
     }
 
-    fn run_in(
+    /// [`run_in`](Self::run_in) compiled for AVX2 (and the bit-manipulation and fused
+    /// multiply-add instructions that come with it): the same operations, so the same
+    /// answers bit for bit (Rust never fuses a product and a sum on its own), on four
+    /// doubles a register instead of two. Called where the processor has them.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn run_in_wide(
+        &self,
+        q: &[f64],
+        pads: Option<(&[f64], &[f64])>,
+        out: Option<&mut Vec<Contact>>,
+        sc: &mut Scratch,
+    ) -> bool {
+        self.run_in::<true>(q, pads, out, sc)
+    }
+
+    /// The check (`WIDE`: as compiled into [`run_in_wide`](Self::run_in_wide), whose
+    /// callees it picks in their AVX2 builds).
+    #[inline(always)]
+    fn run_in<const WIDE: bool>(
         &self,
         q: &[f64],
         pads: Option<(&[f64], &[f64])>,
@@ -1519,7 +1591,7 @@ impl GroupChecker {
                         obbs_posed |= 1 << k;
                     }
                 }
-                if obbs_within(&obbs[i], &obbs[j], u64::MAX, pp, |ia, ib| {
+                if obbs_within_as::<WIDE, _>(&obbs[i], &obbs[j], u64::MAX, pp, |ia, ib| {
                     shapes_within(&a.shapes[ia..=ia], &iso(i), &b.shapes[ib..=ib], &iso(j), pp)
                 }) {
                     hit!(a.body, b.body);
@@ -1613,7 +1685,7 @@ impl GroupChecker {
                         pose_obbs(&mut obbs[i], &m.prims_mat, r, t);
                         obbs_posed |= 1 << i;
                     }
-                    obbs_within(
+                    obbs_within_as::<WIDE, _>(
                         &obbs[i],
                         &self.obstacle_obbs[oi],
                         u64::MAX,
@@ -1700,7 +1772,7 @@ impl GroupChecker {
                         pose_obbs(&mut obbs[i], &m.prims_mat, r, t);
                         obbs_posed |= 1 << i;
                     }
-                    if obbs_within(&obbs[i], &s.obbs, near, pad, |ia, ib| {
+                    if obbs_within_as::<WIDE, _>(&obbs[i], &s.obbs, near, pad, |ia, ib| {
                         shapes_within(&m.shapes[ia..=ia], &iso(i), &s.shapes[ib..=ib], &ident, pad)
                     }) {
                         hit!(m.body, s.body);
@@ -1893,6 +1965,53 @@ mod tests {
     use crate::plan::scenarios::{right_arm_checker, tabletop_problem};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    /// The checker's AVX2 build answers as the baseline build does, contacts and all, on
+    /// tabletop problems (on a processor without AVX2 only the baseline build ever runs,
+    /// and there is nothing to compare).
+    #[test]
+    fn the_wide_build_answers_as_the_baseline_build() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !crate::cpu::wide_vectors() {
+                eprintln!("no AVX2 here: the checker runs its baseline build only");
+                return;
+            }
+            let robot = Robot::pr2();
+            let spheres = RobotSpheres::pr2(&robot).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(5);
+            let (mut free, mut total) = (0, 0);
+            for k in 0..6 {
+                let p = tabletop_problem(&robot, &spheres, k);
+                let c = right_arm_checker(&robot, &spheres, &p.state, &p.obstacles);
+                for _ in 0..1500 {
+                    let q = random_config(c.chain(), &mut rng);
+                    let (mut a, mut b) = (Vec::new(), Vec::new());
+                    let (fa, fb) = SCRATCH.with_borrow_mut(|sc| {
+                        let fa = c.run_in::<false>(&q, None, Some(&mut a), sc);
+                        // SAFETY: `cpu::wide_vectors()` said the processor has the features.
+                        let fb = unsafe { c.run_in_wide(&q, None, Some(&mut b), sc) };
+                        (fa, fb)
+                    });
+                    assert_eq!((fa, &a), (fb, &b), "{q:?}");
+                    let (fa, fb) = SCRATCH.with_borrow_mut(|sc| {
+                        let fa = c.run_in::<false>(&q, None, None, sc);
+                        // SAFETY: as above.
+                        let fb = unsafe { c.run_in_wide(&q, None, None, sc) };
+                        (fa, fb)
+                    });
+                    assert_eq!(fa, fb, "{q:?}");
+                    free += usize::from(fa);
+                    total += 1;
+                }
+            }
+            // Both answers occur often.
+            assert!(
+                free > total / 5 && free < total * 4 / 5,
+                "{free} of {total}"
+            );
+        }
+    }
 
     /// The static pairs `near_hull` rules out change no answer: every configuration within
     /// the limits, at the checker's padding and at the largest padding the proofs cover,

@@ -370,6 +370,12 @@ pub(crate) fn kernel_box(k: Kernel) -> Vector3<f64> {
 /// 1996): false means they are certainly apart.
 #[inline]
 pub(crate) fn obb_overlap(a: &Obb, b: &Obb, pad: f64) -> bool {
+    obb_overlap_in(a, b, pad)
+}
+
+/// [`obb_overlap`], inlined into its caller (which may be compiled for wider registers).
+#[inline(always)]
+pub(crate) fn obb_overlap_in(a: &Obb, b: &Obb, pad: f64) -> bool {
     let ha = a.h.add_scalar(pad);
     let hb = b.h.add_scalar(pad);
     // Rotation of b in a's frame and the translation in a's frame.
