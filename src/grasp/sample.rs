@@ -348,6 +348,7 @@ impl Binner {
     /// points into hand-frame coordinates, through the same test and to their cells
     /// (arithmetic the compiler vectorises), and the points kept, one set bit of a mask at
     /// a time, counted into their cells. The counts do not depend on the order.
+    #[inline(always)]
     fn bin<const SOLID: bool>(
         &self,
         pts: &Soa,
@@ -538,6 +539,25 @@ impl Scene<'_> {
 
     /// Searches depth and finger placements for hand rotation `r` at surface point `p`.
     fn search(&self, p: &Point3<f64>, r: &Rotation3<f64>) -> Outcome {
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu::wide_vectors() {
+            // SAFETY: the processor has every feature `search_wide` is compiled for.
+            return unsafe { self.search_wide(p, r) };
+        }
+        self.search_in(p, r)
+    }
+
+    /// [`search`](Self::search) compiled for AVX2: the same operations (Rust fuses no
+    /// product and sum on its own), so the same placements bit for bit, eight single
+    /// precision lanes a register instead of four.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    fn search_wide(&self, p: &Point3<f64>, r: &Rotation3<f64>) -> Outcome {
+        self.search_in(p, r)
+    }
+
+    #[inline(always)]
+    fn search_in(&self, p: &Point3<f64>, r: &Rotation3<f64>) -> Outcome {
         let g = self.gripper;
         let rows = ((GX1 - GX0) / CELL).ceil() as usize;
         let cols = (2.0 * GY / CELL).ceil() as usize;
@@ -782,6 +802,7 @@ impl Scene<'_> {
     /// `slab` holds the target's points in the hand frame about the sampled point, as
     /// [`Scene::search`] gathered them: a placement's frame is that one shifted by
     /// [`Placement::shift`].
+    #[inline(always)]
     fn antipodal(&self, pl: &Placement, slab: &[[f32; 3]]) -> (f64, usize) {
         let g = self.gripper;
         const BIN: f64 = 0.004;
