@@ -171,6 +171,22 @@ impl Grids<'_> {
     }
 }
 
+/// `(p.xy() - c.xy()).norm() < r`, the square root taken only near the circle (a frame's
+/// hundreds of thousands of points go through this, most of them far from it).
+#[inline]
+fn within_xy(p: &Point3<f64>, c: &Point3<f64>, r: f64) -> bool {
+    let d = p.xy() - c.xy();
+    let d2 = d.norm_squared();
+    // Far inside or far outside by a margin no rounding reaches; else as written.
+    if d2 > r * r * (1.0 + 1e-9) {
+        false
+    } else if d2 < r * r * (1.0 - 1e-9) {
+        true
+    } else {
+        d.norm() < r
+    }
+}
+
 /// `v.floor() as i64` without the libm call that baseline x86-64 makes of `floor` (the
 /// grids call this millions of times per object).
 #[inline]
@@ -1003,7 +1019,20 @@ impl FreeSpace {
         fs.cols = (((a1 + m - fs.a0) / Self::BIN).ceil().max(1.0) as usize).min(4000);
         fs.rows = (((b1 + m - fs.b0) / Self::BIN).ceil().max(1.0) as usize).min(4000);
         fs.range = vec![f32::INFINITY; fs.rows * fs.cols];
+        // The window's edges in projection coordinates, a little wider: a point outside
+        // them (tested with products, not quotients) is outside the window for certain.
+        let slack = 1e-9;
+        let (lo_a, hi_a) = (fs.a0 - slack, fs.a0 + fs.cols as f64 * Self::BIN + slack);
+        let (lo_b, hi_b) = (fs.b0 - slack, fs.b0 + fs.rows as f64 * Self::BIN + slack);
         for q in all {
+            let d = q - view;
+            let dw = d.dot(&w);
+            if dw > 1e-6 {
+                let (du, dv) = (d.dot(&u), d.dot(&v));
+                if du < lo_a * dw || du > hi_a * dw || dv < lo_b * dw || dv > hi_b * dw {
+                    continue;
+                }
+            }
             if let Some((k, r)) = fs.bin(q) {
                 fs.range[k] = fs.range[k].min(r as f32);
             }
@@ -1480,14 +1509,13 @@ pub fn sample_grasps(
         .points
         .iter()
         .zip(labels)
-        .filter(|(p, l)| {
-            **l == 0 && (p.xy() - centre.xy()).norm() < radius_xy + 0.15 && p.z < min_z + 0.02
-        })
+        .filter(|(p, l)| **l == 0 && p.z < min_z + 0.02 && within_xy(p, &centre, radius_xy + 0.15))
         .map(|(p, _)| p.z)
         .collect();
     let table_z = if table.len() >= 20 {
-        table.sort_by(f64::total_cmp);
-        table[table.len() / 2]
+        // The median: the element a sort would put in the middle.
+        let mid = table.len() / 2;
+        *table.select_nth_unstable_by(mid, f64::total_cmp).1
     } else {
         min_z
     };
@@ -1634,9 +1662,7 @@ pub fn sample_grasps(
         .iter()
         .zip(labels)
         .filter(|(p, l)| {
-            **l != target
-                && (p.xy() - centre.xy()).norm() < reach
-                && (**l != 0 || p.z > table_z + 0.012)
+            **l != target && (**l != 0 || p.z > table_z + 0.012) && within_xy(p, &centre, reach)
         })
         .map(|(p, _)| *p)
         .collect();
@@ -1908,6 +1934,29 @@ pub fn sample_grasps(
 mod tests {
     use super::*;
     use rand::Rng;
+
+    #[test]
+    fn within_xy_is_the_distance_test_it_stands_for() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let c = Point3::new(0.6, -0.1, 0.7);
+        let (mut inside, mut near) = (0, 0);
+        for _ in 0..200_000 {
+            let r = rng.random_range(0.01..0.5);
+            let phi: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            // Half of them within a few rounding steps of the circle.
+            let d = if rng.random_bool(0.5) {
+                near += 1;
+                r * (1.0 + rng.random_range(-4e-16..4e-16))
+            } else {
+                rng.random_range(0.0..2.0 * r)
+            };
+            let p = Point3::new(c.x + d * phi.cos(), c.y + d * phi.sin(), rng.random());
+            let want = (p.xy() - c.xy()).norm() < r;
+            assert_eq!(within_xy(&p, &c, r), want, "{p} {r}");
+            inside += usize::from(want);
+        }
+        assert!(inside > 50_000 && near > 50_000);
+    }
 
     #[test]
     fn fast_floor_matches_floor() {
