@@ -2084,6 +2084,27 @@ mod tests {
             let y = side * roll.cos() + x.cross(&side) * roll.sin();
             let r = Rotation3::from_basis_unchecked(&[x, y, x.cross(&y)]);
             let searched = scene.search(&p, &r);
+            // The build `search` picked (AVX2 where the processor has it) and the baseline
+            // build find the same, bit for bit.
+            let digest = |o: &Outcome| -> Vec<u64> {
+                match o {
+                    Outcome::TooWide => vec![1],
+                    Outcome::Collides => vec![2],
+                    Outcome::TooFew => vec![3],
+                    Outcome::Found(f) => f
+                        .iter()
+                        .flat_map(|(pl, (angle, n))| {
+                            let t = pl.pose.translation.vector;
+                            let q = pl.pose.rotation.coords;
+                            [t.x, t.y, t.z, q.x, q.y, q.z, q.w, pl.width, pl.opening]
+                                .into_iter()
+                                .chain([pl.margin, *angle, *n as f64])
+                                .map(f64::to_bits)
+                        })
+                        .collect(),
+                }
+            };
+            assert_eq!(digest(&searched), digest(&scene.search_in(&p, &r)));
             if !scene.may_clear_table(&p, &r) {
                 skipped += 1;
                 assert!(
