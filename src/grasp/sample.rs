@@ -839,8 +839,14 @@ impl Scene<'_> {
             if h.x >= g.pad_x[0] && h.x <= g.pad_x[1] && h.z.abs() <= g.pad_half_z {
                 n += 1;
             }
-            let r = ((h.x - x0) / BIN) as usize;
-            let z = ((h.z - z0) / BIN) as usize;
+            // SAFETY: the tests above hold `x0 <= h.x < x1` and `z0 <= h.z < z1` (so
+            // neither is NaN): both quotients lie in `[0, 10^3]`, which a `u32` holds.
+            let (r, z) = unsafe {
+                (
+                    ((h.x - x0) / BIN).to_int_unchecked::<u32>() as usize,
+                    ((h.z - z0) / BIN).to_int_unchecked::<u32>() as usize,
+                )
+            };
             let k = r.min(nr - 1) * nz + z.min(nz - 1);
             // (Selects, which compile to one instruction each: no value here is NaN, and
             // `f64::max` pays for them.)
