@@ -1491,7 +1491,7 @@ impl GroupChecker {
     /// doubles a register instead of two. Called where the processor has them.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-    unsafe fn run_in_wide(
+    fn run_in_wide(
         &self,
         q: &[f64],
         pads: Option<(&[f64], &[f64])>,
