@@ -104,6 +104,8 @@ const AT_PALM: u32 = PAD_PTS | FINGER_PTS | OBSTACLE_PTS | PALM_PTS;
 
 /// Grid rows held as bits of two words per column and class.
 const ROW_WORDS: usize = 2;
+// The grid's rows fit in them.
+const _: () = assert!((GX1 - GX0) / CELL <= (64 * ROW_WORDS) as f64);
 /// Words per column: every class's.
 const COLUMN_WORDS: usize = 4 * ROW_WORDS;
 
