@@ -533,21 +533,9 @@ fn obbs_within<F: FnMut(usize, usize) -> bool>(
     obbs_within_in::<false, F>(a, b, of_b, pad, exact)
 }
 
-/// [`obbs_within`] compiled for AVX2 ([`GroupChecker::run_in_wide`]).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-fn obbs_within_wide<F: FnMut(usize, usize) -> bool>(
-    a: &[(Kernel, Obb, f64)],
-    b: &[(Kernel, Obb, f64)],
-    of_b: u64,
-    pad: f64,
-    exact: F,
-) -> bool {
-    obbs_within_in::<true, F>(a, b, of_b, pad, exact)
-}
-
-/// [`obbs_within`] in its AVX2 build when `WIDE` (which only a caller that checked the
-/// processor passes).
+/// [`obbs_within`] for [`GroupChecker::run_in`]: inlined into its caller when `WIDE` (the
+/// caller is then compiled for AVX2, and so is the inlined test), else the baseline
+/// function.
 #[inline(always)]
 fn obbs_within_as<const WIDE: bool, F: FnMut(usize, usize) -> bool>(
     a: &[(Kernel, Obb, f64)],
@@ -556,12 +544,11 @@ fn obbs_within_as<const WIDE: bool, F: FnMut(usize, usize) -> bool>(
     pad: f64,
     exact: F,
 ) -> bool {
-    #[cfg(target_arch = "x86_64")]
     if WIDE {
-        // SAFETY: `WIDE` is set only under `cpu::wide_vectors()`.
-        return unsafe { obbs_within_wide(a, b, of_b, pad, exact) };
+        obbs_within_in::<true, F>(a, b, of_b, pad, exact)
+    } else {
+        obbs_within(a, b, of_b, pad, exact)
     }
-    obbs_within(a, b, of_b, pad, exact)
 }
 
 #[inline(always)]
