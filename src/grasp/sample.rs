@@ -621,7 +621,6 @@ impl Scene<'_> {
         };
         // The window of cells that points fell in: only it is summed and emptied again.
         let mut win = [u32::MAX, 0, u32::MAX, 0];
-        scratch.slab_len = 0;
         if scratch.slab.len() <= self.solid.x.len() {
             scratch.slab.resize(self.solid.x.len() + 1, [0.0; 3]);
         }
