@@ -221,8 +221,8 @@ struct Scratch {
 }
 
 impl Scratch {
-    /// Grids of `n` empty cells. A search empties the cells it filled when it ends, so
-    /// only a grid of another size is filled anew.
+    /// Grids of `rows` x `cols` empty cells and an empty slab. A search empties the cells
+    /// it filled when it ends, so only a grid of another size is filled anew.
     fn reset(&mut self, rows: usize, cols: usize) {
         let n = rows * cols;
         if self.pad.len() != n {
