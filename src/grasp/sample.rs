@@ -1429,6 +1429,150 @@ fn frame(x: Vector3<f64>, y: Vector3<f64>) -> Option<Rotation3<f64>> {
     ])))
 }
 
+/// The hands to search: for each sampled surface point, GPD's hands about its local frame
+/// and top-down hands, each once (see below), and the hands for an elongated body's ridge
+/// and an open container's rim.
+fn hand_jobs(
+    vis: &[Point3<f64>],
+    frames: &Frames,
+    opts: &GraspOptions,
+    centre: &Point3<f64>,
+    spine: Option<&Spine>,
+    rim: Option<(nalgebra::Vector2<f64>, f64)>,
+    top_z: f64,
+) -> Vec<(Point3<f64>, Rotation3<f64>)> {
+    // Principal axes of the segment's footprint.
+    let mut cxy = nalgebra::Matrix2::zeros();
+    for p in vis {
+        let d = p.xy() - centre.xy();
+        cxy += d * d.transpose();
+    }
+    let e2 = nalgebra::SymmetricEigen::new(cxy);
+    let major2 = e2.eigenvectors.column(e2.eigenvalues.imax()).into_owned();
+    let major = Vector3::new(major2.x, major2.y, 0.0);
+    let minor = Vector3::new(-major2.y, major2.x, 0.0);
+    let mut order: Vec<usize> = (0..vis.len()).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    order.shuffle(&mut rng);
+    order.truncate(opts.samples.max(1));
+    let down = -Vector3::z();
+    let mut jobs: Vec<(Point3<f64>, Rotation3<f64>)> = Vec::new();
+    let mut seen: std::collections::HashSet<[i64; 9], crate::collision::cloud::FastHash> =
+        std::collections::HashSet::with_hasher(crate::collision::cloud::FastHash);
+    for &i in &order {
+        let p = vis[i];
+        let (n, a) = frames.at(&vis, i);
+        let b = a.cross(&n);
+        // Each with whether it also slides to the centre (below).
+        let mut rots: Vec<(Rotation3<f64>, bool)> = Vec::new();
+        let k = opts.rotations.max(1);
+        for j in 0..k {
+            let th =
+                -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * (j as f64 + 0.5) / k as f64;
+            let x = -(n * th.cos() + b * th.sin());
+            // GPD's hand: fingers' height along the curvature axis, closing across it ...
+            if let Some(r) = frame(x, a.cross(&x)) {
+                rots.push((r, false));
+            }
+            // ... and the hand turned a quarter about the approach, closing along the axis.
+            if let Some(r) = frame(x, a) {
+                rots.push((r, true));
+            }
+        }
+        // Top-down hands closing along the footprint's axes and radially (rims).
+        let radial = Vector3::new(p.x - centre.x, p.y - centre.y, 0.0);
+        for y in [
+            minor,
+            major,
+            radial,
+            (minor + major) * 0.5f64.sqrt(),
+            (minor - major) * 0.5f64.sqrt(),
+        ] {
+            if let Some(r) = frame(down, y) {
+                rots.push((r, true));
+            }
+        }
+        for (r, slide) in rots {
+            let x = r * Vector3::x();
+            // The PR2 cannot approach from below the table or from behind the object.
+            if x.z > 0.35 || x.x < -0.25 {
+                continue;
+            }
+            // The top-down hands and the hand turned a quarter also slide along their height
+            // axis (z) so that the pads straddle the object's widest chord through the
+            // segment's centre. (Sliding the hand closing across the curvature axis too, or
+            // to the local centre of the points within 3 cm, cost a fifth of the search and
+            // changed no evaluated figure by more than an episode.)
+            let mut origins = vec![p];
+            if slide {
+                let z = r * Vector3::z();
+                let q = p + z * z.dot(&(centre - p));
+                if (q - p).norm() > 0.003 {
+                    origins.push(q);
+                }
+            }
+            for p in origins {
+                // Neighbouring samples can give the same hand (slid to the same centre, or
+                // sampled twice within 3 mm): search each once.
+                let q = |v: f64, s: f64| (v / s).round() as i64;
+                let (xa, ya) = (r * Vector3::x(), r * Vector3::y());
+                let key = [
+                    q(p.x, 0.003),
+                    q(p.y, 0.003),
+                    q(p.z, 0.003),
+                    q(xa.x, 0.03),
+                    q(xa.y, 0.03),
+                    q(xa.z, 0.03),
+                    q(ya.x, 0.03),
+                    q(ya.y, 0.03),
+                    q(ya.z, 0.03),
+                ];
+                if seen.insert(key) {
+                    jobs.push((p, r));
+                }
+            }
+        }
+    }
+    // An elongated body is held across its ridge line, near the middle where it is
+    // thickest: top-down hands closing normal to the ridge's local tangent.
+    if let Some(sp) = &spine {
+        for t in [0.5, 0.4, 0.6, 0.3, 0.7] {
+            let (c, d) = sp.at(t);
+            let top = vis
+                .iter()
+                .filter(|q| (q.xy() - Point3::new(c.x, c.y, 0.0).xy()).norm() < 0.01)
+                .map(|q| q.z)
+                .fold(f64::NEG_INFINITY, f64::max);
+            if !top.is_finite() {
+                continue;
+            }
+            let y = Vector3::new(-d.y, d.x, 0.0);
+            if let Some(r) = frame(down, y) {
+                jobs.push((Point3::new(c.x, c.y, top), r));
+            }
+        }
+    }
+    if let Some((a, rr)) = rim {
+        for k in 0..RIM_POSITIONS {
+            let phi = std::f64::consts::TAU * k as f64 / RIM_POSITIONS as f64;
+            let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
+            let t = Vector3::z().cross(&y);
+            let p = Point3::new(a.x + y.x * (rr - 0.004), a.y + y.y * (rr - 0.004), top_z);
+            for deg in [-75.0f64, -60.0, -40.0, -20.0, 20.0, 40.0, 60.0, 75.0] {
+                let b = deg.to_radians();
+                let Some(r) = frame(down * b.cos() + t * b.sin(), y) else {
+                    continue;
+                };
+                let x = r * Vector3::x();
+                if x.x >= -0.25 {
+                    jobs.push((p, r));
+                }
+            }
+        }
+    }
+    jobs
+}
+
 /// Samples, tests and ranks grasps of segment `target` in `cloud` (points in
 /// `base_footprint`, label 0 = table and background).
 ///
@@ -1560,7 +1704,25 @@ pub fn sample_grasps(
             body_axis: None,
         });
     }
-    let frames = Frames::new(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre);
+    // Three independent passes, two of them over the whole frame, run side by side: the
+    // surface frames, the space the camera saw free, and the other things standing above
+    // the table (the reach about the object's final centre is taken below, on these few).
+    let (frames, (free, above)) = rayon::join(
+        || Frames::new(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre),
+        || {
+            let free = opts
+                .viewpoint
+                .map(|v| FreeSpace::new(v, &cloud.points, &vis));
+            let above: Vec<Point3<f64>> = cloud
+                .points
+                .iter()
+                .zip(labels)
+                .filter(|(p, l)| **l != target && (**l != 0 || p.z > table_z + 0.012))
+                .map(|(p, _)| *p)
+                .collect();
+            (free, above)
+        },
+    );
     let in_rect = |q: &Point3<f64>| {
         let (u, w, lo, hi) = &rect;
         let d = q.xy() - centre.xy();
@@ -1619,9 +1781,6 @@ pub fn sample_grasps(
     // Solid: the visible surface and the unseen volume under it, down to the table, and
     // (when the viewpoint is known) the volume it hides from the camera, within the
     // segment's footprint: a hidden inner wall may be anywhere in that shadow.
-    let free = opts
-        .viewpoint
-        .map(|v| FreeSpace::new(v, &cloud.points, &vis));
     let carved = |q: &Point3<f64>| free.as_ref().is_some_and(|f| f.seen_free(q));
     let mut solid = vis.clone();
     for p in &vis {
@@ -1656,7 +1815,6 @@ pub fn sample_grasps(
     solid.extend(completion.into_iter().filter(|q| !carved(q)));
     // The extrusions and the completion repeat points many times over: one per voxel, at
     // the grids' resolution, is all the search and the contact test need.
-    solid = voxelize(&solid, None, SOLID_VOXEL).0;
     // The object's centre: the fitted axis of a round object (the visible points' centroid
     // leans towards the camera), else the centroid.
     let centre = match axis {
@@ -1664,172 +1822,48 @@ pub fn sample_grasps(
         None => centre,
     };
     let reach = radius_xy + 0.3;
-    let others: Vec<Point3<f64>> = cloud
-        .points
-        .iter()
-        .zip(labels)
-        .filter(|(p, l)| {
-            **l != target && (**l != 0 || p.z > table_z + 0.012) && within_xy(p, &centre, reach)
-        })
-        .map(|(p, _)| *p)
-        .collect();
-    let (obstacles, _) = voxelize(&others, None, opts.voxel);
-    // Principal axes of the segment's footprint.
-    let mut cxy = nalgebra::Matrix2::zeros();
-    for p in &vis {
-        let d = p.xy() - centre.xy();
-        cxy += d * d.transpose();
-    }
-    let e2 = nalgebra::SymmetricEigen::new(cxy);
-    let major2 = e2.eigenvectors.column(e2.eigenvalues.imax()).into_owned();
-    let major = Vector3::new(major2.x, major2.y, 0.0);
-    let minor = Vector3::new(-major2.y, major2.x, 0.0);
-
-    let (lo, hi) = solid.iter().fold(
-        (
-            Vector3::repeat(f64::INFINITY),
-            Vector3::repeat(f64::NEG_INFINITY),
-        ),
-        |(lo, hi), q| (lo.inf(&q.coords), hi.sup(&q.coords)),
+    // The solid's and the obstacles' point sets, and the hands to search, side by side.
+    let ((solid, solid_centre, solid_radius), (obstacles, jobs)) = rayon::join(
+        || {
+            let solid = voxelize(&solid, None, SOLID_VOXEL).0;
+            let (lo, hi) = solid.iter().fold(
+                (
+                    Vector3::repeat(f64::INFINITY),
+                    Vector3::repeat(f64::NEG_INFINITY),
+                ),
+                |(lo, hi), q| (lo.inf(&q.coords), hi.sup(&q.coords)),
+            );
+            let solid_centre = Point3::from((lo + hi) / 2.0);
+            let solid_radius = solid
+                .iter()
+                .map(|q| (q - solid_centre).norm())
+                .fold(0.0, f64::max);
+            (Soa::new(&solid, centre.coords), solid_centre, solid_radius)
+        },
+        || {
+            let others: Vec<Point3<f64>> = above
+                .into_iter()
+                .filter(|p| within_xy(p, &centre, reach))
+                .collect();
+            let (obstacles, _) = voxelize(&others, None, opts.voxel);
+            let jobs = hand_jobs(&vis, &frames, opts, &centre, spine.as_ref(), rim, top_z);
+            (Soa::new(&obstacles, centre.coords), jobs)
+        },
     );
-    let solid_centre = Point3::from((lo + hi) / 2.0);
-    let solid_radius = solid
-        .iter()
-        .map(|q| (q - solid_centre).norm())
-        .fold(0.0, f64::max);
     let scene = Scene {
         gripper,
         opts,
         solid_centre,
         solid_radius,
-        solid: Soa::new(&solid, centre.coords),
-        obstacles: Soa::new(&obstacles, centre.coords),
+        solid,
+        obstacles,
         table_z,
         centre,
     };
-    let mut order: Vec<usize> = (0..vis.len()).collect();
-    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    order.shuffle(&mut rng);
-    order.truncate(opts.samples.max(1));
     let friction = opts.friction_deg.to_radians();
     let mut stats = GraspStats::default();
     let mut candidates = 0;
     let mut out: Vec<Grasp> = Vec::new();
-    let down = -Vector3::z();
-    let mut jobs: Vec<(Point3<f64>, Rotation3<f64>)> = Vec::new();
-    let mut seen: std::collections::HashSet<[i64; 9], crate::collision::cloud::FastHash> =
-        std::collections::HashSet::with_hasher(crate::collision::cloud::FastHash);
-    for &i in &order {
-        let p = vis[i];
-        let (n, a) = frames.at(&vis, i);
-        let b = a.cross(&n);
-        // Each with whether it also slides to the centre (below).
-        let mut rots: Vec<(Rotation3<f64>, bool)> = Vec::new();
-        let k = opts.rotations.max(1);
-        for j in 0..k {
-            let th =
-                -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * (j as f64 + 0.5) / k as f64;
-            let x = -(n * th.cos() + b * th.sin());
-            // GPD's hand: fingers' height along the curvature axis, closing across it ...
-            if let Some(r) = frame(x, a.cross(&x)) {
-                rots.push((r, false));
-            }
-            // ... and the hand turned a quarter about the approach, closing along the axis.
-            if let Some(r) = frame(x, a) {
-                rots.push((r, true));
-            }
-        }
-        // Top-down hands closing along the footprint's axes and radially (rims).
-        let radial = Vector3::new(p.x - centre.x, p.y - centre.y, 0.0);
-        for y in [
-            minor,
-            major,
-            radial,
-            (minor + major) * 0.5f64.sqrt(),
-            (minor - major) * 0.5f64.sqrt(),
-        ] {
-            if let Some(r) = frame(down, y) {
-                rots.push((r, true));
-            }
-        }
-        for (r, slide) in rots {
-            let x = r * Vector3::x();
-            // The PR2 cannot approach from below the table or from behind the object.
-            if x.z > 0.35 || x.x < -0.25 {
-                continue;
-            }
-            // The top-down hands and the hand turned a quarter also slide along their height
-            // axis (z) so that the pads straddle the object's widest chord through the
-            // segment's centre. (Sliding the hand closing across the curvature axis too, or
-            // to the local centre of the points within 3 cm, cost a fifth of the search and
-            // changed no evaluated figure by more than an episode.)
-            let mut origins = vec![p];
-            if slide {
-                let z = r * Vector3::z();
-                let q = p + z * z.dot(&(centre - p));
-                if (q - p).norm() > 0.003 {
-                    origins.push(q);
-                }
-            }
-            for p in origins {
-                // Neighbouring samples can give the same hand (slid to the same centre, or
-                // sampled twice within 3 mm): search each once.
-                let q = |v: f64, s: f64| (v / s).round() as i64;
-                let (xa, ya) = (r * Vector3::x(), r * Vector3::y());
-                let key = [
-                    q(p.x, 0.003),
-                    q(p.y, 0.003),
-                    q(p.z, 0.003),
-                    q(xa.x, 0.03),
-                    q(xa.y, 0.03),
-                    q(xa.z, 0.03),
-                    q(ya.x, 0.03),
-                    q(ya.y, 0.03),
-                    q(ya.z, 0.03),
-                ];
-                if seen.insert(key) {
-                    jobs.push((p, r));
-                }
-            }
-        }
-    }
-    // An elongated body is held across its ridge line, near the middle where it is
-    // thickest: top-down hands closing normal to the ridge's local tangent.
-    if let Some(sp) = &spine {
-        for t in [0.5, 0.4, 0.6, 0.3, 0.7] {
-            let (c, d) = sp.at(t);
-            let top = vis
-                .iter()
-                .filter(|q| (q.xy() - Point3::new(c.x, c.y, 0.0).xy()).norm() < 0.01)
-                .map(|q| q.z)
-                .fold(f64::NEG_INFINITY, f64::max);
-            if !top.is_finite() {
-                continue;
-            }
-            let y = Vector3::new(-d.y, d.x, 0.0);
-            if let Some(r) = frame(down, y) {
-                jobs.push((Point3::new(c.x, c.y, top), r));
-            }
-        }
-    }
-    if let Some((a, rr)) = rim {
-        for k in 0..RIM_POSITIONS {
-            let phi = std::f64::consts::TAU * k as f64 / RIM_POSITIONS as f64;
-            let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
-            let t = Vector3::z().cross(&y);
-            let p = Point3::new(a.x + y.x * (rr - 0.004), a.y + y.y * (rr - 0.004), top_z);
-            for deg in [-75.0f64, -60.0, -40.0, -20.0, 20.0, 40.0, 60.0, 75.0] {
-                let b = deg.to_radians();
-                let Some(r) = frame(down * b.cos() + t * b.sin(), y) else {
-                    continue;
-                };
-                let x = r * Vector3::x();
-                if x.x >= -0.25 {
-                    jobs.push((p, r));
-                }
-            }
-        }
-    }
     // The searches are independent: in parallel, merged in job order (deterministic).
     // Hands that cannot clear the table at any depth collide without a search.
     let results: Vec<Outcome> = jobs
