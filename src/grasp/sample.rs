@@ -238,9 +238,10 @@ impl Scratch {
         self.slab_len = 0;
     }
 
-    /// Empties the window of rows `r0..r1` and columns `c0..c1` of a grid `stride` wide.
+    /// Empties the row bits, and the window of rows `r0..r1` and columns `c0..c1` of the
+    /// pads' grids (`stride` wide).
     fn clear(&mut self, stride: usize, (r0, r1): (usize, usize), (c0, c1): (usize, usize)) {
-        self.bits[c0 * COLUMN_WORDS..c1 * COLUMN_WORDS].fill(0);
+        self.bits.fill(0);
         for r in r0..r1 {
             let span = r * stride + c0..r * stride + c1;
             self.pad[span.clone()].fill(0);
@@ -360,14 +361,16 @@ struct Binner {
 impl Binner {
     /// Counts `pts` (the target's when `SOLID`, else the obstacles') into the grids of
     /// `scratch` for a hand at `p`, widening `win` (first and last row, first and last
-    /// column) to the cells they fell in.
+    /// column) to the cells the target's points in the pads' slab fell in: the points in the fingers' slab, or when `OUTER`
+    /// those in the rest of the palm's (which only the palm's test and the contact test
+    /// read, so a search bins them only once some placement has passed the fingers').
     ///
     /// A block at a time: its bounding sphere against the grid's slab first, then its
     /// points into hand-frame coordinates, through the same test and to their cells
     /// (arithmetic the compiler vectorises), and the points kept, one set bit of a mask at
     /// a time, counted into their cells. The counts do not depend on the order.
     #[inline(always)]
-    fn bin<const SOLID: bool>(
+    fn bin<const SOLID: bool, const OUTER: bool>(
         &self,
         pts: &Soa,
         p: &Vector3<f64>,
@@ -399,7 +402,14 @@ impl Binner {
             let bx = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
             let by = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
             let r = b[3];
-            if bz.abs() > palm_z + r || bx < gx0 - r || bx >= gx1 + r || by.abs() >= gy + r {
+            // The inner slab is the fingers' (a block wholly outside it is ruled out), the
+            // outer the rest of the palm's (a block wholly inside the fingers' is).
+            let outside = if OUTER {
+                bz.abs() > palm_z + r || bz.abs() + r < finger_z
+            } else {
+                bz.abs() > finger_z + r
+            };
+            if outside || bx < gx0 - r || bx >= gx1 + r || by.abs() >= gy + r {
                 continue;
             }
             let base = bi * BLOCK;
@@ -414,8 +424,12 @@ impl Binner {
                 hz[l] = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
                 hx[l] = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2];
                 hy[l] = d[0] * ay[0] + d[1] * ay[1] + d[2] * ay[2];
-                let keep =
-                    (hz[l].abs() <= palm_z) & (hx[l] >= gx0) & (hx[l] < gx1) & (hy[l].abs() < gy);
+                let in_slab = if OUTER {
+                    (hz[l].abs() > finger_z) & (hz[l].abs() <= palm_z)
+                } else {
+                    hz[l].abs() <= finger_z
+                };
+                let keep = in_slab & (hx[l] >= gx0) & (hx[l] < gx1) & (hy[l].abs() < gy);
                 mask |= u32::from(keep) << l;
                 // A kept point's offsets are positive: truncation is the floor, and a
                 // product spares the division. Clamping first to the last cell is taking
@@ -437,23 +451,21 @@ impl Binner {
                 let l = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 let (x, y, z) = (hx[l], hy[l], hz[l]);
-                let (rw, cl) = (row[l], col[l]);
-                r0 = r0.min(rw);
-                r1 = r1.max(rw);
-                c0 = c0.min(cl);
-                c1 = c1.max(cl);
+                let (rw, cl) = (row[l] as usize, col[l] as usize);
                 let az = z.abs();
-                // The class: 0, 1 or 3 (pads', fingers', palm's slab) for the target, 2 or
-                // 3 (fingers', palm's) for other things.
-                let class = if SOLID {
-                    u32::from(az > pad_z) + 2 * u32::from(az > finger_z)
-                } else {
-                    2 + u32::from(az > finger_z)
-                } as usize;
-                let (rw, cl) = (rw as usize, cl as usize);
+                // The class: 0 or 1 (pads', fingers' slab) for the target, 2 (fingers')
+                // for other things, and 3 for anything in the rest of the palm's slab.
+                let class = match (SOLID, OUTER) {
+                    (true, false) => usize::from(az > pad_z),
+                    (true, true) => 2 + usize::from(az > pad_z),
+                    (false, false) => 2,
+                    (false, true) => 3,
+                };
                 bits[cl * COLUMN_WORDS + class * ROW_WORDS + (rw >> 6)] |= 1 << (rw & 63);
                 if SOLID {
                     if class == 0 {
+                        (r0, r1) = (r0.min(rw as u32), r1.max(rw as u32));
+                        (c0, c1) = (c0.min(cl as u32), c1.max(cl as u32));
                         let k = rw * cols + cl;
                         pad[k] += 1;
                         // (Selects, which compile to one instruction each: `f32::min` pays
@@ -562,7 +574,7 @@ impl Scene<'_> {
             // SAFETY: the processor has every feature `search_wide` is compiled for.
             return unsafe { self.search_wide(p, r) };
         }
-        self.search_in(p, r)
+        self.search_in(p, r, true)
     }
 
     /// [`search`](Self::search) compiled for AVX2: the same operations (Rust fuses no
@@ -571,11 +583,14 @@ impl Scene<'_> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
     fn search_wide(&self, p: &Point3<f64>, r: &Rotation3<f64>) -> Outcome {
-        self.search_in(p, r)
+        self.search_in(p, r, true)
     }
 
+    /// The search; `lazy`: the points in the palm's slab outside the fingers' are binned
+    /// only when a placement has passed every other test ([`Scene::placements`]), else
+    /// first (which the tests compare).
     #[inline(always)]
-    fn search_in(&self, p: &Point3<f64>, r: &Rotation3<f64>) -> Outcome {
+    fn search_in(&self, p: &Point3<f64>, r: &Rotation3<f64>, lazy: bool) -> Outcome {
         let g = self.gripper;
         let rows = ((GX1 - GX0) / CELL).ceil() as usize;
         let cols = (2.0 * GY / CELL).ceil() as usize;
@@ -619,26 +634,83 @@ impl Scene<'_> {
             last_col: (cols - 1) as f32,
             cols,
         };
-        // The window of cells that points fell in: only it is summed and emptied again.
+        // The window of the pads' cells that points fell in: only it is searched for runs
+        // and emptied again.
         let mut win = [u32::MAX, 0, u32::MAX, 0];
         if scratch.slab.len() <= self.solid.x.len() {
             scratch.slab.resize(self.solid.x.len() + 1, [0.0; 3]);
         }
-        binner.bin::<true>(&self.solid, &p.coords, &mut scratch, &mut win);
-        binner.bin::<false>(&self.obstacles, &p.coords, &mut scratch, &mut win);
-        let win = win.map(|v| v as usize);
-        let (wr, wc) = if win[0] > win[1] {
-            ((0, 0), (0, 0))
-        } else {
-            ((win[0], win[1] + 1), (win[2], win[3] + 1))
+        binner.bin::<true, false>(&self.solid, &p.coords, &mut scratch, &mut win);
+        binner.bin::<false, false>(&self.obstacles, &p.coords, &mut scratch, &mut win);
+        // The window's first and last row and column + 1.
+        let window = |win: &[u32; 4]| {
+            let win = win.map(|v| v as usize);
+            if win[0] > win[1] {
+                ((0, 0), (0, 0))
+            } else {
+                ((win[0], win[1] + 1), (win[2], win[3] + 1))
+            }
         };
+        let mut decided = if lazy {
+            self.placements(p, r, &scratch, window(&win).1, rows, cols, false)
+        } else {
+            None
+        };
+        if decided.is_none() {
+            binner.bin::<true, true>(&self.solid, &p.coords, &mut scratch, &mut win);
+            binner.bin::<false, true>(&self.obstacles, &p.coords, &mut scratch, &mut win);
+            decided = self.placements(p, r, &scratch, window(&win).1, rows, cols, true);
+        }
+        let (all, any_points, any_fit) =
+            decided.expect("with the palm's slab binned, the placements are decided");
+        let (wr, wc) = window(&win);
+        // The contact tests, on the slab's points while they are at hand.
+        let found: Vec<(Placement, (f64, usize))> = all
+            .into_iter()
+            .map(|pl| {
+                let t = self.antipodal(&pl, &scratch.slab[..scratch.slab_len]);
+                (pl, t)
+            })
+            .collect();
+        scratch.clear(cols, wr, wc);
+        SCRATCH.with(|s| s.replace(scratch));
+        if !found.is_empty() {
+            return Outcome::Found(found);
+        }
+        if !any_points {
+            Outcome::TooFew
+        } else if !any_fit {
+            Outcome::TooWide
+        } else {
+            Outcome::Collides
+        }
+    }
+
+    /// The placements of hand rotation `r` at `p` that pass the fit and the collision
+    /// tests, and whether any run of points and any fitting run was met (see
+    /// [`Scene::search`]), from grids of the points in the fingers' slab and, when `palm`,
+    /// in the palm's. Without the palm's slab: `None` as soon as a placement has passed
+    /// every test but the palm's (only the palm's slab can decide it).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn placements(
+        &self,
+        p: &Point3<f64>,
+        r: &Rotation3<f64>,
+        scratch: &Scratch,
+        wc: (usize, usize),
+        rows: usize,
+        cols: usize,
+        palm: bool,
+    ) -> Option<(Vec<Placement>, bool, bool)> {
+        let g = self.gripper;
         let Scratch {
             bits,
             pad,
             ymin,
             ymax,
             ..
-        } = &scratch;
+        } = scratch;
         let grids = Grids {
             bits,
             pad,
@@ -740,6 +812,9 @@ impl Scene<'_> {
                 if grids.any(AT_OBSTACLES, fr0, fr1, inner.0, inner.1) {
                     continue;
                 }
+                if !palm {
+                    return None;
+                }
                 // Palm: nothing at all.
                 let (qr0, qr1) = (row_of(s + g.palm_x[0]), row_of(s + g.palm_x[1]) + 1);
                 if grids.any(
@@ -784,26 +859,7 @@ impl Scene<'_> {
                 all.extend(found);
             }
         }
-        // The contact tests, on the slab's points while they are at hand.
-        let found: Vec<(Placement, (f64, usize))> = all
-            .into_iter()
-            .map(|pl| {
-                let t = self.antipodal(&pl, &scratch.slab[..scratch.slab_len]);
-                (pl, t)
-            })
-            .collect();
-        scratch.clear(cols, wr, wc);
-        SCRATCH.with(|s| s.replace(scratch));
-        if !found.is_empty() {
-            return Outcome::Found(found);
-        }
-        if !any_points {
-            Outcome::TooFew
-        } else if !any_fit {
-            Outcome::TooWide
-        } else {
-            Outcome::Collides
-        }
+        Some((all, any_points, any_fit))
     }
 
     /// Worst contact angle of the two sides (rad) and the points between the pads.
@@ -1461,7 +1517,7 @@ fn hand_jobs(
         std::collections::HashSet::with_hasher(crate::collision::cloud::FastHash);
     for &i in &order {
         let p = vis[i];
-        let (n, a) = frames.at(&vis, i);
+        let (n, a) = frames.at(vis, i);
         let b = a.cross(&n);
         // Each with whether it also slides to the centre (below).
         let mut rots: Vec<(Rotation3<f64>, bool)> = Vec::new();
@@ -2064,6 +2120,111 @@ mod tests {
         assert!(s.bits.iter().all(|&w| w == 0) && s.pad.iter().all(|&n| n == 0));
     }
 
+    /// The bit patterns of a search's outcome.
+    fn digest(o: &Outcome) -> Vec<u64> {
+        match o {
+            Outcome::TooWide => vec![1],
+            Outcome::Collides => vec![2],
+            Outcome::TooFew => vec![3],
+            Outcome::Found(f) => f
+                .iter()
+                .flat_map(|(pl, (angle, n))| {
+                    let t = pl.pose.translation.vector;
+                    let q = pl.pose.rotation.coords;
+                    [t.x, t.y, t.z, q.x, q.y, q.z, q.w, pl.width, pl.opening]
+                        .into_iter()
+                        .chain([pl.margin, *angle, *n as f64])
+                        .map(f64::to_bits)
+                })
+                .collect(),
+        }
+    }
+
+    /// A hand rotation approaching from above or the side, turned at random about itself.
+    fn random_hand(rng: &mut ChaCha8Rng) -> Rotation3<f64> {
+        let (az, yaw) = (
+            rng.random_range(-1.0..0.3f64),
+            rng.random_range(0.0..std::f64::consts::TAU),
+        );
+        let h = (1.0 - az * az).sqrt();
+        let x = Vector3::new(h * yaw.cos(), h * yaw.sin(), az);
+        let side = x.cross(&Vector3::new(0.3, -0.5, 0.8)).normalize();
+        let roll = rng.random_range(0.0..std::f64::consts::PI);
+        let y = side * roll.cos() + x.cross(&side) * roll.sin();
+        Rotation3::from_basis_unchecked(&[x, y, x.cross(&y)])
+    }
+
+    /// A solid box's points at 3 mm from corner `lo` to corner `hi`.
+    fn solid_box(lo: [f64; 3], hi: [f64; 3]) -> Vec<Point3<f64>> {
+        let n = |a: usize| ((hi[a] - lo[a]) / 0.003).round() as usize;
+        let mut pts = Vec::new();
+        for i in 0..=n(0) {
+            for j in 0..=n(1) {
+                for k in 0..=n(2) {
+                    pts.push(Point3::new(
+                        lo[0] + 0.003 * i as f64,
+                        lo[1] + 0.003 * j as f64,
+                        lo[2] + 0.003 * k as f64,
+                    ));
+                }
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn binning_the_palm_s_slab_late_finds_what_binning_it_first_finds() {
+        // A box (6 x 4 x 8 cm) on a table at 0.72 m, a taller one 4 cm beside it and a low
+        // one 3 cm in front as other things: hands about random points of its surface. The
+        // search that bins the palm's slab only once a placement has passed the fingers'
+        // tests and the one that bins it first find the same, bit for bit; many hands find
+        // placements and many do not.
+        let gripper = GripperModel::pr2();
+        let opts = GraspOptions::default();
+        let table_z = 0.72;
+        let solid = solid_box([0.57, -0.02, table_z], [0.63, 0.02, table_z + 0.08]);
+        let mut others = solid_box([0.57, 0.06, table_z], [0.6, 0.09, table_z + 0.15]);
+        others.extend(solid_box(
+            [0.5, -0.05, table_z],
+            [0.53, 0.05, table_z + 0.03],
+        ));
+        let centre = Point3::new(0.6, 0.0, table_z + 0.04);
+        let solid_radius = solid
+            .iter()
+            .map(|q| (q - centre).norm())
+            .fold(0.0, f64::max);
+        let scene = Scene {
+            gripper: &gripper,
+            opts: &opts,
+            solid: Soa::new(&solid, centre.coords),
+            obstacles: Soa::new(&others, centre.coords),
+            table_z,
+            centre,
+            solid_centre: centre,
+            solid_radius,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (mut found, mut not) = (0, 0);
+        for _ in 0..1500 {
+            let p = loop {
+                let q = solid[rng.random_range(0..solid.len())];
+                let d = q - centre;
+                if d.z > 0.039 || d.x.abs() > 0.029 || d.y.abs() > 0.019 {
+                    break q;
+                }
+            };
+            let r = random_hand(&mut rng);
+            let lazy = scene.search_in(&p, &r, true);
+            assert_eq!(digest(&lazy), digest(&scene.search_in(&p, &r, false)));
+            if matches!(lazy, Outcome::Found(_)) {
+                found += 1;
+            } else {
+                not += 1;
+            }
+        }
+        assert!(found > 100 && not > 100, "found {found}, not {not}");
+    }
+
     #[test]
     fn hands_skipped_for_the_table_would_have_found_nothing() {
         // A low box (6 x 4 x 3 cm) on a table at 0.72 m, solid at 3 mm: hands approaching
@@ -2114,38 +2275,11 @@ mod tests {
                 }
             };
             // Approaches from above and from the sides, turned at random about themselves.
-            let (az, yaw) = (
-                rng.random_range(-1.0..0.3f64),
-                rng.random_range(0.0..std::f64::consts::TAU),
-            );
-            let h = (1.0 - az * az).sqrt();
-            let x = Vector3::new(h * yaw.cos(), h * yaw.sin(), az);
-            let side = x.cross(&Vector3::new(0.3, -0.5, 0.8)).normalize();
-            let roll = rng.random_range(0.0..std::f64::consts::PI);
-            let y = side * roll.cos() + x.cross(&side) * roll.sin();
-            let r = Rotation3::from_basis_unchecked(&[x, y, x.cross(&y)]);
+            let r = random_hand(&mut rng);
             let searched = scene.search(&p, &r);
             // The build `search` picked (AVX2 where the processor has it) and the baseline
             // build find the same, bit for bit.
-            let digest = |o: &Outcome| -> Vec<u64> {
-                match o {
-                    Outcome::TooWide => vec![1],
-                    Outcome::Collides => vec![2],
-                    Outcome::TooFew => vec![3],
-                    Outcome::Found(f) => f
-                        .iter()
-                        .flat_map(|(pl, (angle, n))| {
-                            let t = pl.pose.translation.vector;
-                            let q = pl.pose.rotation.coords;
-                            [t.x, t.y, t.z, q.x, q.y, q.z, q.w, pl.width, pl.opening]
-                                .into_iter()
-                                .chain([pl.margin, *angle, *n as f64])
-                                .map(f64::to_bits)
-                        })
-                        .collect(),
-                }
-            };
-            assert_eq!(digest(&searched), digest(&scene.search_in(&p, &r)));
+            assert_eq!(digest(&searched), digest(&scene.search_in(&p, &r, true)));
             if !scene.may_clear_table(&p, &r) {
                 skipped += 1;
                 assert!(
