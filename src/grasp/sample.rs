@@ -418,7 +418,7 @@ impl Binner {
                 &pts.y[base..base + BLOCK],
                 &pts.z[base..base + BLOCK],
             );
-            let mut mask = 0u32;
+            let (mut mask, mut pads) = (0u32, 0u32);
             for l in 0..BLOCK {
                 let d = [xs[l] - px, ys[l] - py, zs[l] - pz];
                 hz[l] = d[0] * az[0] + d[1] * az[1] + d[2] * az[2];
@@ -431,6 +431,7 @@ impl Binner {
                 };
                 let keep = in_slab & (hx[l] >= gx0) & (hx[l] < gx1) & (hy[l].abs() < gy);
                 mask |= u32::from(keep) << l;
+                pads |= u32::from(keep & (hz[l].abs() <= pad_z)) << l;
                 // A kept point's offsets are positive: truncation is the floor, and a
                 // product spares the division. Clamping first to the last cell is taking
                 // the last cell after truncating.
@@ -447,33 +448,47 @@ impl Binner {
                     )
                 };
             }
-            while mask != 0 {
-                let l = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
+            // The target's points in the pads' slab first, the rest after (two loops: which
+            // class a point is in is no branch to mispredict).
+            let (mut first, mut rest) = if SOLID && !OUTER {
+                (mask & pads, mask & !pads)
+            } else {
+                (0, mask)
+            };
+            while first != 0 {
+                let l = first.trailing_zeros() as usize;
+                first &= first - 1;
+                let (x, y, z) = (hx[l], hy[l], hz[l]);
+                let (rw, cl) = (row[l] as usize, col[l] as usize);
+                bits[cl * COLUMN_WORDS + (rw >> 6)] |= 1 << (rw & 63);
+                (r0, r1) = (r0.min(rw as u32), r1.max(rw as u32));
+                (c0, c1) = (c0.min(cl as u32), c1.max(cl as u32));
+                let k = rw * cols + cl;
+                pad[k] += 1;
+                // (Selects, which compile to one instruction each: `f32::min` pays for
+                // NaN, and no value here is NaN.)
+                ymin[k] = if y < ymin[k] { y } else { ymin[k] };
+                ymax[k] = if y > ymax[k] { y } else { ymax[k] };
+                // Written first, kept by counting it.
+                slab[n] = [x, y, z];
+                n += usize::from((z.abs() < cz) & (x >= cx0) & (x < cx1));
+            }
+            while rest != 0 {
+                let l = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
                 let (x, y, z) = (hx[l], hy[l], hz[l]);
                 let (rw, cl) = (row[l] as usize, col[l] as usize);
                 let az = z.abs();
-                // The class: 0 or 1 (pads', fingers' slab) for the target, 2 (fingers')
-                // for other things, and 3 for anything in the rest of the palm's slab.
+                // The class: 1 (fingers' slab) for the target, 2 (fingers') for other
+                // things, and 3 for anything in the rest of the palm's slab.
                 let class = match (SOLID, OUTER) {
-                    (true, false) => usize::from(az > pad_z),
+                    (true, false) => 1,
                     (true, true) => 2 + usize::from(az > pad_z),
                     (false, false) => 2,
                     (false, true) => 3,
                 };
                 bits[cl * COLUMN_WORDS + class * ROW_WORDS + (rw >> 6)] |= 1 << (rw & 63);
                 if SOLID {
-                    if class == 0 {
-                        (r0, r1) = (r0.min(rw as u32), r1.max(rw as u32));
-                        (c0, c1) = (c0.min(cl as u32), c1.max(cl as u32));
-                        let k = rw * cols + cl;
-                        pad[k] += 1;
-                        // (Selects, which compile to one instruction each: `f32::min` pays
-                        // for NaN, and no value here is NaN.)
-                        ymin[k] = if y < ymin[k] { y } else { ymin[k] };
-                        ymax[k] = if y > ymax[k] { y } else { ymax[k] };
-                    }
-                    // Written first, kept by counting it.
                     slab[n] = [x, y, z];
                     n += usize::from((az < cz) & (x >= cx0) & (x < cx1));
                 }
