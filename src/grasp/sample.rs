@@ -1725,22 +1725,6 @@ pub fn sample_grasps(
         .map(|p| (p.xy() - centre.xy()).norm())
         .fold(0.0, f64::max);
     let min_z = vis.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
-    // The table under the object: background points around it, a little below its lowest
-    // visible point.
-    let mut table: Vec<f64> = cloud
-        .points
-        .iter()
-        .zip(labels)
-        .filter(|(p, l)| **l == 0 && p.z < min_z + 0.02 && within_xy(p, &centre, radius_xy + 0.15))
-        .map(|(p, _)| p.z)
-        .collect();
-    let table_z = if table.len() >= 20 {
-        // The median: the element a sort would put in the middle.
-        let mid = table.len() / 2;
-        *table.select_nth_unstable_by(mid, f64::total_cmp).1
-    } else {
-        min_z
-    };
     // The visible footprint's principal-axes rectangle, shrunk by 3 mm.
     let rect = {
         let mut c = nalgebra::Matrix2::zeros();
@@ -1766,6 +1750,51 @@ pub fn sample_grasps(
         let (_, _, lo, hi) = &rect;
         (hi[0] - lo[0]).min(hi[1] - lo[1])
     };
+    // Four independent passes, three of them over the whole frame, run side by side: the
+    // surface frames, the space the camera saw free, and the table's height under the
+    // object, then the other things standing above it (the reach about the object's final
+    // centre is taken below, on these few).
+    let (frames, (free, (table_z, above))) = rayon::join(
+        || Frames::new(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre),
+        || {
+            rayon::join(
+                || {
+                    opts.viewpoint
+                        .map(|v| FreeSpace::new(v, &cloud.points, &vis))
+                },
+                || {
+                    // The table under the object: background points around it, a little
+                    // below its lowest visible point.
+                    let mut table: Vec<f64> = cloud
+                        .points
+                        .iter()
+                        .zip(labels)
+                        .filter(|(p, l)| {
+                            **l == 0
+                                && p.z < min_z + 0.02
+                                && within_xy(p, &centre, radius_xy + 0.15)
+                        })
+                        .map(|(p, _)| p.z)
+                        .collect();
+                    let table_z = if table.len() >= 20 {
+                        // The median: the element a sort would put in the middle.
+                        let mid = table.len() / 2;
+                        *table.select_nth_unstable_by(mid, f64::total_cmp).1
+                    } else {
+                        min_z
+                    };
+                    let above: Vec<Point3<f64>> = cloud
+                        .points
+                        .iter()
+                        .zip(labels)
+                        .filter(|(p, l)| **l != target && (**l != 0 || p.z > table_z + 0.012))
+                        .map(|(p, _)| *p)
+                        .collect();
+                    (table_z, above)
+                },
+            )
+        },
+    );
     if top_z - table_z < FLAT_HEIGHT && narrowest > gripper.max_opening - 2.0 * MIN_CLEARANCE {
         return Ok(GraspResult {
             grasps: Vec::new(),
@@ -1775,25 +1804,6 @@ pub fn sample_grasps(
             body_axis: None,
         });
     }
-    // Three independent passes, two of them over the whole frame, run side by side: the
-    // surface frames, the space the camera saw free, and the other things standing above
-    // the table (the reach about the object's final centre is taken below, on these few).
-    let (frames, (free, above)) = rayon::join(
-        || Frames::new(&vis, &vis_hint, opts.normal_radius, opts.viewpoint, &centre),
-        || {
-            let free = opts
-                .viewpoint
-                .map(|v| FreeSpace::new(v, &cloud.points, &vis));
-            let above: Vec<Point3<f64>> = cloud
-                .points
-                .iter()
-                .zip(labels)
-                .filter(|(p, l)| **l != target && (**l != 0 || p.z > table_z + 0.012))
-                .map(|(p, _)| *p)
-                .collect();
-            (free, above)
-        },
-    );
     let in_rect = |q: &Point3<f64>| {
         let (u, w, lo, hi) = &rect;
         let d = q.xy() - centre.xy();
