@@ -361,9 +361,10 @@ struct Binner {
 impl Binner {
     /// Counts `pts` (the target's when `SOLID`, else the obstacles') into the grids of
     /// `scratch` for a hand at `p`, widening `win` (first and last row, first and last
-    /// column) to the cells the target's points in the pads' slab fell in: the points in the fingers' slab, or when `OUTER`
-    /// those in the rest of the palm's (which only the palm's test and the contact test
-    /// read, so a search bins them only once some placement has passed the fingers').
+    /// column) to the cells the target's points in the pads' slab fell in: the points in
+    /// the fingers' slab, or when `OUTER` those in the rest of the palm's (which only the
+    /// palm's test and the contact test read, so a search bins them only once some
+    /// placement has passed the fingers').
     ///
     /// A block at a time: its bounding sphere against the grid's slab first, then its
     /// points into hand-frame coordinates, through the same test and to their cells
