@@ -1501,6 +1501,17 @@ fn frame(x: Vector3<f64>, y: Vector3<f64>) -> Option<Rotation3<f64>> {
     ])))
 }
 
+/// Whether a hand about a sampled point is searched slid along its height axis to the
+/// segment's centre ([`hand_jobs`]).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Slide {
+    No,
+    /// Slid instead of at the point.
+    Instead,
+    /// Slid as well as at the point.
+    Also,
+}
+
 /// The hands to search: for each sampled surface point, GPD's hands about its local frame
 /// and top-down hands, each once (see below), and the hands for an elongated body's ridge
 /// and an open container's rim.
@@ -1535,8 +1546,8 @@ fn hand_jobs(
         let p = vis[i];
         let (n, a) = frames.at(vis, i);
         let b = a.cross(&n);
-        // Each with whether it also slides to the centre (below).
-        let mut rots: Vec<(Rotation3<f64>, bool)> = Vec::new();
+        // Each with how it slides to the centre (below).
+        let mut rots: Vec<(Rotation3<f64>, Slide)> = Vec::new();
         let k = opts.rotations.max(1);
         for j in 0..k {
             let th =
@@ -1544,11 +1555,11 @@ fn hand_jobs(
             let x = -(n * th.cos() + b * th.sin());
             // GPD's hand: fingers' height along the curvature axis, closing across it ...
             if let Some(r) = frame(x, a.cross(&x)) {
-                rots.push((r, false));
+                rots.push((r, Slide::No));
             }
             // ... and the hand turned a quarter about the approach, closing along the axis.
             if let Some(r) = frame(x, a) {
-                rots.push((r, true));
+                rots.push((r, Slide::Instead));
             }
         }
         // Top-down hands closing along the footprint's axes and radially (rims).
@@ -1561,7 +1572,7 @@ fn hand_jobs(
             (minor - major) * 0.5f64.sqrt(),
         ] {
             if let Some(r) = frame(down, y) {
-                rots.push((r, true));
+                rots.push((r, Slide::Also));
             }
         }
         for (r, slide) in rots {
@@ -1570,17 +1581,24 @@ fn hand_jobs(
             if x.z > 0.35 || x.x < -0.25 {
                 continue;
             }
-            // The top-down hands and the hand turned a quarter also slide along their height
-            // axis (z) so that the pads straddle the object's widest chord through the
-            // segment's centre. (Sliding the hand closing across the curvature axis too, or
-            // to the local centre of the points within 3 cm, cost a fifth of the search and
-            // changed no evaluated figure by more than an episode.)
+            // The top-down hands and the hand turned a quarter slide along their height axis
+            // (z) so that the pads straddle the object's widest chord through the segment's
+            // centre; the top-down hands are searched unslid as well. (Sliding the hand
+            // closing across the curvature axis too, or to the local centre of the points
+            // within 3 cm, cost a fifth of the search and changed no evaluated figure by
+            // more than an episode. The hand turned a quarter, searched unslid as well, was
+            // a fifth of all searches and gave 3% of the top grasps over 360 objects; without
+            // it `grasp_eval` and `evaluate` moved by at most an object.)
             let mut origins = vec![p];
-            if slide {
+            if slide != Slide::No {
                 let z = r * Vector3::z();
                 let q = p + z * z.dot(&(centre - p));
                 if (q - p).norm() > 0.003 {
-                    origins.push(q);
+                    if slide == Slide::Also {
+                        origins.push(q);
+                    } else {
+                        origins[0] = q;
+                    }
                 }
             }
             for p in origins {
