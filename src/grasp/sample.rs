@@ -87,6 +87,27 @@ fn voxelize(
         .unzip()
 }
 
+/// [`voxelize`] without normals, the voxels in two halves of their x index side by side:
+/// each voxel's points fall in one half, in their order, and the first half's voxels come
+/// first in the key order, so the averages and their order are the same.
+fn voxelize_in_halves(points: &[Point3<f64>], voxel: f64) -> Vec<Point3<f64>> {
+    if points.len() < 4096 {
+        return voxelize(points, None, voxel).0;
+    }
+    let x = |p: &Point3<f64>| floor_i64(p.x / voxel);
+    let mut xs: Vec<i64> = points.iter().map(x).collect();
+    let mid = xs.len() / 2;
+    let split = *xs.select_nth_unstable(mid).1;
+    let (low, high): (Vec<Point3<f64>>, Vec<Point3<f64>>) =
+        points.iter().partition(|p| x(p) < split);
+    let (mut low, high) = rayon::join(
+        || voxelize(&low, None, voxel).0,
+        || voxelize(&high, None, voxel).0,
+    );
+    low.extend(high);
+    low
+}
+
 /// The classes of a hand-frame point in a search's grids, one bit each in a class set:
 /// the target's points in the pads' slab, the target's in the fingers' slab outside the
 /// pads', other things' points in the fingers' slab, and anything in the palm's slab
@@ -1711,22 +1732,32 @@ pub fn sample_grasps(
             "voxel, normal_radius and friction_deg must be positive (friction below 90)".into(),
         ));
     }
-    if let Some(i) = cloud
-        .points
-        .iter()
-        .position(|p| !p.coords.iter().all(|v| v.is_finite()))
-    {
+    let normals = cloud.normals.as_deref();
+    // One pass over the frame, its two halves side by side: the first point that is not
+    // finite, and the target's points (and normals) in order.
+    let scan = |range: std::ops::Range<usize>| {
+        let mut bad = None;
+        let (mut tp, mut tn) = (Vec::new(), Vec::new());
+        for i in range {
+            let p = &cloud.points[i];
+            if bad.is_none() && !p.coords.iter().all(|v| v.is_finite()) {
+                bad = Some(i);
+            }
+            if labels[i] == target {
+                tp.push(*p);
+                tn.push(normals.map(|n| n[i]).unwrap_or_else(Vector3::zeros));
+            }
+        }
+        (bad, tp, tn)
+    };
+    let half = cloud.points.len() / 2;
+    let ((bad, mut tp, mut tn), (bad2, tp2, tn2)) =
+        rayon::join(|| scan(0..half), || scan(half..cloud.points.len()));
+    if let Some(i) = bad.or(bad2) {
         return Err(GraspError::NonFinite(i));
     }
-    let normals = cloud.normals.as_deref();
-    let mut tp = Vec::new();
-    let mut tn = Vec::new();
-    for (i, p) in cloud.points.iter().enumerate() {
-        if labels[i] == target {
-            tp.push(*p);
-            tn.push(normals.map(|n| n[i]).unwrap_or_else(Vector3::zeros));
-        }
-    }
+    tp.extend(tp2);
+    tn.extend(tn2);
     if tp.is_empty() {
         let mut present: Vec<u32> = labels.iter().copied().filter(|&l| l != 0).collect();
         present.sort_unstable();
@@ -1913,8 +1944,6 @@ pub fn sample_grasps(
         }
     }
     solid.extend(completion.into_iter().filter(|q| !carved(q)));
-    // The extrusions and the completion repeat points many times over: one per voxel, at
-    // the grids' resolution, is all the search and the contact test need.
     // The object's centre: the fitted axis of a round object (the visible points' centroid
     // leans towards the camera), else the centroid.
     let centre = match axis {
@@ -1925,7 +1954,9 @@ pub fn sample_grasps(
     // The solid's and the obstacles' point sets, and the hands to search, side by side.
     let ((solid, solid_centre, solid_radius), (obstacles, jobs)) = rayon::join(
         || {
-            let solid = voxelize(&solid, None, SOLID_VOXEL).0;
+            // The extrusions and the completion repeat points many times over: one per
+            // voxel, at the grids' resolution, is all the search and the contact test need.
+            let solid = voxelize_in_halves(&solid, SOLID_VOXEL);
             let (lo, hi) = solid.iter().fold(
                 (
                     Vector3::repeat(f64::INFINITY),
@@ -2097,6 +2128,34 @@ mod tests {
             inside += usize::from(want);
         }
         assert!(inside > 50_000 && near > 50_000);
+    }
+
+    #[test]
+    fn voxelizing_in_halves_is_voxelizing_at_once() {
+        // 20,000 points in a 6 cm cube, several to a 3 mm voxel, some on voxel edges: the
+        // same averages in the same order, bit for bit.
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let pts: Vec<Point3<f64>> = (0..20_000)
+            .map(|i| {
+                if i % 10 == 0 {
+                    Point3::new(0.003 * rng.random_range(0..20) as f64, 0.1, 0.7)
+                } else {
+                    Point3::new(
+                        rng.random_range(-0.03..0.03),
+                        rng.random_range(0.07..0.13),
+                        rng.random_range(0.7..0.76),
+                    )
+                }
+            })
+            .collect();
+        let bits = |v: &[Point3<f64>]| -> Vec<u64> {
+            v.iter()
+                .flat_map(|p| p.coords.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                .collect()
+        };
+        let halves = voxelize_in_halves(&pts, SOLID_VOXEL);
+        assert!(halves.len() > 5000);
+        assert_eq!(bits(&halves), bits(&voxelize(&pts, None, SOLID_VOXEL).0));
     }
 
     #[test]
