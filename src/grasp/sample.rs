@@ -385,7 +385,7 @@ impl Binner {
     /// column) to the cells the target's points in the pads' slab fell in: the points in
     /// the fingers' slab, or when `OUTER` those in the rest of the palm's (which only the
     /// palm's test and the contact test read, so a search bins them only once some
-    /// placement has passed the fingers').
+    /// placement has passed the fingers' tests).
     ///
     /// A block at a time: its bounding sphere against the grid's slab first, then its
     /// points into hand-frame coordinates, through the same test and to their cells
@@ -624,7 +624,7 @@ impl Scene<'_> {
     }
 
     /// The search; `lazy`: the points in the palm's slab outside the fingers' are binned
-    /// only when a placement has passed every other test ([`Scene::placements`]), else
+    /// only when a placement has passed the fingers' tests ([`Scene::placements`]), else
     /// first (which the tests compare).
     #[inline(always)]
     fn search_in(&self, p: &Point3<f64>, r: &Rotation3<f64>, lazy: bool) -> Outcome {
@@ -727,7 +727,7 @@ impl Scene<'_> {
     /// tests, and whether any run of points and any fitting run was met (see
     /// [`Scene::search`]), from grids of the points in the fingers' slab and, when `palm`,
     /// in the palm's. Without the palm's slab: `None` as soon as a placement has passed
-    /// every test but the palm's (only the palm's slab can decide it).
+    /// the fingers' tests (the palm's comes next, and only the palm's slab can decide it).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn placements(
@@ -2257,6 +2257,23 @@ mod tests {
         Rotation3::from_basis_unchecked(&[x, y, x.cross(&y)])
     }
 
+    /// A random point of a 6 x 4 cm box's `solid` on its top face (`top` above `centre`)
+    /// or one of its sides.
+    fn face_point(
+        rng: &mut ChaCha8Rng,
+        solid: &[Point3<f64>],
+        centre: &Point3<f64>,
+        top: f64,
+    ) -> Point3<f64> {
+        loop {
+            let q = solid[rng.random_range(0..solid.len())];
+            let d = q - centre;
+            if d.z > top || d.x.abs() > 0.029 || d.y.abs() > 0.019 {
+                return q;
+            }
+        }
+    }
+
     /// A solid box's points at 3 mm from corner `lo` to corner `hi`.
     fn solid_box(lo: [f64; 3], hi: [f64; 3]) -> Vec<Point3<f64>> {
         let n = |a: usize| ((hi[a] - lo[a]) / 0.003).round() as usize;
@@ -2309,13 +2326,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let (mut found, mut not) = (0, 0);
         for _ in 0..1500 {
-            let p = loop {
-                let q = solid[rng.random_range(0..solid.len())];
-                let d = q - centre;
-                if d.z > 0.039 || d.x.abs() > 0.029 || d.y.abs() > 0.019 {
-                    break q;
-                }
-            };
+            let p = face_point(&mut rng, &solid, &centre, 0.039);
             let r = random_hand(&mut rng);
             let lazy = scene.search_in(&p, &r, true);
             assert_eq!(digest(&lazy), digest(&scene.search_in(&p, &r, false)));
@@ -2337,19 +2348,7 @@ mod tests {
         let gripper = GripperModel::pr2();
         let opts = GraspOptions::default();
         let table_z = 0.72;
-        let mut solid = Vec::new();
-        for i in 0..=20 {
-            for j in 0..=13 {
-                for k in 0..=10 {
-                    let q = Point3::new(
-                        0.6 + 0.003 * i as f64 - 0.03,
-                        0.003 * j as f64 - 0.02,
-                        table_z + 0.003 * k as f64,
-                    );
-                    solid.push(q);
-                }
-            }
-        }
+        let solid = solid_box([0.57, -0.02, table_z], [0.63, 0.019, table_z + 0.03]);
         let centre = Point3::new(0.6, 0.0, table_z + 0.015);
         let solid_centre = Point3::new(0.6, -0.0005, table_z + 0.015);
         let solid_radius = solid
@@ -2370,13 +2369,7 @@ mod tests {
         let (mut skipped, mut found) = (0, 0);
         for _ in 0..1500 {
             // A point on its top face or one of its sides.
-            let p = loop {
-                let q = solid[rng.random_range(0..solid.len())];
-                let d = q - solid_centre;
-                if d.z > 0.014 || d.x.abs() > 0.029 || d.y.abs() > 0.019 {
-                    break q;
-                }
-            };
+            let p = face_point(&mut rng, &solid, &solid_centre, 0.014);
             // Approaches from above and from the sides, turned at random about themselves.
             let r = random_hand(&mut rng);
             let searched = scene.search(&p, &r);
