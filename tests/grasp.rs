@@ -263,6 +263,27 @@ fn bad_input_gets_a_typed_error() {
         sample_grasps(&nan, 1, &g, &o, &HeuristicScorer),
         Err(GraspError::NonFinite(5))
     );
+    // Labels or normals that are not one per point.
+    let mut short = cloud.clone();
+    short.labels.as_mut().unwrap().pop();
+    assert_eq!(
+        sample_grasps(&short, 1, &g, &o, &HeuristicScorer),
+        Err(GraspError::FieldLength {
+            field: "labels",
+            len: cloud.points.len() - 1,
+            points: cloud.points.len()
+        })
+    );
+    let mut long = cloud.clone();
+    long.normals = Some(vec![nalgebra::Vector3::z(); cloud.points.len() + 1]);
+    assert_eq!(
+        sample_grasps(&long, 1, &g, &o, &HeuristicScorer),
+        Err(GraspError::FieldLength {
+            field: "normals",
+            len: cloud.points.len() + 1,
+            points: cloud.points.len()
+        })
+    );
     // No normals: they are estimated.
     let mut bare = cloud.clone();
     bare.normals = None;

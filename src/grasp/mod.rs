@@ -41,12 +41,31 @@ mod reach;
 mod sample;
 
 use nalgebra::Isometry3;
+
+use crate::collision::PointCloud;
 use thiserror::Error;
 
 pub use check::{ShapeCheck, check_on_shape};
 pub use gripper::{Arm, GripperModel, HandBox};
 pub use reach::{Reachability, ReachabilityOptions, finger_angle, set_finger_opening};
 pub use sample::sample_grasps;
+
+/// [`GraspError::FieldLength`] unless the cloud's labels and normals, where present, have
+/// one entry per point.
+pub(crate) fn check_fields(cloud: &PointCloud) -> Result<(), GraspError> {
+    let points = cloud.points.len();
+    let fields = [
+        ("labels", cloud.labels.as_ref().map(Vec::len)),
+        ("normals", cloud.normals.as_ref().map(Vec::len)),
+    ];
+    match fields
+        .into_iter()
+        .find(|(_, n)| n.is_some_and(|n| n != points))
+    {
+        Some((field, Some(len))) => Err(GraspError::FieldLength { field, len, points }),
+        _ => Ok(()),
+    }
+}
 
 /// Errors: the input cannot be grasped from at all.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -72,6 +91,16 @@ pub enum GraspError {
     /// Non-finite coordinates.
     #[error("point {0} has non-finite coordinates")]
     NonFinite(usize),
+    /// A per-point field (labels, normals) whose length is not the number of points.
+    #[error("the cloud has {points} points but {len} {field}")]
+    FieldLength {
+        /// The field: `"labels"` or `"normals"`.
+        field: &'static str,
+        /// Its length.
+        len: usize,
+        /// The number of points.
+        points: usize,
+    },
     /// Invalid options.
     #[error("invalid option: {0}")]
     InvalidOptions(String),

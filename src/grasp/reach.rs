@@ -98,6 +98,7 @@ impl Reachability {
         target: u32,
         opts: &ReachabilityOptions,
     ) -> Result<Reachability, GraspError> {
+        super::check_fields(cloud)?;
         let mut state = state.to_vec();
         set_finger_opening(robot, &mut state, opts.arm, 0.05);
         let g = robot.require_group(&opts.group)?;

@@ -1720,6 +1720,7 @@ pub fn sample_grasps(
         return Err(GraspError::EmptyCloud);
     }
     let labels = cloud.labels.as_ref().ok_or(GraspError::NoLabels)?;
+    super::check_fields(cloud)?;
     if target == 0 {
         return Err(GraspError::BackgroundTarget);
     }
