@@ -1526,6 +1526,7 @@ fn frame(x: Vector3<f64>, y: Vector3<f64>) -> Option<Rotation3<f64>> {
 /// segment's centre ([`hand_jobs`]).
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Slide {
+    /// At the point only.
     No,
     /// Slid instead of at the point.
     Instead,
@@ -1646,7 +1647,7 @@ fn hand_jobs(
     }
     // An elongated body is held across its ridge line, near the middle where it is
     // thickest: top-down hands closing normal to the ridge's local tangent.
-    if let Some(sp) = &spine {
+    if let Some(sp) = spine {
         for t in [0.5, 0.4, 0.6, 0.3, 0.7] {
             let (c, d) = sp.at(t);
             let top = vis
@@ -2275,6 +2276,33 @@ mod tests {
         }
     }
 
+    /// A search scene of `solid` and `others` on a table at `table_z`, its bounding sphere
+    /// about `solid_centre`.
+    fn test_scene<'a>(
+        gripper: &'a GripperModel,
+        opts: &'a GraspOptions,
+        solid: &[Point3<f64>],
+        others: &[Point3<f64>],
+        table_z: f64,
+        centre: Point3<f64>,
+        solid_centre: Point3<f64>,
+    ) -> Scene<'a> {
+        let solid_radius = solid
+            .iter()
+            .map(|q| (q - solid_centre).norm())
+            .fold(0.0, f64::max);
+        Scene {
+            gripper,
+            opts,
+            solid: Soa::new(solid, centre.coords),
+            obstacles: Soa::new(others, centre.coords),
+            table_z,
+            centre,
+            solid_centre,
+            solid_radius,
+        }
+    }
+
     /// A solid box's points at 3 mm from corner `lo` to corner `hi`.
     fn solid_box(lo: [f64; 3], hi: [f64; 3]) -> Vec<Point3<f64>> {
         let n = |a: usize| ((hi[a] - lo[a]) / 0.003).round() as usize;
@@ -2310,20 +2338,7 @@ mod tests {
             [0.53, 0.05, table_z + 0.03],
         ));
         let centre = Point3::new(0.6, 0.0, table_z + 0.04);
-        let solid_radius = solid
-            .iter()
-            .map(|q| (q - centre).norm())
-            .fold(0.0, f64::max);
-        let scene = Scene {
-            gripper: &gripper,
-            opts: &opts,
-            solid: Soa::new(&solid, centre.coords),
-            obstacles: Soa::new(&others, centre.coords),
-            table_z,
-            centre,
-            solid_centre: centre,
-            solid_radius,
-        };
+        let scene = test_scene(&gripper, &opts, &solid, &others, table_z, centre, centre);
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let (mut found, mut not) = (0, 0);
         for _ in 0..1500 {
@@ -2352,20 +2367,7 @@ mod tests {
         let solid = solid_box([0.57, -0.02, table_z], [0.63, 0.019, table_z + 0.03]);
         let centre = Point3::new(0.6, 0.0, table_z + 0.015);
         let solid_centre = Point3::new(0.6, -0.0005, table_z + 0.015);
-        let solid_radius = solid
-            .iter()
-            .map(|q| (q - solid_centre).norm())
-            .fold(0.0, f64::max);
-        let scene = Scene {
-            gripper: &gripper,
-            opts: &opts,
-            solid: Soa::new(&solid, centre.coords),
-            obstacles: Soa::new(&[], centre.coords),
-            table_z,
-            centre,
-            solid_centre,
-            solid_radius,
-        };
+        let scene = test_scene(&gripper, &opts, &solid, &[], table_z, centre, solid_centre);
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let (mut skipped, mut found) = (0, 0);
         for _ in 0..1500 {
