@@ -1,163 +1,43 @@
-//! Builds `robots/pr2/` from the reference PR2 description.
+//! Builds the exact PR2, `robots/pr2/exact/`, from the reference PR2 description.
 //!
-//! `cargo run --release --example pr2_model -- [--reference DIR] [--out robots/pr2] [--samples 10000]`
+//! `cargo run --release --example pr2_model -- [--reference DIR] [--out robots/pr2/exact] [--samples 100000] [--reuse-pieces]`
 //!
 //! 1. Copies every joint of the reference URDF verbatim (origins, axes, limits, safety
-//!    controllers, mimics) and every link's inertial.
-//! 2. Replaces each collision mesh by primitives fitted to it (boxes, cylinders, capsules
-//!    written as a cylinder plus two spheres so that any URDF parser reads them), covering
-//!    every vertex and dense surface samples; writes `FIT.md` with the coverage and the
-//!    volume over the meshes' convex hulls, and `pr2_spheres.json`, a covering sphere set
-//!    per link.
-//! 3. Computes the SRDF's disabled collision pairs by seeded sampling (adjacent, default,
-//!    always, never) and writes `pr2.srdf` with the groups, states and end effectors.
+//!    controllers, mimics) and every link's inertial, visual and collision elements.
+//! 2. Splits each collision mesh into convex pieces with `collision::decompose` (the hull
+//!    where it is within 1 mm of the mesh) and writes them to `pr2_convex.txt`; `FIT.md`
+//!    reports pieces, vertices and the largest distance of a piece from its mesh.
+//! 3. Covers each link's pieces with spheres (`RobotSpheres::covering`) for the checker's
+//!    culling layer: `pr2_spheres.json`.
+//! 4. Computes the SRDF's disabled collision pairs on the pieces by seeded sampling
+//!    (adjacent, default, always, never), writes `pr2.srdf` with the groups, states and end
+//!    effectors, and lists the pairs the reference SRDF disables that ours keeps.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use nalgebra::{Isometry3, Point3};
-use pickplace::collision::TriMesh;
 use pickplace::collision::acm::compute_disabled_pairs;
-use pickplace::collision::fit::{Primitive, Shape, cover_with_spheres, fit_points};
+use pickplace::collision::decompose::{DecomposeOptions, decompose};
+use pickplace::collision::{RobotSpheres, TriMesh};
 use pickplace::kinematics::{DisableReason, Robot};
+use pickplace::nalgebra::Point3;
 
-const SPACING: f64 = 0.003;
-const SPHERE_EXCESS: f64 = 0.03;
-/// Pairs closer than this count as colliding in the collision-matrix sampling.
+/// Pairs closer than this count as colliding in the collision-matrix sampling (m).
 const ACM_MARGIN: f64 = 0.01;
-
-fn parse_xyz(s: Option<&str>) -> [f64; 3] {
-    let mut v = [0.0; 3];
-    if let Some(s) = s {
-        for (i, t) in s.split_whitespace().take(3).enumerate() {
-            v[i] = t.parse().expect("number in reference URDF");
-        }
-    }
-    v
-}
-
-fn iso(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        nalgebra::Translation3::new(xyz[0], xyz[1], xyz[2]),
-        nalgebra::UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
-    )
-}
-
-fn fmt_origin(x: &Isometry3<f64>) -> String {
-    let t = x.translation.vector;
-    let (r, p, y) = x.rotation.euler_angles();
-    format!(
-        "<origin xyz=\"{:.6} {:.6} {:.6}\" rpy=\"{:.9} {:.9} {:.9}\"/>",
-        t.x, t.y, t.z, r, p, y
-    )
-}
-
-/// URDF geometry elements for one primitive (capsules become a cylinder and two spheres).
-fn primitive_xml(p: &Primitive) -> Vec<String> {
-    let z = |d: f64| p.pose * Isometry3::translation(0.0, 0.0, d);
-    match p.shape {
-        Shape::Box { half } => vec![format!(
-            "{}<geometry><box size=\"{:.6} {:.6} {:.6}\"/></geometry>",
-            fmt_origin(&p.pose),
-            2.0 * half.x,
-            2.0 * half.y,
-            2.0 * half.z
-        )],
-        Shape::Cylinder {
-            radius,
-            half_length,
-        } => vec![format!(
-            "{}<geometry><cylinder radius=\"{:.6}\" length=\"{:.6}\"/></geometry>",
-            fmt_origin(&p.pose),
-            radius,
-            2.0 * half_length
-        )],
-        Shape::Sphere { radius } => vec![format!(
-            "{}<geometry><sphere radius=\"{:.6}\"/></geometry>",
-            fmt_origin(&p.pose),
-            radius
-        )],
-        Shape::Capsule {
-            radius,
-            half_length,
-        } => vec![
-            format!(
-                "{}<geometry><cylinder radius=\"{:.6}\" length=\"{:.6}\"/></geometry>",
-                fmt_origin(&p.pose),
-                radius,
-                2.0 * half_length
-            ),
-            format!(
-                "{}<geometry><sphere radius=\"{:.6}\"/></geometry>",
-                fmt_origin(&z(half_length)),
-                radius
-            ),
-            format!(
-                "{}<geometry><sphere radius=\"{:.6}\"/></geometry>",
-                fmt_origin(&z(-half_length)),
-                radius
-            ),
-        ],
-    }
-}
-
-fn round_up_primitive(p: &Primitive) -> Primitive {
-    // Written with 6 decimals: grow by 2e-6 so rounding never uncovers a point.
-    let g = 2e-6;
-    let shape = match p.shape {
-        Shape::Box { half } => Shape::Box {
-            half: half.add_scalar(g),
-        },
-        Shape::Cylinder {
-            radius,
-            half_length,
-        } => Shape::Cylinder {
-            radius: radius + g,
-            half_length: half_length + g,
-        },
-        Shape::Capsule {
-            radius,
-            half_length,
-        } => Shape::Capsule {
-            radius: radius + g,
-            half_length,
-        },
-        Shape::Sphere { radius } => Shape::Sphere { radius: radius + g },
-    };
-    Primitive {
-        pose: p.pose,
-        shape,
-    }
-}
-
-fn hull_volume(points: &[Point3<f64>]) -> f64 {
-    let pts: Vec<parry3d::math::Vector> = points
-        .iter()
-        .map(pickplace::collision::convert::point_to_parry)
-        .collect();
-    let (v, idx) = parry3d::transformation::convex_hull(&pts);
-    let c = v.iter().fold(parry3d::math::Vector::ZERO, |a, b| a + *b) / v.len() as f32;
-    idx.iter()
-        .map(|t| {
-            let (a, b, d) = (
-                v[t[0] as usize] - c,
-                v[t[1] as usize] - c,
-                v[t[2] as usize] - c,
-            );
-            (a.dot(b.cross(d)) as f64) / 6.0
-        })
-        .sum::<f64>()
-        .abs()
-}
+/// The culling spheres: grid cell and largest radius (m).
+const SPHERE_CELL: f64 = 0.01;
+const SPHERE_RADIUS: f64 = 0.05;
 
 fn main() {
     let mut args = std::env::args().skip(1);
     let mut reference: Option<PathBuf> = std::env::var_os("PICKPLACE_REFERENCE").map(PathBuf::from);
-    let mut out = PathBuf::from("robots/pr2");
-    let mut samples = 10000usize;
+    let mut out = PathBuf::from("robots/pr2/exact");
+    let mut samples = 100_000usize;
+    let mut reuse = false;
     while let Some(a) = args.next() {
         match a.as_str() {
+            "--reuse-pieces" => reuse = true,
             "--reference" => reference = args.next().map(PathBuf::from),
             "--out" => out = PathBuf::from(args.next().expect("--out DIR")),
             "--samples" => {
@@ -165,6 +45,12 @@ fn main() {
                     .next()
                     .and_then(|s| s.parse().ok())
                     .expect("--samples N")
+            }
+            "--help" | "-h" => {
+                println!(
+                    "pr2_model [--reference DIR] [--out robots/pr2/exact] [--samples 100000] [--reuse-pieces]: rebuild the exact PR2"
+                );
+                return;
             }
             other => {
                 eprintln!("unknown argument {other}");
@@ -182,34 +68,16 @@ fn main() {
     let doc = roxmltree::Document::parse(&text).expect("reference URDF is XML");
     let root = doc.root_element();
 
+    // Step 1: the URDF.
     let mut xml = String::new();
     xml.push_str("<?xml version=\"1.0\"?>\n");
-    xml.push_str("<!-- Generated by the pr2_model example (cargo run, release, example pr2_model). Joints are the reference PR2\n");
     xml.push_str(
-        "     description's, copied verbatim; collision geometry is primitives fitted by\n",
+        "<!-- Generated by the pr2_model example from the reference PR2 description (BSD, see\n",
     );
-    xml.push_str(
-        "     pickplace::collision::fit to the reference collision meshes (see FIT.md). -->\n",
-    );
+    xml.push_str("     LICENSE-pr2_description): its joints, inertials, visual and collision elements. The\n");
+    xml.push_str("     collision meshes resolve to the convex pieces of pr2_convex.txt. -->\n");
     xml.push_str("<robot name=\"pr2\">\n");
-    let mut report = String::new();
-    writeln!(report, "# PR2 collision primitives: fit report\n").unwrap();
-    writeln!(report, "Generated by `cargo run --release --example pr2_model`. Each reference collision mesh is covered by").unwrap();
-    writeln!(
-        report,
-        "primitives; coverage is checked on every vertex and on surface samples every {:.0} mm.",
-        SPACING * 1000.0
-    )
-    .unwrap();
-    writeln!(report, "`max outside` is the largest distance of any vertex or sample outside all of its link's primitives").unwrap();
-    writeln!(report, "(negative: inside). Volumes are sums of primitive volumes over the mesh's convex hull volume.\n").unwrap();
-    writeln!(report, "| link | mesh | primitives | max outside (mm) | hull (cm^3) | primitives (cm^3) | ratio | spheres |").unwrap();
-    writeln!(report, "|---|---|---|---|---|---|---|---|").unwrap();
-    let mut spheres: BTreeMap<String, Vec<[f64; 4]>> = BTreeMap::new();
-    let mut tot_hull = 0.0;
-    let mut tot_prim = 0.0;
-    let mut worst: f64 = f64::NEG_INFINITY;
-    let mut cache: BTreeMap<String, (Vec<Primitive>, f64, f64, f64)> = BTreeMap::new();
+    let mut meshes: BTreeSet<String> = BTreeSet::new();
     for node in root.children().filter(|n| n.is_element()) {
         match node.tag_name().name() {
             "joint" => {
@@ -220,176 +88,178 @@ fn main() {
             "link" => {
                 let name = node.attribute("name").expect("link name");
                 writeln!(xml, "  <link name=\"{name}\">").unwrap();
-                if let Some(inertial) = node.children().find(|c| c.has_tag_name("inertial")) {
-                    writeln!(xml, "    {}", &text[inertial.range()]).unwrap();
-                }
-                let mut elems: Vec<String> = Vec::new();
-                let mut link_prims: Vec<Primitive> = Vec::new();
-                for col in node.children().filter(|c| c.has_tag_name("collision")) {
-                    let origin = col.children().find(|c| c.has_tag_name("origin"));
-                    let o = iso(
-                        parse_xyz(origin.and_then(|o| o.attribute("xyz"))),
-                        parse_xyz(origin.and_then(|o| o.attribute("rpy"))),
-                    );
-                    let geom = col
-                        .children()
-                        .find(|c| c.has_tag_name("geometry"))
-                        .expect("geometry");
-                    let g = geom.children().find(|c| c.is_element()).expect("shape");
-                    if g.tag_name().name() != "mesh" {
-                        // Already a primitive: keep it as the reference gives it.
-                        elems.push(text[col.range()].to_owned());
-                        if g.tag_name().name() == "box" {
-                            let s = parse_xyz(g.attribute("size"));
-                            link_prims.push(Primitive {
-                                pose: o,
-                                shape: Shape::Box {
-                                    half: nalgebra::Vector3::new(s[0], s[1], s[2]) * 0.5,
-                                },
-                            });
-                        }
-                        continue;
-                    }
-                    let file = g.attribute("filename").expect("mesh filename");
-                    let rel = file.trim_start_matches("package://pr2_description/");
-                    let scale = g
-                        .attribute("scale")
-                        .map(|s| parse_xyz(Some(s)))
-                        .unwrap_or([1.0; 3]);
-                    let key = format!(
-                        "{rel}|{:?}|{:?}",
-                        scale,
-                        (o.translation.vector, o.rotation.coords)
-                    );
-                    let (prims, hull, prim_vol, outside) = cache
-                        .entry(key)
-                        .or_insert_with(|| {
-                            let bytes = std::fs::read(desc.join(rel)).expect("reference mesh");
-                            let mesh = TriMesh::from_stl(&bytes).expect("valid STL");
-                            let pts: Vec<Point3<f64>> = mesh
-                                .surface_samples(SPACING)
-                                .iter()
-                                .map(|p| {
-                                    o * Point3::new(p.x * scale[0], p.y * scale[1], p.z * scale[2])
-                                })
-                                .collect();
-                            let verts: Vec<Point3<f64>> = mesh
-                                .vertices
-                                .iter()
-                                .map(|p| {
-                                    o * Point3::new(p.x * scale[0], p.y * scale[1], p.z * scale[2])
-                                })
-                                .collect();
-                            let prims: Vec<Primitive> = fit_points(&pts, 3, SPACING)
-                                .iter()
-                                .map(round_up_primitive)
-                                .collect();
-                            let outside = pickplace::collision::fit::max_outside(&pts, &prims);
-                            let hull = hull_volume(&verts);
-                            let vol: f64 = prims.iter().map(Primitive::volume).sum();
-                            (prims, hull, vol, outside)
-                        })
-                        .clone();
-                    tot_hull += hull;
-                    tot_prim += prim_vol;
-                    worst = worst.max(outside);
-                    let kinds: Vec<&str> = prims
-                        .iter()
-                        .map(|p| match p.shape {
-                            Shape::Box { .. } => "box",
-                            Shape::Cylinder { .. } => "cylinder",
-                            Shape::Capsule { .. } => "capsule",
-                            Shape::Sphere { .. } => "sphere",
-                        })
-                        .collect();
-                    let nspheres: usize = prims
-                        .iter()
-                        .map(|p| cover_with_spheres(p, SPHERE_EXCESS).len())
-                        .sum();
-                    writeln!(
-                        report,
-                        "| {name} | {rel} | {} | {:.2} | {:.1} | {:.1} | {:.2} | {nspheres} |",
-                        kinds.join(" + "),
-                        outside * 1000.0,
-                        hull * 1e6,
-                        prim_vol * 1e6,
-                        prim_vol / hull
-                    )
-                    .unwrap();
-                    for p in &prims {
-                        for e in primitive_xml(p) {
-                            elems.push(format!("<collision>{e}</collision>"));
+                for child in node.children().filter(|c| {
+                    c.has_tag_name("inertial")
+                        || c.has_tag_name("visual")
+                        || c.has_tag_name("collision")
+                }) {
+                    writeln!(xml, "    {}", &text[child.range()]).unwrap();
+                    if child.has_tag_name("collision") {
+                        for m in child.descendants().filter(|d| d.has_tag_name("mesh")) {
+                            let file = m.attribute("filename").expect("mesh filename");
+                            meshes.insert(
+                                file.trim_start_matches("package://pr2_description/")
+                                    .to_owned(),
+                            );
                         }
                     }
-                    link_prims.extend(prims);
-                }
-                for e in &elems {
-                    // Visual = collision primitives (the project ships no meshes).
-                    if e.starts_with("<collision>") {
-                        let inner = &e["<collision>".len()..e.len() - "</collision>".len()];
-                        writeln!(xml, "    <visual>{inner}</visual>").unwrap();
-                    }
-                }
-                for e in &elems {
-                    writeln!(xml, "    {e}").unwrap();
                 }
                 xml.push_str("  </link>\n");
-                if !link_prims.is_empty() {
-                    let s: Vec<[f64; 4]> = link_prims
-                        .iter()
-                        .flat_map(|p| cover_with_spheres(p, SPHERE_EXCESS))
-                        .map(|s| {
-                            let r = |v: f64| (v * 1e6).round() / 1e6;
-                            [
-                                r(s.centre.x),
-                                r(s.centre.y),
-                                r(s.centre.z),
-                                r(s.radius + 2e-6),
-                            ]
-                        })
-                        .collect();
-                    spheres.insert(name.to_owned(), s);
-                }
             }
             _ => {}
         }
     }
     xml.push_str("</robot>\n");
+
+    // Step 2: convex pieces.
+    let opts = DecomposeOptions::default();
+    let mut report = String::new();
     writeln!(
         report,
-        "\nAll meshes: worst max outside {:.3} mm; primitives {:.0} cm^3 over hulls {:.0} cm^3 = {:.2}.",
-        worst * 1000.0,
-        tot_prim * 1e6,
-        tot_hull * 1e6,
-        tot_prim / tot_hull
+        "# PR2 collision geometry: convex pieces of the reference meshes\n"
+    )
+    .unwrap();
+    writeln!(report, "Generated by `cargo run --release --example pr2_model`. Each reference collision mesh is its convex").unwrap();
+    writeln!(
+        report,
+        "hull where that is within {:.1} mm of the mesh, else the hulls of groups of its triangles",
+        opts.tolerance * 1e3
+    )
+    .unwrap();
+    writeln!(report, "(`pickplace::collision::decompose`): every triangle lies in a piece, and every piece's surface,").unwrap();
+    writeln!(report, "sampled every {:.2} mm, is within the deviation below of the mesh (or inside it, for closed or", opts.spacing * 0.5e3).unwrap();
+    writeln!(report, "consistently wound meshes).\n").unwrap();
+    writeln!(
+        report,
+        "| mesh | triangles | surface | pieces | vertices | max deviation (mm) |"
+    )
+    .unwrap();
+    writeln!(report, "|---|---|---|---|---|---|").unwrap();
+    let mut convex = String::new();
+    writeln!(
+        convex,
+        "# Convex pieces of the reference PR2 collision meshes (BSD, see LICENSE-pr2_description),"
+    )
+    .unwrap();
+    writeln!(
+        convex,
+        "# made by the pr2_model example with pickplace::collision::decompose. Metres, mesh frame."
+    )
+    .unwrap();
+    let mut pieces_of: BTreeMap<String, Vec<Vec<Point3<f64>>>> = BTreeMap::new();
+    let mut worst: f64 = 0.0;
+    let previous = if reuse {
+        let text = std::fs::read_to_string(out.join("pr2_convex.txt")).expect("pieces to reuse");
+        Some(pickplace::robots::parse_convex(&text).expect("pieces parse"))
+    } else {
+        None
+    };
+    for rel in &meshes {
+        let mesh = TriMesh::from_file(&desc.join(rel)).expect("reference mesh reads");
+        let d = match previous.as_ref().and_then(|p| p.get(rel)) {
+            // (Re-measured on the mesh, not recomputed.)
+            Some(pieces) => pickplace::collision::decompose::measure(&mesh, pieces, &opts)
+                .expect("pieces measure"),
+            None => decompose(&mesh, &opts).expect("reference mesh decomposes"),
+        };
+        worst = worst.max(d.max_deviation);
+        let nv: usize = d.pieces.iter().map(Vec::len).sum();
+        writeln!(
+            report,
+            "| {rel} | {} | {} | {} | {nv} | {:.2} |",
+            mesh.triangles.len(),
+            if d.closed { "closed" } else { "open" },
+            d.pieces.len(),
+            d.max_deviation * 1e3
+        )
+        .unwrap();
+        writeln!(convex, "mesh {rel}").unwrap();
+        let mut written = Vec::new();
+        for p in &d.pieces {
+            // Written with 6 decimals after moving each vertex 2 um away from the piece's
+            // centre: rounding never uncovers the mesh.
+            let c = p.iter().fold(Point3::origin().coords, |a, q| a + q.coords) / p.len() as f64;
+            writeln!(convex, "piece {}", p.len()).unwrap();
+            let mut w = Vec::new();
+            for q in p {
+                let d = q.coords - c;
+                let v = q.coords + d * (2e-6 / d.norm().max(1e-9));
+                writeln!(convex, "{:.6} {:.6} {:.6}", v.x, v.y, v.z).unwrap();
+                w.push(Point3::from(v));
+            }
+            written.push(w);
+        }
+        pieces_of.insert(rel.clone(), written);
+        eprintln!("{rel}: {} pieces", d.pieces.len());
+    }
+    writeln!(
+        report,
+        "\nLargest deviation of any piece: {:.2} mm.",
+        worst * 1e3
     )
     .unwrap();
     std::fs::create_dir_all(&out).expect("output dir");
     std::fs::write(out.join("pr2.urdf"), &xml).expect("write urdf");
-    let sj = serde_json::json!({
-        "comment": "Covering spheres per link [x, y, z, r] in the link frame, generated by the pr2_model example",
-        "excess": SPHERE_EXCESS,
-        "links": spheres,
+    std::fs::write(out.join("pr2_convex.txt"), &convex).expect("write pieces");
+
+    // Step 3: spheres.
+    let srdf_head = srdf_semantics();
+    let robot =
+        Robot::from_urdf_srdf_with_meshes(&xml, &format!("{srdf_head}</robot>\n"), &mut |f| {
+            let rel = f.trim_start_matches("package://pr2_description/");
+            pieces_of
+                .get(rel)
+                .cloned()
+                .ok_or_else(|| "no pieces".to_owned())
+        })
+        .expect("generated model loads");
+    let spheres = RobotSpheres::covering(&robot, SPHERE_CELL, SPHERE_RADIUS);
+    let mut sj: BTreeMap<String, Vec<[f64; 4]>> = BTreeMap::new();
+    let mut nspheres = 0;
+    for (i, l) in spheres.links.iter().enumerate() {
+        if l.is_empty() {
+            continue;
+        }
+        nspheres += l.len();
+        let r6 = |v: f64| (v * 1e6).round() / 1e6;
+        sj.insert(
+            robot.links()[i].name.clone(),
+            l.centres
+                .iter()
+                .zip(&l.radii)
+                .map(|(c, r)| [r6(c.x), r6(c.y), r6(c.z), r6(r + 2e-6)])
+                .collect(),
+        );
+    }
+    let sjson = serde_json::json!({
+        "comment": "Covering spheres per link [x, y, z, r] in the link frame: the checker's culling layer over the convex pieces, generated by the pr2_model example",
+        "cell": SPHERE_CELL,
+        "radius": SPHERE_RADIUS,
+        "links": sj,
     });
     std::fs::write(
         out.join("pr2_spheres.json"),
-        serde_json::to_string_pretty(&sj).unwrap(),
+        serde_json::to_string_pretty(&sjson).unwrap(),
     )
     .expect("write spheres");
+    writeln!(
+        report,
+        "\nCulling spheres: {nspheres} over all links (cell {} m, radius at most {} m).",
+        SPHERE_CELL, SPHERE_RADIUS
+    )
+    .unwrap();
 
-    // Step 3: the SRDF.
-    let srdf_head = srdf_semantics();
-    let robot = Robot::from_urdf_srdf(&xml, &format!("{srdf_head}</robot>\n"))
-        .expect("generated model loads");
+    // Step 4: the SRDF.
     let acm = compute_disabled_pairs(&robot, samples, 0.95, ACM_MARGIN, 0);
     let mut srdf = srdf_head;
     writeln!(
         srdf,
-        "    <!-- Disabled pairs from pickplace::collision::acm::compute_disabled_pairs: {} random states, seed 0, margin {} m,\n         'always' at >= 95% of samples; {} pairs with geometry, {} left enabled. -->",
+        "    <!-- Disabled pairs from pickplace::collision::acm::compute_disabled_pairs on the convex pieces: {} random states, seed 0, margin {} m,\n         'always' at >= 95% of samples; {} pairs with geometry, {} left enabled. -->",
         acm.samples, acm.margin, acm.pairs_considered, acm.enabled
     )
     .unwrap();
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut ours: BTreeSet<(String, String)> = BTreeSet::new();
     for p in &acm.disabled {
         let reason = match p.reason {
             DisableReason::Adjacent => "Adjacent",
@@ -399,13 +269,13 @@ fn main() {
             DisableReason::User => "User",
         };
         *counts.entry(reason).or_default() += 1;
+        let (a, b) = (robot.link(p.a).name.clone(), robot.link(p.b).name.clone());
         writeln!(
             srdf,
-            "    <disable_collisions link1=\"{}\" link2=\"{}\" reason=\"{reason}\" />",
-            robot.link(p.a).name,
-            robot.link(p.b).name
+            "    <disable_collisions link1=\"{a}\" link2=\"{b}\" reason=\"{reason}\" />"
         )
         .unwrap();
+        ours.insert((a.clone().min(b.clone()), a.max(b)));
     }
     srdf.push_str("</robot>\n");
     std::fs::write(out.join("pr2.srdf"), &srdf).expect("write srdf");
@@ -415,6 +285,50 @@ fn main() {
         acm.samples, counts, acm.enabled
     )
     .unwrap();
+    // The reference SRDF's disabled pairs (between links that have geometry) that ours keeps.
+    let with_geom: BTreeSet<&str> = robot
+        .links()
+        .iter()
+        .filter(|l| !l.collisions.is_empty())
+        .map(|l| l.name.as_str())
+        .collect();
+    if let Ok(ref_srdf) = std::fs::read_to_string(desc.join("srdf/pr2.srdf")) {
+        let d = roxmltree::Document::parse(&ref_srdf).expect("reference SRDF is XML");
+        let mut kept = Vec::new();
+        let mut total = 0;
+        for e in d
+            .descendants()
+            .filter(|n| n.has_tag_name("disable_collisions"))
+        {
+            let (a, b) = (
+                e.attribute("link1").unwrap_or(""),
+                e.attribute("link2").unwrap_or(""),
+            );
+            if !(with_geom.contains(a) && with_geom.contains(b)) {
+                continue;
+            }
+            total += 1;
+            let key = (a.min(b).to_owned(), a.max(b).to_owned());
+            if !ours.contains(&key) {
+                kept.push(format!(
+                    "{} - {} ({})",
+                    key.0,
+                    key.1,
+                    e.attribute("reason").unwrap_or("?")
+                ));
+            }
+        }
+        writeln!(
+            report,
+            "\nThe reference SRDF disables {total} pairs between links with geometry; ours keeps {} of them enabled,\nbecause they came within {} m of each other in some sampled state:\n",
+            kept.len(),
+            ACM_MARGIN
+        )
+        .unwrap();
+        for k in kept {
+            writeln!(report, "- {k}").unwrap();
+        }
+    }
     std::fs::write(out.join("FIT.md"), &report).expect("write report");
     print!("{report}");
 }

@@ -2,6 +2,9 @@
 #![warn(missing_docs)]
 #![allow(clippy::needless_range_loop, clippy::type_complexity)]
 
+/// The linear-algebra crate of the public API, re-exported so downstream code uses the same version.
+pub use nalgebra;
+
 pub mod collision;
 mod cpu;
 pub mod grasp;

@@ -16,6 +16,7 @@ use super::CollisionError;
 use super::cloud::PointGrid;
 use super::convert::{geometry_to_parry, pose_to_parry};
 use super::fit::{Primitive, Shape, cover_with_spheres};
+use super::gjk::{Support, distance as gjk_distance, support_of};
 use super::shapes::{
     CompiledObstacle, Kernel, Obb, Obstacle, ObstacleShape, geometry_kernel, kernel_box,
     kernel_hits, kernel_radius, obb_overlap, obb_overlap_in,
@@ -376,6 +377,9 @@ pub struct GroupChecker {
     /// The moving bodies each active joint carries.
     joint_bodies: Vec<Vec<usize>>,
     padding: f64,
+    /// Contacts among the bodies the group does not move (against the world and each
+    /// other), fixed for the checker's scene.
+    static_contacts: Vec<Contact>,
 }
 
 impl std::fmt::Debug for GroupChecker {
@@ -415,7 +419,15 @@ fn link_shapes(robot: &Robot, link: LinkId) -> Vec<(Isometry3<f64>, SharedShape)
         .collect()
 }
 
-/// Exact test: do two sets of posed shapes come within `pad` of each other?
+/// Distances up to this count as contact in the exact tests (m): parry's `f32` GJK reports
+/// shapes that touch or overlap by micrometres, and points exactly on a hull's boundary, as
+/// apart by up to millimetres' worth of its own tolerance in a few per thousand such cases
+/// (`tests/reference_collision.rs` finds them against the official meshes); a tenth of a
+/// millimetre catches them and refuses nothing a planner would use.
+pub const CONTACT_TOLERANCE: f64 = 1e-4;
+
+/// Exact test: do two sets of posed shapes come within `pad` (plus
+/// [`CONTACT_TOLERANCE`]) of each other?
 fn shapes_within(
     a: &[(Isometry3<f64>, SharedShape)],
     xa: &Isometry3<f64>,
@@ -424,8 +436,17 @@ fn shapes_within(
     pad: f64,
 ) -> bool {
     a.iter().any(|(oa, sa)| {
-        let pa = pose_to_parry(&(xa * oa));
+        let xoa = xa * oa;
+        let pa = pose_to_parry(&xoa);
         b.iter().any(|(ob, sb)| {
+            // Convex pieces through our f64 GJK (see `gjk`), the rest through parry.
+            if sa.as_convex_polyhedron().is_some() || sb.as_convex_polyhedron().is_some() {
+                let xob = xb * ob;
+                if let (Some(ga), Some(gb)) = (support_of(sa, &xoa), support_of(sb, &xob)) {
+                    let limit = pad.max(0.0) + CONTACT_TOLERANCE;
+                    return gjk_distance(&ga, &gb, limit) <= limit;
+                }
+            }
             let pb = pose_to_parry(&(xb * ob));
             // By distance also without padding: within a few millimetres of contact,
             // parry 0.31's intersection test of a cylinder against a box or a cylinder
@@ -434,10 +455,15 @@ fn shapes_within(
             // sampling the volumes agreed; where it said touching (12 of them), the test
             // said apart, so the distance is the safe side. (`examples/parry_near_contact`.)
             parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
-                .map(|d| (d.distance as f64) <= pad.max(0.0))
+                .map(|d| (d.distance as f64) <= pad.max(0.0) + CONTACT_TOLERANCE)
                 .unwrap_or(true)
         })
     })
+}
+
+/// A sphere around a compiled obstacle: its box's centre and half diagonal.
+fn compiled_bound(o: &CompiledObstacle) -> (Vector3<f64>, f64) {
+    ((o.lo + o.hi) * 0.5, (o.hi - o.lo).norm() * 0.5)
 }
 
 fn link_prims(robot: &Robot, link: LinkId) -> Vec<(Kernel, Isometry3<f64>)> {
@@ -445,7 +471,7 @@ fn link_prims(robot: &Robot, link: LinkId) -> Vec<(Kernel, Isometry3<f64>)> {
         .link(link)
         .collisions
         .iter()
-        .filter_map(|c| geometry_kernel(&c.geometry).map(|k| (k, c.origin)))
+        .filter_map(|c| geometry_kernel(&c.geometry).map(|(k, x)| (k, c.origin * x)))
         .collect()
 }
 
@@ -1278,6 +1304,68 @@ impl GroupChecker {
             ),
             |(lo, hi), o| (lo.inf(&o.lo), hi.sup(&o.hi)),
         );
+        let static_contacts = {
+            let ident = Isometry3::identity();
+            let exact: Vec<_> = obstacles.iter().map(|o| o.exact_shape()).collect();
+            let mut out = Vec::new();
+            let near = |s: &StaticBody, c: &Vector3<f64>, r: f64| {
+                (s.bound_centre - c).norm() <= s.bound_radius + r
+            };
+            for s in &statics {
+                let Body::Link(l) = s.body else { continue };
+                let name = &robot.link(l).name;
+                for (oi, o) in obstacles.iter().enumerate() {
+                    if allowed_pair(name, &o.id) {
+                        continue;
+                    }
+                    let (oc, or) = compiled_bound(&compiled[oi]);
+                    if near(s, &oc, or)
+                        && shapes_within(
+                            &s.shapes,
+                            &ident,
+                            std::slice::from_ref(&exact[oi]),
+                            &ident,
+                            0.0,
+                        )
+                    {
+                        out.push(Contact {
+                            a: s.body,
+                            b: Body::Obstacle(oi),
+                        });
+                    }
+                }
+            }
+            for (i, a) in statics.iter().enumerate() {
+                for b in &statics[i + 1..] {
+                    let (Body::Link(la), Body::Link(lb)) = (a.body, b.body) else {
+                        continue;
+                    };
+                    if skip(la, lb) || !near(a, &b.bound_centre, b.bound_radius) {
+                        continue;
+                    }
+                    let hit = if !a.obbs.is_empty() && !b.obbs.is_empty() {
+                        obbs_within(&a.obbs, &b.obbs, u64::MAX, 0.0, |ia, ib| {
+                            shapes_within(
+                                &a.shapes[ia..=ia],
+                                &ident,
+                                &b.shapes[ib..=ib],
+                                &ident,
+                                0.0,
+                            )
+                        })
+                    } else {
+                        shapes_within(&a.shapes, &ident, &b.shapes, &ident, 0.0)
+                    };
+                    if hit {
+                        out.push(Contact {
+                            a: a.body,
+                            b: b.body,
+                        });
+                    }
+                }
+            }
+            out
+        };
         Ok(GroupChecker {
             obstacles_box,
             mat_chain,
@@ -1326,7 +1414,16 @@ impl GroupChecker {
             moving_pairs,
             far_box,
             padding: opts.padding,
+            static_contacts,
         })
+    }
+
+    /// Contacts of the links the group does not move, against the world and against each
+    /// other (pairs the collision matrix keeps): fixed for this scene, whatever the group's
+    /// configuration. MoveIt counts them as a state in collision; a planner reports them as
+    /// such rather than as the moving arm's.
+    pub fn static_contacts(&self) -> &[Contact] {
+        &self.static_contacts
     }
 
     /// The chain of the group (its FK defines the joint order of configurations).
@@ -1701,18 +1798,26 @@ impl GroupChecker {
                 // Exact point-versus-primitive kernels for the body's primitives (parry for
                 // bodies without them).
                 pose_prims(wp, &m.prims_mat, r, t);
-                let exact = |p: &Vector3<f64>| {
-                    if !wp.is_empty() {
-                        return wp
-                            .iter()
-                            .any(|(kind, ri, o, _)| kernel_hits(*kind, ri, o, p, pad));
+                // (A convex piece's kernel is its bounding box: parry's test on the piece
+                // decides.)
+                let on_shape = |k: usize, p: &Vector3<f64>| {
+                    let (o, sh) = &m.shapes[k];
+                    let limit = pad + CONTACT_TOLERANCE;
+                    if let Some(g) = support_of(sh, &(iso(i) * o)) {
+                        return gjk_distance(&g, &Support::Ball(0.0, *p), limit) <= limit;
                     }
                     let pt = parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32);
-                    let x = iso(i);
-                    m.shapes.iter().any(|(o, sh)| {
-                        let pose = pose_to_parry(&(x * o));
-                        (sh.distance_to_point(&pose, pt, true) as f64) <= pad
-                    })
+                    let pose = pose_to_parry(&(iso(i) * o));
+                    (sh.distance_to_point(&pose, pt, true) as f64) <= pad + CONTACT_TOLERANCE
+                };
+                let exact = |p: &Vector3<f64>| {
+                    if !wp.is_empty() {
+                        return wp.iter().enumerate().any(|(k, (kind, ri, o, _))| {
+                            kernel_hits(*kind, ri, o, p, pad)
+                                && (!matches!(kind, Kernel::Hull(_)) || on_shape(k, p))
+                        });
+                    }
+                    (0..m.shapes.len()).any(|k| on_shape(k, p))
                 };
                 if (0..n)
                     .any(|k| cloud.any_within_where(&centres[k], m.spheres.radii[k] + pad, exact))

@@ -71,8 +71,38 @@ pub fn geometry_to_parry(g: &Geometry) -> Option<(SharedShape, Isometry3<f64>)> 
             SharedShape::capsule_z((*length * 0.5) as f32, *radius as f32),
             Isometry3::identity(),
         ),
+        Geometry::Convex { points } => (convex_shape(points)?, Isometry3::identity()),
         Geometry::Mesh { .. } => return None,
     })
+}
+
+/// The parry hull of a convex piece, built once per piece (pieces are shared `Arc`s: the
+/// cache holds each one it has seen, so its address stays its own).
+fn convex_shape(points: &std::sync::Arc<[Point3<f64>]>) -> Option<SharedShape> {
+    use std::collections::HashMap;
+    use std::sync::{Arc, Mutex, OnceLock};
+    type Cache = HashMap<usize, (Arc<[Point3<f64>]>, Option<SharedShape>)>;
+    static CACHE: OnceLock<Mutex<Cache>> = OnceLock::new();
+    let key = Arc::as_ptr(points) as *const Point3<f64> as usize;
+    let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Ok(c) = cache.lock()
+        && let Some((_, s)) = c.get(&key)
+    {
+        return s.clone();
+    }
+    // The hull from our own f64 construction (see `collision::hull`), given to parry as a
+    // convex mesh: parry's own quickhull can drop points of nearly coplanar sets.
+    let shape = super::hull::convex_hull(points).and_then(|(v, f)| {
+        let pts: Vec<Vector> = v.iter().map(point_to_parry).collect();
+        SharedShape::convex_mesh(pts, &f)
+    });
+    if let Ok(mut c) = cache.lock() {
+        if c.len() >= 1 << 20 {
+            c.clear();
+        }
+        c.insert(key, (points.clone(), shape.clone()));
+    }
+    shape
 }
 
 /// A fitted primitive as a parry shape with its full link-frame pose.

@@ -523,7 +523,7 @@ impl Primitive {
                 half_length: 0.5 * length,
             },
             Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
-            Geometry::Mesh { .. } => return None,
+            Geometry::Convex { .. } | Geometry::Mesh { .. } => return None,
         };
         Some(Primitive {
             pose: c.origin,

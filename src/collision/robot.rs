@@ -4,7 +4,8 @@ use nalgebra::Isometry3;
 use parry3d::bounding_volume::{Aabb, BoundingVolume};
 use parry3d::shape::SharedShape;
 
-use super::convert::{geometry_to_parry, pose_to_parry};
+use super::convert::{geometry_to_parry, pose_from_parry, pose_to_parry};
+use super::gjk::{distance, support_of};
 use crate::kinematics::{FkWorkspace, LinkId, Robot};
 
 /// Collision shapes of every link (primitives from the URDF), ready for exact checks.
@@ -65,20 +66,27 @@ impl RobotGeometry {
         out
     }
 
-    /// Exact test whether two posed links come within `margin` metres of each other.
+    /// Exact test whether two posed links come within `margin` metres of each other (piece
+    /// pairs whose boxes, grown by the margin, are apart are skipped).
     pub fn links_within(&self, ws: &FkWorkspace, a: LinkId, b: LinkId, margin: f64) -> bool {
         if margin <= 0.0 {
             return self.links_intersect(ws, a, b);
         }
         let (xa, xb) = (ws.pose(a), ws.pose(b));
-        self.shapes[a.0 as usize].iter().any(|(oa, sa)| {
-            let pa = pose_to_parry(&(xa * oa));
-            self.shapes[b.0 as usize].iter().any(|(ob, sb)| {
-                let pb = pose_to_parry(&(xb * ob));
-                parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
-                    .map(|d| (d.distance as f64) <= margin)
-                    .unwrap_or(true)
-            })
+        let posed = |x: &Isometry3<f64>, l: LinkId| -> Vec<_> {
+            self.shapes[l.0 as usize]
+                .iter()
+                .map(|(o, s)| {
+                    let p = pose_to_parry(&(x * o));
+                    (s.compute_aabb(&p), p, s)
+                })
+                .collect()
+        };
+        let (pa, pb) = (posed(&xa, a), posed(&xb, b));
+        pa.iter().any(|(ba, pa, sa)| {
+            let ba = ba.loosened(margin as f32);
+            pb.iter()
+                .any(|(bb, pb, sb)| ba.intersects(bb) && shapes_within(pa, sa, pb, sb, margin))
         })
     }
 
@@ -89,14 +97,36 @@ impl RobotGeometry {
             let pa = pose_to_parry(&(xa * oa));
             for (ob, sb) in &self.shapes[b.0 as usize] {
                 let pb = pose_to_parry(&(xb * ob));
-                if parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref())
-                    .map(|r| r.intersecting)
-                    .unwrap_or(true)
-                {
+                if shapes_within(&pa, sa, &pb, sb, 0.0) {
                     return true;
                 }
             }
         }
         false
     }
+}
+
+/// Whether two posed shapes come within `margin`: convex pieces by our `f64` GJK (see
+/// `gjk`), other shapes by parry.
+fn shapes_within(
+    pa: &parry3d::math::Pose,
+    sa: &SharedShape,
+    pb: &parry3d::math::Pose,
+    sb: &SharedShape,
+    margin: f64,
+) -> bool {
+    if sa.as_convex_polyhedron().is_some() || sb.as_convex_polyhedron().is_some() {
+        let (xa, xb) = (pose_from_parry(pa), pose_from_parry(pb));
+        if let (Some(ga), Some(gb)) = (support_of(sa, &xa), support_of(sb, &xb)) {
+            return distance(&ga, &gb, margin) <= margin;
+        }
+    }
+    if margin <= 0.0 {
+        return parry3d::query::intersection_test(pa, sa.as_ref(), pb, sb.as_ref())
+            .map(|r| r.intersecting)
+            .unwrap_or(true);
+    }
+    parry3d::query::distance(pa, sa.as_ref(), pb, sb.as_ref())
+        .map(|d| (d.distance as f64) <= margin)
+        .unwrap_or(true)
 }

@@ -201,6 +201,9 @@ pub(crate) enum Kernel {
     Cylinder(f64, f64),
     Sphere(f64),
     Capsule(f64, f64),
+    /// A convex piece, by its bounding box's half extents (bounding only: the exact test is
+    /// parry's on the piece).
+    Hull(Vector3<f64>),
     Parry,
 }
 
@@ -301,19 +304,51 @@ pub(crate) fn kernel_hits(
                 let d2 = p.x * p.x + p.y * p.y + (p.z - z) * (p.z - z);
                 d2 <= (r + rad) * (r + rad)
             }
+            Kernel::Hull(h) => {
+                let dx = (p.x.abs() - h.x).max(0.0);
+                let dy = (p.y.abs() - h.y).max(0.0);
+                let dz = (p.z.abs() - h.z).max(0.0);
+                dx * dx + dy * dy + dz * dz <= r * r
+            }
             Kernel::Parry => true,
         }
     }
 }
 
-/// The kernel of a URDF primitive (meshes: none).
-pub(crate) fn geometry_kernel(g: &crate::kinematics::Geometry) -> Option<Kernel> {
+/// The kernel of a URDF collision element and its pose in the element's frame (identity
+/// for primitives; a convex piece's principal-axes bounding box; meshes: none).
+pub(crate) fn geometry_kernel(g: &crate::kinematics::Geometry) -> Option<(Kernel, Isometry3<f64>)> {
     use crate::kinematics::Geometry;
+    let id = Isometry3::identity();
     Some(match g {
-        Geometry::Box { size } => Kernel::Box(size * 0.5),
-        Geometry::Cylinder { radius, length } => Kernel::Cylinder(*radius, length * 0.5),
-        Geometry::Sphere { radius } => Kernel::Sphere(*radius),
-        Geometry::Capsule { radius, length } => Kernel::Capsule(*radius, length * 0.5),
+        Geometry::Box { size } => (Kernel::Box(size * 0.5), id),
+        Geometry::Cylinder { radius, length } => (Kernel::Cylinder(*radius, length * 0.5), id),
+        Geometry::Sphere { radius } => (Kernel::Sphere(*radius), id),
+        Geometry::Capsule { radius, length } => (Kernel::Capsule(*radius, length * 0.5), id),
+        Geometry::Convex { points } => {
+            let axes = super::decompose::principal_axes(points);
+            let mut r = Matrix3::from_columns(&axes);
+            if r.determinant() < 0.0 {
+                r.set_column(2, &(-axes[2]));
+            }
+            let (mut lo, mut hi) = (
+                Vector3::repeat(f64::INFINITY),
+                Vector3::repeat(f64::NEG_INFINITY),
+            );
+            for p in points.iter() {
+                let l = r.tr_mul(&p.coords);
+                lo = lo.inf(&l);
+                hi = hi.sup(&l);
+            }
+            // Grown by a micrometre against rounding in the f32 exact test.
+            let half = ((hi - lo) * 0.5).add_scalar(1e-6);
+            let centre = r * ((lo + hi) * 0.5);
+            let rot = nalgebra::UnitQuaternion::from_matrix(&r);
+            (
+                Kernel::Hull(half),
+                Isometry3::from_parts(nalgebra::Translation3::from(centre), rot),
+            )
+        }
         Geometry::Mesh { .. } => return None,
     })
 }
@@ -325,6 +360,7 @@ pub(crate) fn kernel_radius(k: Kernel) -> f64 {
         Kernel::Cylinder(r, h) => (r * r + h * h).sqrt(),
         Kernel::Sphere(r) => r,
         Kernel::Capsule(r, h) => r + h,
+        Kernel::Hull(h) => h.norm(),
         Kernel::Parry => f64::INFINITY,
     }
 }
@@ -362,6 +398,7 @@ pub(crate) fn kernel_box(k: Kernel) -> Vector3<f64> {
         Kernel::Cylinder(r, h) => Vector3::new(r, r, h),
         Kernel::Sphere(r) => Vector3::repeat(r),
         Kernel::Capsule(r, h) => Vector3::new(r, r, h + r),
+        Kernel::Hull(h) => h,
         Kernel::Parry => Vector3::repeat(f64::INFINITY),
     }
 }

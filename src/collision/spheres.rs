@@ -75,6 +75,11 @@ impl RobotSpheres {
         Self::from_json(robot, crate::robots::PR2_SPHERES)
     }
 
+    /// The culling spheres of [`Robot::pr2_exact`] (`robots/pr2/exact/pr2_spheres.json`).
+    pub fn pr2_exact(robot: &Robot) -> Result<RobotSpheres, KinematicsError> {
+        Self::from_json(robot, crate::robots::PR2_EXACT_SPHERES)
+    }
+
     /// From a JSON document `{"links": {"name": [[x, y, z, r], ...]}}`.
     pub fn from_json(robot: &Robot, text: &str) -> Result<RobotSpheres, KinematicsError> {
         let v: serde_json::Value = serde_json::from_str(text)
@@ -116,6 +121,42 @@ impl RobotSpheres {
         RobotSpheres { links }
     }
 
+    /// Generated from every collision element (primitives and convex pieces): per link, the
+    /// cells of a grid of `cell` metres that meet its geometry, covered greedily by spheres
+    /// of radius at most `radius` that each hold whole cells. Conservative by construction:
+    /// every point of the geometry lies in a cell that meets it, and every such cell lies
+    /// in a sphere.
+    ///
+    /// # Examples
+    /// ```
+    /// let pr2 = pickplace::kinematics::Robot::pr2();
+    /// let s = pickplace::collision::RobotSpheres::covering(&pr2, 0.01, 0.05);
+    /// let wrist = pr2.link_id("r_wrist_flex_link").unwrap().0 as usize;
+    /// assert!(!s.links[wrist].is_empty() && s.links[wrist].radii.iter().all(|r| *r <= 0.05));
+    /// ```
+    ///
+    /// A link that would need more than [`MAX_LINK_SPHERES`] spheres is covered again
+    /// with spheres 1.4 times larger (on a grid of at least a fifth of their radius) until
+    /// it needs no more.
+    pub fn covering(robot: &Robot, cell: f64, radius: f64) -> RobotSpheres {
+        let links = robot
+            .links()
+            .iter()
+            .map(|l| {
+                let (mut c, mut r) = (cell, radius);
+                loop {
+                    let s = cover_collisions(&l.collisions, c, r);
+                    if s.len() <= MAX_LINK_SPHERES || r > 10.0 {
+                        return LinkSpheres::new(&s);
+                    }
+                    r *= 1.4;
+                    c = c.max(r / 5.0);
+                }
+            })
+            .collect();
+        RobotSpheres { links }
+    }
+
     /// Whether a link-frame point lies inside some sphere of `link`.
     pub fn covers(&self, link: usize, p: &Point3<f64>) -> bool {
         let l = &self.links[link];
@@ -124,4 +165,138 @@ impl RobotSpheres {
             .zip(&l.radii)
             .any(|(c, r)| (p.coords - c).norm() <= *r)
     }
+}
+
+/// The most spheres [`RobotSpheres::covering`] gives one link.
+pub const MAX_LINK_SPHERES: usize = 64;
+
+/// See [`RobotSpheres::covering`].
+pub(crate) fn cover_collisions(
+    collisions: &[crate::kinematics::Collision],
+    cell: f64,
+    radius: f64,
+) -> Vec<(Vector3<f64>, f64)> {
+    let shapes: Vec<_> = collisions
+        .iter()
+        .filter_map(|c| {
+            super::convert::geometry_to_parry(&c.geometry).map(|(s, corr)| (c.origin * corr, s))
+        })
+        .collect();
+    if shapes.is_empty() || !(cell > 0.0) || !(radius > cell) {
+        return Vec::new();
+    }
+    let (mut lo, mut hi) = (
+        Vector3::repeat(f64::INFINITY),
+        Vector3::repeat(f64::NEG_INFINITY),
+    );
+    for (x, s) in &shapes {
+        let bb = s.compute_aabb(&super::convert::pose_to_parry(x));
+        for k in 0..3 {
+            lo[k] = lo[k].min(bb.mins[k] as f64);
+            hi[k] = hi[k].max(bb.maxs[k] as f64);
+        }
+    }
+    let n = (hi - lo).map(|e| ((e / cell).ceil() as usize).max(1));
+    if n.x * n.y * n.z > 4_000_000 {
+        // Too fine for the link's size: one sphere around its box.
+        let c = (lo + hi) * 0.5;
+        return vec![(c, (hi - lo).norm() * 0.5)];
+    }
+    let half_diag = 0.5 * cell * 3f64.sqrt();
+    let posed: Vec<_> = shapes
+        .iter()
+        .map(|(x, s)| (super::convert::pose_to_parry(x), s))
+        .collect();
+    let mut cells: Vec<Vector3<f64>> = Vec::new();
+    for i in 0..n.x {
+        for j in 0..n.y {
+            for k in 0..n.z {
+                let c = lo + Vector3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * cell;
+                let pt = parry3d::math::Vector::new(c.x as f32, c.y as f32, c.z as f32);
+                let limit = half_diag + 1e-6;
+                if posed
+                    .iter()
+                    .zip(&shapes)
+                    .any(|((x, s), (iso, _))| match super::gjk::support_of(s, iso) {
+                        Some(g) => {
+                            super::gjk::distance(&g, &super::gjk::Support::Ball(0.0, c), limit)
+                                <= limit
+                        }
+                        None => (s.distance_to_point(x, pt, true) as f64) <= limit,
+                    })
+                {
+                    cells.push(c);
+                }
+            }
+        }
+    }
+    // Greedy cover: each candidate centre (a cell's) holds the cells within
+    // `radius - half_diag` of it.
+    let reach = radius - half_diag;
+    let key = |c: &Vector3<f64>| {
+        [
+            ((c.x - lo.x) / cell) as i64,
+            ((c.y - lo.y) / cell) as i64,
+            ((c.z - lo.z) / cell) as i64,
+        ]
+    };
+    let mut index: std::collections::HashMap<[i64; 3], usize> = std::collections::HashMap::new();
+    for (i, c) in cells.iter().enumerate() {
+        index.insert(key(c), i);
+    }
+    let span = (reach / cell).ceil() as i64;
+    let neighbours = |i: usize| -> Vec<usize> {
+        let k = key(&cells[i]);
+        let mut out = Vec::new();
+        for a in -span..=span {
+            for b in -span..=span {
+                for d in -span..=span {
+                    if let Some(&j) = index.get(&[k[0] + a, k[1] + b, k[2] + d])
+                        && (cells[j] - cells[i]).norm() <= reach + 1e-12
+                    {
+                        out.push(j);
+                    }
+                }
+            }
+        }
+        out
+    };
+    let mut covered = vec![false; cells.len()];
+    let mut left = cells.len();
+    let mut out = Vec::new();
+    let mut gain: Vec<usize> = (0..cells.len()).map(|i| neighbours(i).len()).collect();
+    while left > 0 {
+        // The candidate holding the most uncovered cells (gains are upper bounds, refreshed
+        // lazily).
+        let mut best = None;
+        loop {
+            let (i, g) = gain
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(&a.0)))
+                .map(|(i, g)| (i, *g))
+                .unwrap_or((0, 0));
+            if g == 0 {
+                break;
+            }
+            let real = neighbours(i).iter().filter(|&&j| !covered[j]).count();
+            if real == g {
+                best = Some(i);
+                break;
+            }
+            gain[i] = real;
+        }
+        let Some(i) = best else { break };
+        let mut r: f64 = 0.0;
+        for j in neighbours(i) {
+            if !covered[j] {
+                covered[j] = true;
+                left -= 1;
+            }
+            r = r.max((cells[j] - cells[i]).norm());
+        }
+        gain[i] = 0;
+        out.push((cells[i], r + half_diag + 1e-6));
+    }
+    out
 }

@@ -12,6 +12,16 @@ pub enum KinematicsError {
     /// The SRDF text could not be parsed or refers to something the URDF lacks.
     #[error("malformed SRDF: {0}")]
     MalformedSrdf(String),
+    /// A collision mesh of a link could not be turned into collision geometry.
+    #[error("link `{link}`: mesh `{file}`: {reason}")]
+    Mesh {
+        /// The link whose collision element names the mesh.
+        link: String,
+        /// The file name as the URDF gives it.
+        file: String,
+        /// What went wrong (not found, unreadable, empty, degenerate ...).
+        reason: String,
+    },
     /// No link of this name.
     #[error("unknown link `{0}`")]
     UnknownLink(String),

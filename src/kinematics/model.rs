@@ -133,7 +133,14 @@ pub enum Geometry {
         /// Radius (m).
         radius: f64,
     },
-    /// Mesh file (kept as a reference; the library's checks use primitives).
+    /// A convex piece: the convex hull of `points` (a piece of a collision mesh, see
+    /// [`Robot::from_urdf_srdf_with_meshes`]). Shared, so cloning a model is cheap.
+    Convex {
+        /// Points whose hull is the piece (m, in the collision element's frame).
+        points: std::sync::Arc<[nalgebra::Point3<f64>]>,
+    },
+    /// A mesh file not resolved into convex pieces (a model loaded without a mesh
+    /// resolver); collision checks skip it.
     Mesh {
         /// File name as written in the URDF.
         filename: String,
@@ -210,6 +217,40 @@ impl Robot {
             .expect("the embedded PR2 model is valid (checked by tests)")
     }
 
+    /// The PR2 with its collision geometry exact to the reference meshes: each official
+    /// collision mesh as convex pieces within about 1 mm of it (`robots/pr2/exact/`, see
+    /// `FIT.md` there), with the collision matrix computed on them. Loaded once per
+    /// process.
+    ///
+    /// # Examples
+    /// ```
+    /// let pr2 = pickplace::kinematics::Robot::pr2_exact();
+    /// let forearm = pr2.link(pr2.link_id("r_forearm_link").unwrap());
+    /// assert!(forearm.collisions.len() > 10);
+    /// ```
+    pub fn pr2_exact() -> Robot {
+        static PR2: std::sync::OnceLock<Robot> = std::sync::OnceLock::new();
+        PR2.get_or_init(|| {
+            let pieces = crate::robots::parse_convex(crate::robots::PR2_CONVEX)
+                .expect("the embedded PR2 pieces parse (checked by tests)");
+            Self::from_urdf_srdf_with_meshes(
+                crate::robots::PR2_EXACT_URDF,
+                crate::robots::PR2_EXACT_SRDF,
+                &mut |file| {
+                    let rel = file
+                        .strip_prefix("package://pr2_description/")
+                        .unwrap_or(file);
+                    pieces
+                        .get(rel)
+                        .cloned()
+                        .ok_or_else(|| "not among the embedded PR2 pieces".to_owned())
+                },
+            )
+            .expect("the embedded exact PR2 model is valid (checked by tests)")
+        })
+        .clone()
+    }
+
     /// Loads a URDF without semantics (no groups, no disabled collisions).
     ///
     /// # Examples
@@ -225,7 +266,90 @@ impl Robot {
         Self::from_urdf_srdf(urdf, "")
     }
 
-    /// Loads a URDF and an SRDF (the SRDF may be empty).
+    /// Loads a URDF and an SRDF (the SRDF may be empty), turning every collision mesh into
+    /// convex pieces with `resolve`: given the file name as the URDF writes it, it returns
+    /// the pieces (each a point set whose hull is the piece, in the mesh's own frame,
+    /// unscaled) or the reason it cannot. The element's `scale` is applied here; a mesh
+    /// named by several links is resolved once.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::kinematics::{Geometry, Robot};
+    /// use pickplace::nalgebra::Point3;
+    /// let urdf = r#"<robot name="r"><link name="a"><collision><geometry>
+    ///   <mesh filename="package://r/m.stl" scale="2 2 2"/></geometry></collision></link></robot>"#;
+    /// let cube: Vec<Point3<f64>> = (0..8)
+    ///     .map(|i| Point3::new((i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64))
+    ///     .collect();
+    /// let r = Robot::from_urdf_srdf_with_meshes(urdf, "", &mut |_| Ok(vec![cube.clone()])).unwrap();
+    /// let Geometry::Convex { points } = &r.links()[0].collisions[0].geometry else { panic!() };
+    /// assert_eq!(points[7], Point3::new(2.0, 2.0, 2.0));
+    /// let missing = Robot::from_urdf_srdf_with_meshes(urdf, "", &mut |_| Err("not found".into()));
+    /// assert!(missing.unwrap_err().to_string().contains("m.stl"));
+    /// ```
+    pub fn from_urdf_srdf_with_meshes(
+        urdf: &str,
+        srdf: &str,
+        resolve: &mut dyn FnMut(&str) -> Result<Vec<Vec<nalgebra::Point3<f64>>>, String>,
+    ) -> Result<Robot, KinematicsError> {
+        let mut robot = Self::from_urdf_srdf(urdf, srdf)?;
+        let mut cache: HashMap<String, Vec<std::sync::Arc<[nalgebra::Point3<f64>]>>> =
+            HashMap::new();
+        for link in &mut robot.links {
+            let mut out = Vec::with_capacity(link.collisions.len());
+            for c in link.collisions.drain(..) {
+                let Geometry::Mesh { filename, scale } = &c.geometry else {
+                    out.push(c);
+                    continue;
+                };
+                let err = |reason: String| KinematicsError::Mesh {
+                    link: link.name.clone(),
+                    file: filename.clone(),
+                    reason,
+                };
+                if scale.iter().any(|s| *s == 0.0) {
+                    return Err(err(format!("zero scale {:?}", scale.as_slice())));
+                }
+                let key = format!("{filename}|{} {} {}", scale.x, scale.y, scale.z);
+                if !cache.contains_key(&key) {
+                    let pieces = resolve(filename).map_err(err)?;
+                    if pieces.is_empty() {
+                        return Err(err("no convex pieces".into()));
+                    }
+                    let mut scaled = Vec::with_capacity(pieces.len());
+                    for p in pieces {
+                        if p.len() < 4 || p.iter().any(|q| !q.coords.iter().all(|v| v.is_finite()))
+                        {
+                            return Err(err(
+                                "a piece with fewer than four points or a non-finite point".into(),
+                            ));
+                        }
+                        scaled.push(
+                            p.iter()
+                                .map(|q| nalgebra::Point3::from(q.coords.component_mul(scale)))
+                                .collect::<Vec<_>>()
+                                .into(),
+                        );
+                    }
+                    cache.insert(key.clone(), scaled);
+                }
+                for points in &cache[&key] {
+                    out.push(Collision {
+                        origin: c.origin,
+                        geometry: Geometry::Convex {
+                            points: points.clone(),
+                        },
+                    });
+                }
+            }
+            link.collisions = out;
+        }
+        Ok(robot)
+    }
+
+    /// Loads a URDF and an SRDF (the SRDF may be empty). Collision meshes stay
+    /// [`Geometry::Mesh`] references that collision checks skip; use
+    /// [`Robot::from_urdf_srdf_with_meshes`] (or `collision::load_robot`) to check them.
     pub fn from_urdf_srdf(urdf: &str, srdf: &str) -> Result<Robot, KinematicsError> {
         let parsed = std::panic::catch_unwind(|| urdf_rs::read_from_string(urdf))
             .map_err(|_| KinematicsError::MalformedUrdf("parser panicked".into()))?
@@ -292,6 +416,7 @@ impl Robot {
                         radius.is_finite() && length.is_finite() && *radius >= 0.0 && *length >= 0.0
                     }
                     Geometry::Sphere { radius } => radius.is_finite() && *radius >= 0.0,
+                    Geometry::Convex { .. } => true,
                     Geometry::Mesh { scale, .. } => scale.iter().all(|v| v.is_finite()),
                 };
                 if !dims_ok {

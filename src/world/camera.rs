@@ -540,6 +540,9 @@ pub fn render_lit(
                     radius + length / 2.0
                 }
                 Geometry::Sphere { radius } => *radius,
+                Geometry::Convex { points } => {
+                    points.iter().map(|p| p.coords.norm()).fold(0.0, f64::max)
+                }
                 Geometry::Mesh { .. } => continue,
             };
             if shape.contains_point(&pose_to_parry(&pose), cam_origin) {

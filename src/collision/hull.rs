@@ -1,0 +1,215 @@
+//! Convex hulls of point sets in `f64`, incremental (Clarkson–Shor style, without conflict
+//! lists: the pieces hulled here have at most a few thousand points).
+//!
+//! Written here rather than taken from parry: parry 0.31's `f32` quickhull can return hulls
+//! that leave input points outside by centimetres on nearly coplanar input (the collision
+//! meshes' groups with their thickened copies are exactly that), and a collision hull that
+//! misses part of the mesh misses collisions. Every point here ends inside the hull or
+//! within `1e-9` of its extent of a face; `tests` check it on such input.
+
+use std::collections::HashMap;
+
+use nalgebra::{Point3, Vector3};
+
+/// The hull of `points`: its vertices and outward-wound triangles indexing them. `None`
+/// when the points span no volume (fewer than four, or all within about `1e-9` times their
+/// extent of a plane).
+///
+/// # Examples
+/// ```
+/// use pickplace::nalgebra::Point3;
+/// let mut pts: Vec<Point3<f64>> = (0..8)
+///     .map(|i| Point3::new((i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64))
+///     .collect();
+/// pts.push(Point3::new(0.5, 0.5, 0.5));
+/// let (v, f) = pickplace::collision::convex_hull(&pts).unwrap();
+/// assert_eq!((v.len(), f.len()), (8, 12));
+/// assert!(pickplace::collision::convex_hull(&pts[..3]).is_none());
+/// ```
+pub fn convex_hull(points: &[Point3<f64>]) -> Option<(Vec<Point3<f64>>, Vec<[u32; 3]>)> {
+    if points.len() < 4
+        || points
+            .iter()
+            .any(|p| !p.coords.iter().all(|v| v.is_finite()))
+    {
+        return None;
+    }
+    let (lo, hi) = points.iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
+    );
+    let scale = (hi - lo).norm();
+    if !(scale > 0.0) {
+        return None;
+    }
+    let eps = 1e-9 * scale;
+    // An initial tetrahedron from extreme points.
+    let a = (0..points.len()).min_by(|&i, &j| points[i].x.total_cmp(&points[j].x))?;
+    let b = (0..points.len()).max_by(|&i, &j| {
+        (points[i] - points[a])
+            .norm_squared()
+            .total_cmp(&(points[j] - points[a]).norm_squared())
+    })?;
+    let ab = points[b] - points[a];
+    if ab.norm() <= eps {
+        return None;
+    }
+    let c = (0..points.len()).max_by(|&i, &j| {
+        ab.cross(&(points[i] - points[a]))
+            .norm_squared()
+            .total_cmp(&ab.cross(&(points[j] - points[a])).norm_squared())
+    })?;
+    let n = ab.cross(&(points[c] - points[a]));
+    if n.norm() <= eps * ab.norm() {
+        return None;
+    }
+    let d = (0..points.len()).max_by(|&i, &j| {
+        n.dot(&(points[i] - points[a]))
+            .abs()
+            .total_cmp(&n.dot(&(points[j] - points[a])).abs())
+    })?;
+    if n.dot(&(points[d] - points[a])).abs() <= eps * n.norm() {
+        return None;
+    }
+    let inner = Point3::from(
+        (points[a].coords + points[b].coords + points[c].coords + points[d].coords) / 4.0,
+    );
+    let mut faces: Vec<[usize; 3]> = Vec::new();
+    let mut alive: Vec<bool> = Vec::new();
+    let mut normals: Vec<(Vector3<f64>, f64)> = Vec::new();
+    let plane = |f: &[usize; 3]| -> (Vector3<f64>, f64) {
+        let n = (points[f[1]] - points[f[0]]).cross(&(points[f[2]] - points[f[0]]));
+        let len = n.norm();
+        let n = if len > 0.0 { n / len } else { n };
+        (n, n.dot(&points[f[0]].coords))
+    };
+    let push = |f: [usize; 3],
+                faces: &mut Vec<[usize; 3]>,
+                alive: &mut Vec<bool>,
+                normals: &mut Vec<(Vector3<f64>, f64)>| {
+        let mut f = f;
+        let (n, o) = plane(&f);
+        // Outward: the interior point is behind.
+        if n.dot(&inner.coords) - o > 0.0 {
+            f.swap(1, 2);
+        }
+        normals.push(plane(&f));
+        faces.push(f);
+        alive.push(true);
+    };
+    for f in [[a, b, c], [a, b, d], [a, c, d], [b, c, d]] {
+        push(f, &mut faces, &mut alive, &mut normals);
+    }
+    // Farthest points first: fewer faces made and removed.
+    let mut order: Vec<usize> = (0..points.len())
+        .filter(|i| ![a, b, c, d].contains(i))
+        .collect();
+    order.sort_by(|&i, &j| {
+        (points[j] - inner)
+            .norm_squared()
+            .total_cmp(&(points[i] - inner).norm_squared())
+    });
+    let mut edge_count: HashMap<(usize, usize), usize> = HashMap::new();
+    for &p in &order {
+        let pt = points[p].coords;
+        let visible: Vec<usize> = (0..faces.len())
+            .filter(|&k| alive[k] && normals[k].0.dot(&pt) - normals[k].1 > eps)
+            .collect();
+        if visible.is_empty() {
+            continue;
+        }
+        edge_count.clear();
+        for &k in &visible {
+            let f = faces[k];
+            for e in 0..3 {
+                *edge_count.entry((f[e], f[(e + 1) % 3])).or_default() += 1;
+            }
+        }
+        let horizon: Vec<(usize, usize)> = edge_count
+            .keys()
+            .filter(|&&(u, v)| !edge_count.contains_key(&(v, u)))
+            .copied()
+            .collect();
+        for &k in &visible {
+            alive[k] = false;
+        }
+        for (u, v) in horizon {
+            // (u, v) ran outward-wound on a visible face: (u, v, p) keeps that winding.
+            let f = [u, v, p];
+            normals.push(plane(&f));
+            faces.push(f);
+            alive.push(true);
+        }
+    }
+    // Compact: hull vertices only, renumbered.
+    let mut index: HashMap<usize, u32> = HashMap::new();
+    let mut verts = Vec::new();
+    let mut tris = Vec::new();
+    for (k, f) in faces.iter().enumerate() {
+        if !alive[k] {
+            continue;
+        }
+        let mut t = [0u32; 3];
+        for (slot, &i) in t.iter_mut().zip(f) {
+            *slot = *index.entry(i).or_insert_with(|| {
+                verts.push(points[i]);
+                (verts.len() - 1) as u32
+            });
+        }
+        tris.push(t);
+    }
+    (tris.len() >= 4).then_some((verts, tris))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Every point is behind (or within a nanometre of) every face.
+    fn contains_all(points: &[Point3<f64>], v: &[Point3<f64>], f: &[[u32; 3]]) -> bool {
+        f.iter().all(|t| {
+            let [a, b, c] = t.map(|i| v[i as usize]);
+            let n = (b - a).cross(&(c - a)).normalize();
+            points.iter().all(|p| n.dot(&(p - a)) <= 1e-9)
+        })
+    }
+
+    #[test]
+    fn nearly_coplanar_thickened_patches_stay_inside_their_hull() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..200 {
+            // A curved patch with a copy half a millimetre behind it, as decompose makes.
+            let mut pts = Vec::new();
+            for _ in 0..rng.random_range(6..120) {
+                let (u, w) = (rng.random_range(-0.05..0.05), rng.random_range(-0.05..0.05));
+                let z = 0.02 * (u * u + w * w) + rng.random_range(-1e-7..1e-7);
+                pts.push(Point3::new(u, w, z));
+                pts.push(Point3::new(u, w, z - 0.0005));
+            }
+            let (v, f) = convex_hull(&pts).unwrap();
+            assert!(contains_all(&pts, &v, &f));
+            // Closed: every edge in two faces, once each way.
+            let mut e = std::collections::HashSet::new();
+            for t in &f {
+                for k in 0..3 {
+                    assert!(e.insert((t[k], t[(k + 1) % 3])));
+                }
+            }
+            assert!(e.iter().all(|&(a, b)| e.contains(&(b, a))));
+        }
+    }
+
+    #[test]
+    fn flat_and_tiny_inputs_have_no_hull() {
+        let flat: Vec<Point3<f64>> = (0..10)
+            .map(|i| Point3::new(i as f64, (i * i) as f64, 0.0))
+            .collect();
+        assert!(convex_hull(&flat).is_none());
+        assert!(convex_hull(&[Point3::origin(); 5]).is_none());
+    }
+}
