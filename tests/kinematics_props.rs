@@ -59,8 +59,11 @@ proptest! {
 
     #[test]
     fn fk_agrees_with_k_and_the_reference_urdf(state in state_values()) {
+        let Some(path) = common::reference_urdf_path() else {
+            return Ok(());
+        };
         let r = pr2();
-        let kc = k::Chain::<f64>::from_urdf_file(common::reference_urdf_path()).unwrap();
+        let kc = k::Chain::<f64>::from_urdf_file(path).unwrap();
         for (i, &j) in r.variables().iter().enumerate() {
             let name = &r.joint(j).name;
             if let Some(node) = kc.find(name) {
