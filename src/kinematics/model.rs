@@ -598,13 +598,20 @@ impl Robot {
             .collect()
     }
 
-    /// A state from a name -> value map over the default state. Unknown names are errors.
+    /// A state from a name -> value map over the default state. Unknown names, non-finite
+    /// values and values outside a joint's limits are errors ([`KinematicsError::OutsideLimits`]
+    /// names the joint and its limits); continuous joints take any finite value.
     ///
     /// # Examples
     /// ```
+    /// use pickplace::kinematics::KinematicsError;
     /// let pr2 = pickplace::kinematics::Robot::pr2();
     /// let q = pr2.state_from_map([("torso_lift_joint", 0.2)]).unwrap();
     /// assert!(pr2.state_from_map([("no_such_joint", 0.2)]).is_err());
+    /// assert!(matches!(
+    ///     pr2.state_from_map([("torso_lift_joint", 50.0)]),
+    ///     Err(KinematicsError::OutsideLimits { joint, .. }) if joint == "torso_lift_joint"
+    /// ));
     /// # let _ = q;
     /// ```
     pub fn state_from_map<'a, I>(&self, values: I) -> Result<Vec<f64>, KinematicsError>
@@ -623,6 +630,18 @@ impl Robot {
             // Mimic joints follow their masters and fixed joints have no value: only
             // independent joints take the given value.
             if let Some(i) = jt.variable {
+                // The same tolerance as `check_state`: a value read back from a state
+                // written at a limit is still inside.
+                if jt.kind != JointType::Continuous
+                    && (v < jt.limits.lower - 1e-9 || v > jt.limits.upper + 1e-9)
+                {
+                    return Err(KinematicsError::OutsideLimits {
+                        joint: name.to_owned(),
+                        value: v,
+                        lower: jt.limits.lower,
+                        upper: jt.limits.upper,
+                    });
+                }
                 q[i] = v;
             }
         }

@@ -11,4 +11,6 @@ mod scene;
 pub mod scenes;
 pub mod segment;
 
-pub use scene::{Category, Color, Scene, SceneError, SceneObject, Support, TABLE_RGB, Table};
+pub use scene::{
+    Category, Color, MAX_OBJECTS, Scene, SceneError, SceneObject, Support, TABLE_RGB, Table,
+};

@@ -440,7 +440,31 @@ pub enum SceneError {
     /// A joint name the robot does not have.
     #[error("unknown joint `{0}` in state")]
     UnknownJoint(String),
+    /// A state value outside its joint's limits.
+    #[error("state: joint `{joint}` = {value} is outside its limits [{lower}, {upper}]")]
+    StateOutsideLimits {
+        /// Joint name.
+        joint: String,
+        /// The given value.
+        value: f64,
+        /// Lower soft limit.
+        lower: f64,
+        /// Upper soft limit.
+        upper: f64,
+    },
+    /// More objects than a scene may hold.
+    #[error("the scene has {count} objects (at most {max})")]
+    TooManyObjects {
+        /// Objects given.
+        count: usize,
+        /// The limit, [`MAX_OBJECTS`].
+        max: usize,
+    },
 }
+
+/// Most objects a scene may hold. A tabletop for a PR2 holds a few dozen; the limit keeps
+/// validation, rendering and planning bounded whatever a file says.
+pub const MAX_OBJECTS: usize = 1000;
 
 /// Height tolerance when deciding what supports an object (m).
 const SUPPORT_TOL: f64 = 0.005;
@@ -659,6 +683,12 @@ impl Scene {
                 Err(SceneError::NonFinite(what.to_owned()))
             }
         };
+        if self.objects.len() > MAX_OBJECTS {
+            return Err(SceneError::TooManyObjects {
+                count: self.objects.len(),
+                max: MAX_OBJECTS,
+            });
+        }
         finite(&self.table.size, "table.size")?;
         finite(&self.table.xyz, "table.xyz")?;
         if self.table.size.iter().any(|s| *s <= 0.0 || *s > 5.0) {
@@ -687,6 +717,7 @@ impl Scene {
                 return Err(SceneError::DuplicateId(o.id.clone()));
             }
         }
+        let mut supports = Vec::with_capacity(self.objects.len());
         for i in 0..self.objects.len() {
             let o = &self.objects[i];
             // On the table: its true footprint (a disc for round objects, a disc and a
@@ -705,14 +736,30 @@ impl Scene {
             if off {
                 return Err(SceneError::OffTable(o.id.clone()));
             }
-            self.support(i)?;
+            supports.push(self.support(i)?);
         }
-        for i in 0..self.objects.len() {
-            for j in (i + 1)..self.objects.len() {
+        // Sweep and prune along x: only objects whose x intervals (the half diagonal of
+        // their box about the centre, an upper bound whatever the yaw) meet can overlap, so
+        // a scene of many objects spread over the table costs O(n log n) here, not O(n^2).
+        let reach = |o: &SceneObject| 0.5 * o.size[0].hypot(o.size[1]);
+        let mut order: Vec<usize> = (0..self.objects.len()).collect();
+        order.sort_by(|&a, &b| {
+            let (oa, ob) = (&self.objects[a], &self.objects[b]);
+            (oa.xyz[0] - reach(oa)).total_cmp(&(ob.xyz[0] - reach(ob)))
+        });
+        for (n, &i) in order.iter().enumerate() {
+            let a = &self.objects[i];
+            let a_end = a.xyz[0] + reach(a);
+            for &j in &order[n + 1..] {
+                let b = &self.objects[j];
+                if b.xyz[0] - reach(b) > a_end {
+                    break;
+                }
+                let (i, j) = (i.min(j), i.max(j));
                 let (a, b) = (&self.objects[i], &self.objects[j]);
                 // Nested objects (inside / on top) are not overlaps.
-                let nested = matches!(self.support(i)?, Support::Inside(k) | Support::OnTop(k) if k == j)
-                    || matches!(self.support(j)?, Support::Inside(k) | Support::OnTop(k) if k == i);
+                let nested = matches!(supports[i], Support::Inside(k) | Support::OnTop(k) if k == j)
+                    || matches!(supports[j], Support::Inside(k) | Support::OnTop(k) if k == i);
                 if nested {
                     continue;
                 }
@@ -757,12 +804,23 @@ impl Scene {
         })
     }
 
-    /// Checks the state's joint names against a robot.
+    /// Checks the state against a robot: known joint names, values inside the limits.
     pub fn check_state(&self, robot: &crate::kinematics::Robot) -> Result<Vec<f64>, SceneError> {
         robot
             .state_from_map(self.state.iter().map(|(k, v)| (k.as_str(), *v)))
             .map_err(|e| match e {
                 crate::kinematics::KinematicsError::UnknownJoint(j) => SceneError::UnknownJoint(j),
+                crate::kinematics::KinematicsError::OutsideLimits {
+                    joint,
+                    value,
+                    lower,
+                    upper,
+                } => SceneError::StateOutsideLimits {
+                    joint,
+                    value,
+                    lower,
+                    upper,
+                },
                 other => SceneError::Json(other.to_string()),
             })
     }
