@@ -31,7 +31,10 @@ mod timing;
 
 pub use rrt_connect::{Extend, RrtConnect, RrtConnectOptions};
 pub use simplify::{path_length, simplify};
-pub use timing::{Trajectory, TrajectoryPoint, time_parameterize};
+pub use timing::{
+    MAX_TRAJECTORY_POINTS, TimingError, Trajectory, TrajectoryPoint, time_parameterize,
+    try_time_parameterize,
+};
 
 use std::time::{Duration, Instant};
 
@@ -118,6 +121,15 @@ impl Default for PlanOptions {
         }
     }
 }
+
+/// Finest [`PlanOptions::resolution`] [`plan`] accepts, metres. Edge checks cost the
+/// edge's sweep over the resolution: below a tenth of a millimetre (far finer than the
+/// robot's collision padding) one edge would take longer than any plan's timeout.
+pub const MIN_RESOLUTION: f64 = 1e-4;
+
+/// Coarsest [`PlanOptions::resolution`] [`plan`] accepts, metres: coarser steps would pad
+/// the robot by more than its links' own size.
+pub const MAX_RESOLUTION: f64 = 0.1;
 
 /// What [`plan`] returns.
 #[derive(Debug, Clone, PartialEq)]
@@ -410,10 +422,13 @@ pub fn plan(checker: &GroupChecker, start: &[f64], goal: &Goal, opts: &PlanOptio
         elapsed: t0.elapsed(),
         detail,
     };
-    if !(opts.resolution.is_finite() && opts.resolution > 0.0) {
+    if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&opts.resolution) {
         return fail(
             PlanStatus::InvalidInput,
-            "resolution must be positive".into(),
+            format!(
+                "resolution {} m is outside [{MIN_RESOLUTION}, {MAX_RESOLUTION}] m",
+                opts.resolution
+            ),
         );
     }
     if let Some(v) = limits_violation(checker, start) {
