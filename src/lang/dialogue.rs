@@ -85,7 +85,15 @@ impl<'a> Dialogue<'a> {
     fn regrounded(&mut self, expr: &Expr) -> Turn {
         match ground(self.views, expr, self.referent, &self.opts) {
             Err(GroundError::NotFound { expr, .. }) => {
-                Turn::Failed(format!("I cannot see {expr}."))
+                // "the red can" is not here: "I cannot see a red can."
+                let phrase = match expr.strip_prefix("the ") {
+                    Some(rest) if rest.starts_with(['a', 'e', 'i', 'o', 'u']) => {
+                        format!("an {rest}")
+                    }
+                    Some(rest) => format!("a {rest}"),
+                    None => expr,
+                };
+                Turn::Failed(format!("I cannot see {phrase}."))
             }
             Err(e) => Turn::Failed(e.to_string()),
             Ok(g) => {

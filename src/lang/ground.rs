@@ -376,7 +376,7 @@ pub fn ground(
         .expect("non-empty");
     if s[best] < min_score {
         return Err(GroundError::NotFound {
-            expr: e.text.clone(),
+            expr: e.phrase(),
             best: s[best],
         });
     }

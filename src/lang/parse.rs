@@ -24,6 +24,81 @@ pub enum ParseError {
     /// A place clause names a relation but no reference object.
     #[error("`{0}` says where but not relative to what")]
     NoReference(String),
+    /// Longer than any instruction needs to be ([`MAX_INSTRUCTION_CHARS`]).
+    #[error("the instruction is {chars} characters long (at most {max}): `{excerpt}`")]
+    TooLong {
+        /// Its length in characters.
+        chars: usize,
+        /// The limit.
+        max: usize,
+        /// Its beginning, for the message.
+        excerpt: String,
+    },
+}
+
+/// Longest instruction, expression or reply the parser reads, in characters. A spoken
+/// instruction with several steps fits in a few hundred; past this a text is not an
+/// instruction, and an error quoting it whole would bury the diagnosis.
+pub const MAX_INSTRUCTION_CHARS: usize = 1000;
+
+/// Characters of the input an error quotes at most.
+const EXCERPT_CHARS: usize = 60;
+
+/// `s` cut to [`EXCERPT_CHARS`] characters, with an ellipsis when cut.
+fn excerpt(s: &str) -> String {
+    let mut chars = s.chars();
+    let head: String = chars.by_ref().take(EXCERPT_CHARS).collect();
+    if chars.next().is_some() {
+        format!("{}...", head.trim_end())
+    } else {
+        head
+    }
+}
+
+/// Refuses texts the parser should not try to read: longer than [`MAX_INSTRUCTION_CHARS`],
+/// or holding symbols that are neither letters, digits nor punctuation (emoji, pictographs,
+/// control characters), whose words are reported as unknown rather than dropped: dropping
+/// them would leave a sentence that says something else.
+fn screen(s: &str) -> Result<(), ParseError> {
+    let chars = s.chars().count();
+    if chars > MAX_INSTRUCTION_CHARS {
+        return Err(ParseError::TooLong {
+            chars,
+            max: MAX_INSTRUCTION_CHARS,
+            excerpt: excerpt(s),
+        });
+    }
+    // Punctuation people type, ASCII or typographic (quotes, dashes, ellipses).
+    let readable = |c: char| {
+        c.is_alphanumeric()
+            || c.is_whitespace()
+            || c.is_ascii_punctuation()
+            || matches!(
+                c,
+                '\u{2018}'
+                    | '\u{2019}'
+                    | '\u{201c}'
+                    | '\u{201d}'
+                    | '\u{2013}'
+                    | '\u{2014}'
+                    | '\u{2026}'
+                    | '\u{00a0}'
+                    | '\u{00bf}'
+                    | '\u{00a1}'
+                    | '\u{00ab}'
+                    | '\u{00bb}'
+            )
+    };
+    let odd: Vec<String> = s
+        .split_whitespace()
+        .filter(|w| !w.chars().all(readable))
+        .map(excerpt)
+        .collect();
+    if odd.is_empty() {
+        Ok(())
+    } else {
+        Err(ParseError::UnknownWords(odd))
+    }
 }
 
 /// A location word, relative to the other candidates (MAttNet's location module).
@@ -125,6 +200,53 @@ pub struct Expr {
 }
 
 impl Expr {
+    /// The words that describe the object, without a leading verb ("pick up the red can"
+    /// gives "the red can"), for messages about it.
+    ///
+    /// # Examples
+    /// ```
+    /// use pickplace::lang::parse::parse_instruction;
+    /// let i = parse_instruction("please pick up the red can").unwrap();
+    /// assert_eq!(i.steps[0].target.phrase(), "the red can");
+    /// let i = parse_instruction("pick up the red can and put it in the box").unwrap();
+    /// assert_eq!(i.steps[0].target.phrase(), "the red can");
+    /// ```
+    pub fn phrase(&self) -> String {
+        let words: Vec<&str> = self.text.split_whitespace().collect();
+        let lead = words
+            .iter()
+            .take_while(|w| {
+                matches!(
+                    **w,
+                    "pick"
+                        | "up"
+                        | "grab"
+                        | "take"
+                        | "lift"
+                        | "get"
+                        | "fetch"
+                        | "grasp"
+                        | "hold"
+                        | "me"
+                        | "please"
+                        | "pls"
+                        | "and"
+                        | "now"
+                        | "first"
+                ) || PLACE_VERBS.contains(w)
+            })
+            .count();
+        let tail = words[lead..]
+            .iter()
+            .rev()
+            .take_while(|w| matches!(**w, "and" | "then" | "please" | "pls" | "now"))
+            .count();
+        if lead + tail >= words.len() {
+            return self.text.clone();
+        }
+        words[lead..words.len() - tail].join(" ")
+    }
+
     /// Whether it says anything about an object.
     pub fn is_empty(&self) -> bool {
         !self.pronoun
@@ -924,6 +1046,7 @@ fn expr_of(t: &[String], unknown: &mut Vec<String>) -> Expr {
 /// assert!(parse_expression("the glorp").is_err());
 /// ```
 pub fn parse_expression(s: &str) -> Result<Expr, ParseError> {
+    screen(s)?;
     let t = normalize(tokenize(s));
     if t.is_empty() {
         return Err(ParseError::Empty);
@@ -1016,14 +1139,14 @@ fn place_clause(
         Some((rel, used)) => {
             let reference = expr_of(&p[i + used..], unknown);
             if reference.is_empty() {
-                return Err(ParseError::NoReference(p.join(" ")));
+                return Err(ParseError::NoReference(excerpt(&p.join(" "))));
             }
             Ok(Some((rel, reference)))
         }
         None => {
             let _ = expr_of(&p[i..], unknown);
             if unknown.is_empty() {
-                return Err(ParseError::NoReference(p.join(" ")));
+                return Err(ParseError::NoReference(excerpt(&p.join(" "))));
             }
             Ok(None)
         }
@@ -1153,15 +1276,15 @@ fn step_of(t: &[String], text: String) -> Result<Step, ParseError> {
         return Err(ParseError::UnknownWords(unknown));
     }
     if readings.is_empty() {
-        return Err(ParseError::NoTarget(text));
+        return Err(ParseError::NoTarget(excerpt(&text)));
     }
     // "put the cup" says where not.
     if leading_place_verb && readings.iter().all(|r| r.1.is_none()) {
-        return Err(ParseError::NoReference(text));
+        return Err(ParseError::NoReference(excerpt(&text)));
     }
     let (target, place) = readings.remove(0);
     if target.is_empty() {
-        return Err(ParseError::NoTarget(text));
+        return Err(ParseError::NoTarget(excerpt(&text)));
     }
     Ok(Step {
         target,
@@ -1222,6 +1345,7 @@ fn conjoined(t: Vec<String>, said: &[String]) -> Vec<(Vec<String>, String)> {
 /// assert!(two.steps[1].place.as_ref().unwrap().1.pronoun);
 /// ```
 pub fn parse_instruction(s: &str) -> Result<Instruction, ParseError> {
+    screen(s)?;
     let parts = split_steps(&s.replace(',', " , "));
     let mut steps = Vec::new();
     for p in parts {
@@ -1288,6 +1412,7 @@ pub fn parse_instruction(s: &str) -> Result<Instruction, ParseError> {
 /// assert!(matches!(parse_reply("no, the banana on the right").unwrap(), Reply::Correction(_)));
 /// ```
 pub fn parse_reply(s: &str) -> Result<Reply, ParseError> {
+    screen(s)?;
     let t = tokenize(s);
     if t.is_empty() {
         return Err(ParseError::Empty);
@@ -1376,5 +1501,5 @@ pub fn parse_reply(s: &str) -> Result<Reply, ParseError> {
     if !unknown.is_empty() {
         return Err(ParseError::UnknownWords(unknown));
     }
-    Err(ParseError::NoTarget(s.to_owned()))
+    Err(ParseError::NoTarget(excerpt(s)))
 }
