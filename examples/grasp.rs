@@ -1,10 +1,13 @@
-//! The `grasp` contract binary (see `../shared/CONTRACTS.md`):
+//! The `grasp` contract binary (`docs/cli.md`):
 //! `cargo run --release --example grasp -- --cloud SCENE.ply --target LABEL --out OUT.json [--reachable]`
 //!
 //! Extra options: `--state STATE.json` (a joint name -> value map for `--reachable`;
 //! default the contract's typical state), `--seed N`, `--max N`.
 //! Extra output fields: `width`/`opening` per grasp, `stats` (where candidates were lost),
 //! `reason` when no grasp came out, `joint_names` for `q`.
+
+#[path = "common/args.rs"]
+mod args;
 
 use std::time::Instant;
 
@@ -16,42 +19,73 @@ use pickplace::kinematics::Robot;
 use pickplace::world::scenes::typical_state;
 use serde_json::{Value, json};
 
+const USAGE: &str = "usage: grasp --cloud SCENE.ply --target LABEL [--out OUT.json] [--reachable] [--state STATE.json] [--viewpoint X,Y,Z] [--seed N] [--max N]
+
+Samples antipodal grasps for the PR2 gripper on the points of segment LABEL of a labelled
+point cloud (PLY, points in base_footprint, as perceive writes it) and ranks them, best
+first. --reachable also solves IK for right_arm_and_torso and checks the robot against
+the cloud; --state gives that IK's joint state (a JSON name -> value map, default the
+typical state). Writes JSON to OUT.json (stdout without --out): grasps (pose of
+r_gripper_tool_frame, width, score, reachable, q), candidates, grasp_us, and reason when no
+grasp came out. Exit status 0 when an answer was written, 2 on bad input (the problem on
+stderr). See docs/cli.md.";
+
 fn fail(msg: &str) -> ! {
     eprintln!("grasp: {msg}");
     std::process::exit(2)
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
+    let args = args::Args::parse(
+        "grasp",
+        USAGE,
+        &[
+            "--cloud",
+            "--target",
+            "--out",
+            "--state",
+            "--seed",
+            "--max",
+            "--viewpoint",
+        ],
+        &["--reachable"],
+        0,
+    );
     let t0 = Instant::now();
-    let cloud_path = flag("--cloud").unwrap_or_else(|| fail("give --cloud SCENE.ply"));
-    let target: u32 = flag("--target")
-        .unwrap_or_else(|| fail("give --target LABEL"))
-        .parse()
-        .unwrap_or_else(|_| fail("--target must be a non-negative integer label"));
+    let cloud_path = args.required("--cloud", "SCENE.ply");
+    let target: u32 = args
+        .parsed("--target", "a non-negative integer label")
+        .unwrap_or_else(|| args.fail("--target LABEL is required"));
+    let mut opts = GraspOptions::default();
+    if let Some(s) = args.parsed("--seed", "a non-negative integer") {
+        opts.seed = s;
+    }
+    if let Some(m) = args.parsed::<usize>("--max", "a positive integer") {
+        if m == 0 {
+            args.fail("--max must be a positive integer, got `0`");
+        }
+        opts.max_grasps = m;
+    }
+    if let Some(v) = args.value("--viewpoint") {
+        let xyz: Vec<f64> = v
+            .split(',')
+            .map(|c| c.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .unwrap_or_else(|_| args.fail(&format!("--viewpoint must be X,Y,Z, got `{v}`")));
+        if xyz.len() != 3 || xyz.iter().any(|c| !c.is_finite()) {
+            args.fail(&format!(
+                "--viewpoint must be three finite numbers X,Y,Z, got `{v}`"
+            ));
+        }
+        opts.viewpoint = Some(nalgebra::Point3::new(xyz[0], xyz[1], xyz[2]));
+    }
     let bytes = std::fs::read(&cloud_path)
         .unwrap_or_else(|e| fail(&format!("cannot read {cloud_path}: {e}")));
-    let out_path = flag("--out");
-    let mut opts = GraspOptions::default();
-    if let Some(s) = flag("--seed") {
-        opts.seed = s
-            .parse()
-            .unwrap_or_else(|_| fail("--seed must be an integer"));
-    }
-    if let Some(s) = flag("--max") {
-        opts.max_grasps = s
-            .parse()
-            .unwrap_or_else(|_| fail("--max must be an integer"));
-    }
-    let reachable = args.iter().any(|a| a == "--reachable");
+    let out_path = args.value("--out");
+    let reachable = args.switch("--reachable");
     let doc = match PointCloud::from_ply(&bytes) {
-        Err(e) => empty(&format!("{e}"), t0),
-        Ok(cloud) => run(&cloud, target, &opts, reachable, flag("--state"), t0),
+        Err(e) => empty(&format!("{cloud_path}: {e}"), t0),
+        Ok(cloud) => run(&cloud, target, &opts, reachable, args.value("--state"), t0),
     };
     let text = serde_json::to_string_pretty(&doc).expect("JSON values serialise");
     match out_path {
@@ -89,7 +123,7 @@ fn run(
             Some(p) => {
                 let text = std::fs::read_to_string(&p)
                     .unwrap_or_else(|e| fail(&format!("cannot read {p}: {e}")));
-                serde_json::from_str(&text)
+                args::from_json(&text)
                     .unwrap_or_else(|e| fail(&format!("{p}: not a joint name -> value map: {e}")))
             }
             None => typical_state(),

@@ -1,4 +1,4 @@
-//! The `ground` contract binary (see `../shared/CONTRACTS.md`):
+//! The `ground` contract binary (`docs/cli.md`):
 //! `cargo run --release --example ground -- --scene SCENE.json --expr "..." --out OUT.json`,
 //! or `--rgb RGB.png --depth DEPTH.png --camera CAMERA.json` for a real frame.
 //!
@@ -10,6 +10,9 @@
 //! `reference.score`, `segments`, `comprehension`. `--noise` adds Kinect-like noise to a
 //! rendered frame. `--net` scores with the learned ONNX listener (`lang::net`, run by
 //! tract) instead of the hand-built modules (see `models/LISTENER.md` for both figures).
+
+#[path = "common/args.rs"]
+mod args;
 
 use std::time::Instant;
 
@@ -24,28 +27,49 @@ use pickplace::world::image_io::load_frame;
 use pickplace::world::segment::{SegmentOptions, segment_frame};
 use serde_json::{Value, json};
 
+const USAGE: &str =
+    "usage: ground --scene SCENE.json --expr \"...\" [--out OUT.json] [--noise] [--net]
+       ground --rgb RGB.png --depth DEPTH.png --camera CAMERA.json --expr \"...\" [--out OUT.json]
+
+Renders the scene from the head camera (or reads a real RGB-D frame), segments it and
+grounds the expression (\"the left red bowl\", or a whole instruction whose place clause
+gives relation and reference) from the pixels and depth alone. Writes JSON to OUT.json
+(stdout without --out): target, score, ambiguous, candidates, question, relation,
+reference; \"error\" with target null when the expression cannot be read or matched.
+--net scores with the learned listener. Exit status 0 when an answer was written, 2 on bad
+input (the problem on stderr). See docs/cli.md.";
+
 fn fail(msg: &str) -> ! {
     eprintln!("ground: {msg}");
     std::process::exit(2)
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let expr = flag("--expr").unwrap_or_else(|| fail("give --expr \"...\""));
+    let args = args::Args::parse(
+        "ground",
+        USAGE,
+        &["--scene", "--expr", "--out", "--rgb", "--depth", "--camera"],
+        &["--noise", "--net"],
+        0,
+    );
+    let flag = |n: &str| args.value(n);
+    let expr = args.required("--expr", "\"...\"");
     let t0 = Instant::now();
     let read =
         |p: &str| std::fs::read(p).unwrap_or_else(|e| fail(&format!("cannot read {p}: {e}")));
+    if flag("--scene").is_some()
+        && ["--rgb", "--depth", "--camera"]
+            .iter()
+            .any(|f| flag(f).is_some())
+    {
+        args.fail("give either --scene or --rgb, --depth and --camera, not both");
+    }
     let frame = if let Some(sp) = flag("--scene") {
         let text = String::from_utf8_lossy(&read(&sp)).into_owned();
         let scene = Scene::from_json(&text).unwrap_or_else(|e| fail(&e.to_string()));
         let mut f = render(&scene, &Robot::pr2(), Intrinsics::default())
             .unwrap_or_else(|e| fail(&e.to_string()));
-        if args.iter().any(|a| a == "--noise") {
+        if args.switch("--noise") {
             f.add_kinect_noise(0);
         }
         f
@@ -55,12 +79,12 @@ fn main() {
                 let cam = String::from_utf8_lossy(&read(&c)).into_owned();
                 load_frame(&read(&r), &read(&d), &cam).unwrap_or_else(|e| fail(&e.to_string()))
             }
-            _ => fail("give --scene SCENE.json, or --rgb, --depth and --camera"),
+            _ => args.fail("give --scene SCENE.json, or --rgb, --depth and --camera"),
         }
     };
     let (plane, segs) = segment_frame(&frame, &SegmentOptions::default());
     let views = view_segments(&frame, plane.as_ref(), &segs, &CategoryModel::pr2());
-    let doc = run(&expr, &views, t0);
+    let doc = run(&expr, &views, args.switch("--net"), t0);
     let text = serde_json::to_string_pretty(&doc).expect("JSON values serialise");
     match flag("--out") {
         Some(p) => {
@@ -70,7 +94,12 @@ fn main() {
     }
 }
 
-fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant) -> Value {
+fn run(
+    expr: &str,
+    views: &[pickplace::lang::features::SegmentView],
+    net: bool,
+    t0: Instant,
+) -> Value {
     let us = |t0: Instant| t0.elapsed().as_secs_f64() * 1e6;
     let error = |msg: String| {
         json!({"target": null, "score": 0.0, "ambiguous": false, "candidates": [], "question": null,
@@ -100,7 +129,6 @@ fn run(expr: &str, views: &[pickplace::lang::features::SegmentView], t0: Instant
             Err(e) => return error(e.to_string()),
         },
     };
-    let net = std::env::args().any(|a| a == "--net");
     let opts = GroundOptions {
         comprehension: if net {
             Comprehension::Net

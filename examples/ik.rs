@@ -1,9 +1,13 @@
-//! The `ik` contract binary (see `../shared/CONTRACTS.md`):
+//! The `ik` contract binary (`docs/cli.md`):
 //! `cargo run --release --example ik -- --requests REQ.json --out OUT.json`
 //!
 //! Extra request fields: `"mode"`: `"pose"` (default), `"position"` or `"free_approach"`;
-//! `"rng_seed"`: seed of random seeds and restarts. Extra result fields: `attempts`,
-//! `analytic`, `error` (why a target failed).
+//! `"rng_seed"`: seed of random seeds and restarts; `"total_timeout_ms"`: the whole
+//! request's budget (default 60000). Extra result fields: `attempts`, `analytic`, `error`
+//! (why a target failed).
+
+#[path = "common/args.rs"]
+mod args;
 
 use std::time::{Duration, Instant};
 
@@ -36,6 +40,8 @@ struct Request {
     mode: Option<String>,
     #[serde(default)]
     rng_seed: u64,
+    #[serde(default = "default_total_timeout")]
+    total_timeout_ms: f64,
     targets: Vec<Target>,
 }
 
@@ -51,6 +57,37 @@ fn default_base() -> String {
 fn default_timeout() -> f64 {
     5.0
 }
+fn default_total_timeout() -> f64 {
+    60_000.0
+}
+
+/// Most targets one request may hold: a million-target file is a mistake, and the
+/// results must fit in memory beside it.
+const MAX_TARGETS: usize = 100_000;
+/// Longest `timeout_ms` for one target (ms).
+const MAX_TIMEOUT_MS: f64 = 60_000.0;
+/// Longest `total_timeout_ms` (ms).
+const MAX_TOTAL_TIMEOUT_MS: f64 = 3_600_000.0;
+
+const USAGE: &str = "usage: ik --requests REQ.json [--out OUT.json]
+
+Solves inverse kinematics for each target of REQ.json and writes the results as JSON to
+OUT.json (stdout without --out). REQ: {\"group\": \"right_arm\", \"tip\": \"r_gripper_tool_frame\",
+\"base\": \"torso_lift_link\", \"state\": {..}, \"seed\": \"midpoint\" | \"random\" | [q..],
+\"timeout_ms\": 5, \"targets\": [{\"xyz\": [..], \"quat_xyzw\": [..]}]} (at most 100000 targets).
+Exit status 0 with results (a target may fail: \"ok\": false and \"error\"), 2 on bad input
+(the problem on stderr and as {\"error\": ..} on stdout). See docs/cli.md.";
+
+/// A time limit in milliseconds from the request, range-checked.
+fn duration_ms(field: &str, ms: f64, max: f64) -> Duration {
+    if !(ms.is_finite() && ms > 0.0 && ms <= max) {
+        fail(&format!(
+            "{field} must be a positive number of milliseconds, at most {max}, got {}",
+            args::short_num(ms)
+        ));
+    }
+    Duration::try_from_secs_f64(ms * 1e-3).unwrap_or_else(|e| fail(&format!("{field} = {ms}: {e}")))
+}
 
 fn fail(msg: &str) -> ! {
     eprintln!("ik: {msg}");
@@ -59,24 +96,26 @@ fn fail(msg: &str) -> ! {
 }
 
 fn main() {
-    let mut args = std::env::args().skip(1);
-    let (mut req_path, mut out_path) = (None, None);
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--requests" => req_path = args.next(),
-            "--out" => out_path = args.next(),
-            "-h" | "--help" => {
-                println!("usage: ik --requests REQ.json [--out OUT.json]");
-                return;
-            }
-            other => fail(&format!("unknown argument `{other}`")),
-        }
-    }
-    let req_path = req_path.unwrap_or_else(|| fail("--requests REQ.json is required"));
+    let t_start = Instant::now();
+    let args = args::Args::parse("ik", USAGE, &["--requests", "--out"], &[], 0);
+    let out_path = args.value("--out");
+    let req_path = args.required("--requests", "REQ.json");
     let text = std::fs::read_to_string(&req_path)
         .unwrap_or_else(|e| fail(&format!("cannot read {req_path}: {e}")));
     let req: Request =
-        serde_json::from_str(&text).unwrap_or_else(|e| fail(&format!("bad request JSON: {e}")));
+        args::from_json(&text).unwrap_or_else(|e| fail(&format!("bad request JSON: {e}")));
+    if req.targets.len() > MAX_TARGETS {
+        fail(&format!(
+            "{} targets in one request (at most {MAX_TARGETS}): split it",
+            req.targets.len()
+        ));
+    }
+    let timeout = duration_ms("timeout_ms", req.timeout_ms, MAX_TIMEOUT_MS);
+    let total = duration_ms(
+        "total_timeout_ms",
+        req.total_timeout_ms,
+        MAX_TOTAL_TIMEOUT_MS,
+    );
     let robot = Robot::pr2();
     let state = robot
         .state_from_map(req.state.iter().map(|(k, v)| (k.as_str(), *v)))
@@ -111,15 +150,21 @@ fn main() {
         Some("free_approach") => IkMode::FreeApproachRotation,
         Some(m) => fail(&format!("unknown mode `{m}`")),
     };
-    if !(req.timeout_ms.is_finite() && req.timeout_ms > 0.0) {
-        fail("timeout_ms must be a positive number");
-    }
     let mut results = Vec::with_capacity(req.targets.len());
     for (i, t) in req.targets.iter().enumerate() {
+        // The whole request's budget: targets past it are reported, not solved, and no
+        // target may run past it.
+        let left = total.saturating_sub(t_start.elapsed());
+        if left.is_zero() {
+            results.push(json!({"ok": false, "q": null, "solve_us": 0.0, "pos_err": null,
+                                "rot_err": null, "error": format!(
+                                    "not attempted: total_timeout_ms = {} spent", req.total_timeout_ms)}));
+            continue;
+        }
         let opts = IkOptions {
             mode,
             seed: seed.clone(),
-            timeout: Duration::from_secs_f64(req.timeout_ms * 1e-3),
+            timeout: timeout.min(left),
             rng_seed: req.rng_seed.wrapping_add(i as u64),
             ..IkOptions::default()
         };

@@ -1,8 +1,11 @@
-//! The `perceive` contract binary (see `../shared/CONTRACTS.md`):
+//! The `perceive` contract binary (`docs/cli.md`):
 //! `cargo run --release --example perceive -- --scene SCENE.json --out DIR [--noise]`, or
 //! `--rgb RGB.png --depth DEPTH.png --camera CAMERA.json --out DIR` for a real frame.
 //! DIR gets rgb.png, depth.png (16-bit mm), cloud.ply, cloud.pcd (the same cloud, binary
 //! PCD) and segments.json.
+
+#[path = "common/args.rs"]
+mod args;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -13,6 +16,15 @@ use pickplace::world::camera::{Frame, Intrinsics, render};
 use pickplace::world::image_io::{encode_depth, encode_rgb, load_frame};
 use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment_frame};
 use serde_json::json;
+
+const USAGE: &str = "usage: perceive --scene SCENE.json [--out DIR] [--noise]
+       perceive --rgb RGB.png --depth DEPTH.png --camera CAMERA.json [--out DIR]
+
+Renders the scene from the PR2's head camera (or reads a real RGB-D frame) and segments it.
+DIR (default perceive_out) gets rgb.png, depth.png (16-bit mm), cloud.ply and cloud.pcd
+(points in base_footprint with normals, colours and segment labels) and segments.json.
+--noise adds Kinect-like depth noise to a rendered frame. Exit status 0 on success, 2 on bad
+input (the problem on stderr). See docs/cli.md.";
 
 fn fail(msg: &str) -> ! {
     eprintln!("perceive: {msg}");
@@ -27,28 +39,37 @@ fn frame_from_files(rgb: &str, depth: &str, camera: &str) -> Frame {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
+    let args = args::Args::parse(
+        "perceive",
+        USAGE,
+        &["--scene", "--out", "--rgb", "--depth", "--camera"],
+        &["--noise"],
+        0,
+    );
+    let flag = |n: &str| args.value(n);
     let out = PathBuf::from(flag("--out").unwrap_or_else(|| "perceive_out".into()));
     let t0 = Instant::now();
+    if flag("--scene").is_some()
+        && ["--rgb", "--depth", "--camera"]
+            .iter()
+            .any(|f| flag(f).is_some())
+    {
+        args.fail("give either --scene or --rgb, --depth and --camera, not both");
+    }
     let frame = if let Some(scene_path) = flag("--scene") {
         let text = std::fs::read_to_string(&scene_path)
             .unwrap_or_else(|e| fail(&format!("cannot read {scene_path}: {e}")));
         let scene = Scene::from_json(&text).unwrap_or_else(|e| fail(&e.to_string()));
         let mut f = render(&scene, &Robot::pr2(), Intrinsics::default())
             .unwrap_or_else(|e| fail(&e.to_string()));
-        if args.iter().any(|a| a == "--noise") {
+        if args.switch("--noise") {
             f.add_kinect_noise(0);
         }
         f
     } else {
         match (flag("--rgb"), flag("--depth"), flag("--camera")) {
             (Some(r), Some(d), Some(c)) => frame_from_files(&r, &d, &c),
-            _ => fail("give --scene SCENE.json, or --rgb, --depth and --camera"),
+            _ => args.fail("give --scene SCENE.json, or --rgb, --depth and --camera"),
         }
     };
     let (_, segs) = segment_frame(&frame, &SegmentOptions::default());

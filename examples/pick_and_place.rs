@@ -1,4 +1,4 @@
-//! The main job, the `pick_and_place` contract binary (see `../shared/CONTRACTS.md`):
+//! The main job, the `pick_and_place` contract binary (`docs/cli.md`):
 //! `cargo run --release --example pick_and_place -- [--scene SCENE.json] [--instruction "..."] [--answers "no;yes"] [--out DIR]`
 //!
 //! With no arguments: the built-in scene (three red bowls, a banana, a cup, a box) and a
@@ -10,6 +10,9 @@
 //! DIR (default `pick_and_place_out`) gets `report.json` and PNG pictures per step: the
 //! camera view with the chosen segment and grasp, the placement heat map, and top views.
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::PathBuf;
 
@@ -20,6 +23,20 @@ use serde_json::json;
 
 const DEMO: &str = include_str!("data/demo_scene.json");
 const DEMO_INSTRUCTION: &str = "pick up the green cup and put it in front of the left red bowl";
+
+const USAGE: &str = "usage: pick_and_place [--scene SCENE.json] [--instruction \"...\"] [--answers \"no;yes\"] [--out DIR]
+                      [--no-pictures] [--noise] [--seed N] [--rgb RGB.png --depth DEPTH.png --camera CAMERA.json]
+
+Perceives the table with the PR2's head camera, grounds the instruction (asking back when
+an expression is ambiguous), grasps, plans, places, lets physics settle and verifies the
+relation. With no arguments: the built-in scene and a dialogue on the terminal (Enter runs
+the demo instruction). With --scene, give --instruction or type instructions at a
+terminal: the demo instruction is never used on a scene of yours. --answers gives the
+replies to the robot's questions, in order, separated by ';'. DIR (default
+pick_and_place_out) gets report.json (steps with their outcome and failure, final object
+poses) and PNG pictures unless --no-pictures. Exit status 0 when the report was written
+(a step may still have failed: see its failure), 2 on bad input (the problem on stderr).
+See docs/cli.md.";
 
 fn fail(msg: &str) -> ! {
     eprintln!("pick_and_place: {msg}");
@@ -69,12 +86,24 @@ fn summary(r: &StepReport) -> String {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
+    let args = args::Args::parse(
+        "pick_and_place",
+        USAGE,
+        &[
+            "--scene",
+            "--instruction",
+            "--answers",
+            "--out",
+            "--seed",
+            "--rgb",
+            "--depth",
+            "--camera",
+        ],
+        &["--noise", "--no-pictures"],
+        0,
+    );
+    let flag = |n: &str| args.value(n);
+    let pictures = !args.switch("--no-pictures");
     let out = PathBuf::from(flag("--out").unwrap_or_else(|| "pick_and_place_out".into()));
     let scene_text = match flag("--scene") {
         Some(p) => {
@@ -84,17 +113,16 @@ fn main() {
     };
     let scene = Scene::from_json(&scene_text).unwrap_or_else(|e| fail(&e.to_string()));
     let opts = TaskOptions {
-        noise: args.iter().any(|a| a == "--noise"),
-        seed: flag("--seed")
-            .map(|s| {
-                s.parse()
-                    .unwrap_or_else(|_| fail("--seed must be an integer"))
-            })
-            .unwrap_or(0),
+        noise: args.switch("--noise"),
+        seed: args.parsed("--seed", "a non-negative integer").unwrap_or(0),
         ..TaskOptions::default()
     };
     let mut task = Task::new(scene, opts).unwrap_or_else(|e| fail(&e.to_string()));
-    if let (Some(r), Some(d), Some(c)) = (flag("--rgb"), flag("--depth"), flag("--camera")) {
+    let frame_files = [flag("--rgb"), flag("--depth"), flag("--camera")];
+    if frame_files.iter().any(Option::is_some) && !frame_files.iter().all(Option::is_some) {
+        args.fail("a real first frame needs all three of --rgb, --depth and --camera");
+    }
+    if let [Some(r), Some(d), Some(c)] = frame_files {
         let read =
             |p: &str| std::fs::read(p).unwrap_or_else(|e| fail(&format!("cannot read {p}: {e}")));
         let cam = String::from_utf8_lossy(&read(&c)).into_owned();
@@ -107,15 +135,26 @@ fn main() {
         std::fs::write(out.join(name), bytes)
             .unwrap_or_else(|e| fail(&format!("cannot write {name}: {e}")))
     };
-    write(
-        "top_before.png",
-        &draw_top_view(&task.scene, None).unwrap_or_else(|e| fail(&e.to_string())),
-    );
+    if pictures {
+        write(
+            "top_before.png",
+            &draw_top_view(&task.scene, None).unwrap_or_else(|e| fail(&e.to_string())),
+        );
+    }
     let mut steps: Vec<StepReport> = Vec::new();
+    // The demo instruction belongs to the built-in scene: on a scene of the user's it is
+    // never substituted for an instruction that was not given.
+    let demo = flag("--scene").is_none();
     let interactive = flag("--instruction").is_none() && std::io::stdin().is_terminal();
     let mut scripted = Scripted::from_list(&flag("--answers").unwrap_or_default());
     let mut instructions: Vec<String> = flag("--instruction").into_iter().collect();
     if instructions.is_empty() && !interactive {
+        if !demo {
+            args.fail(
+                "give --instruction \"...\" (or run at a terminal to type one): \
+                 the demo instruction is only for the built-in scene",
+            );
+        }
         instructions.push(DEMO_INSTRUCTION.to_owned());
     }
     let mut k = 0;
@@ -123,7 +162,7 @@ fn main() {
         let instruction = if interactive {
             print!(
                 "instruction{}> ",
-                if k == 0 {
+                if k == 0 && demo {
                     format!(" (Enter for \"{DEMO_INSTRUCTION}\")")
                 } else {
                     " (Enter to finish)".into()
@@ -136,7 +175,7 @@ fn main() {
             }
             let l = line.trim().to_owned();
             if l.is_empty() {
-                if k == 0 {
+                if k == 0 && demo {
                     DEMO_INSTRUCTION.to_owned()
                 } else {
                     break;
@@ -165,16 +204,20 @@ fn main() {
             println!("{}", summary(&r));
             let n = steps.len() + 1;
             for (name, png) in task.pictures.drain(..) {
-                write(&format!("step{n}_{name}.png"), &png);
+                if pictures {
+                    write(&format!("step{n}_{name}.png"), &png);
+                }
             }
             steps.push(r);
         }
         k += 1;
     }
-    write(
-        "top_after.png",
-        &draw_top_view(&task.scene, None).unwrap_or_else(|e| fail(&e.to_string())),
-    );
+    if pictures {
+        write(
+            "top_after.png",
+            &draw_top_view(&task.scene, None).unwrap_or_else(|e| fail(&e.to_string())),
+        );
+    }
     let final_objects: Vec<_> = task
         .final_objects()
         .into_iter()

@@ -1,18 +1,32 @@
-//! The `place` contract binary (see `../shared/CONTRACTS.md`):
+//! The `place` contract binary (`docs/cli.md`):
 //! `cargo run --release --example place -- --scene SCENE.json --held ID --relation REL --reference ID --out OUT.json`
 //!
 //! The placement distribution is the geometric prior, or with `--source net` the relation
 //! network's maps (`models/RELNET.md`), through the same trait. Extra output fields: `yaw`, `clearance`, `size` (of the held
 //! object), `relation_holds`, `detail` (the reason when `ok` is false), `alternatives`.
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::time::Instant;
 
+use pickplace::kinematics::Robot;
 use pickplace::place::net::NetOrPrior;
 use pickplace::place::{
     GeometricPrior, PlaceOptions, PlaceScene, PlaceStatus, PlacementSource, Relation, place,
 };
 use pickplace::world::Scene;
 use serde_json::{Value, json};
+
+const USAGE: &str = "usage: place --scene SCENE.json --held ID --relation REL --reference ID [--out OUT.json] [--source prior|net]
+
+Finds where to set the held object (scene id ID) down so that it stands in relation REL
+(left, right, behind, in front, on top, inside) to the reference object, clear of the other
+objects and on the table. Writes JSON to OUT.json (stdout without --out): ok, status
+(solved, no_support, too_large, not_a_container, unknown_object, unknown_relation,
+invalid_scene, ...), pose, probability, solver, place_us. --source net uses the relation
+network's maps instead of the geometric prior. Exit status 0 when an answer was written, 2
+on bad arguments (the problem on stderr). See docs/cli.md.";
 
 fn fail(msg: &str) -> ! {
     eprintln!("place: {msg}");
@@ -25,21 +39,35 @@ fn refuse(status: &str, detail: String, t0: Instant) -> Value {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
+    let args = args::Args::parse(
+        "place",
+        USAGE,
+        &[
+            "--scene",
+            "--held",
+            "--relation",
+            "--reference",
+            "--out",
+            "--source",
+        ],
+        &[],
+        0,
+    );
+    let scene_path = args.required("--scene", "SCENE.json");
+    let held_id = args.required("--held", "ID");
+    let rel_name = args.required("--relation", "REL");
+    let ref_id = args.required("--reference", "ID");
+    let net_source = match args.value("--source").as_deref() {
+        None | Some("prior") => false,
+        Some("net") => true,
+        Some(other) => args.fail(&format!("--source must be prior or net, got `{other}`")),
     };
-    let need = |n: &str| flag(n).unwrap_or_else(|| fail(&format!("give {n}")));
-    let scene_path = need("--scene");
-    let (held_id, rel_name, ref_id) = (need("--held"), need("--relation"), need("--reference"));
     let text = std::fs::read_to_string(&scene_path)
         .unwrap_or_else(|e| fail(&format!("cannot read {scene_path}: {e}")));
     let t0 = Instant::now();
-    let doc = run(&text, &held_id, &rel_name, &ref_id, t0);
+    let doc = run(&text, &held_id, &rel_name, &ref_id, net_source, t0);
     let out = serde_json::to_string_pretty(&doc).expect("JSON values serialise");
-    match flag("--out") {
+    match args.value("--out") {
         Some(p) => {
             std::fs::write(&p, out).unwrap_or_else(|e| fail(&format!("cannot write {p}: {e}")))
         }
@@ -47,11 +75,23 @@ fn main() {
     }
 }
 
-fn run(text: &str, held_id: &str, rel_name: &str, ref_id: &str, t0: Instant) -> Value {
+fn run(
+    text: &str,
+    held_id: &str,
+    rel_name: &str,
+    ref_id: &str,
+    net_source: bool,
+    t0: Instant,
+) -> Value {
     let scene = match Scene::from_json(text) {
         Ok(s) => s,
         Err(e) => return refuse("invalid_scene", e.to_string(), t0),
     };
+    // The robot's state is part of the scene: a state the PR2 cannot take is refused here
+    // as it is by every binary that takes one.
+    if let Err(e) = scene.check_state(&Robot::pr2()) {
+        return refuse("invalid_scene", e.to_string(), t0);
+    }
     let Some(rel) = Relation::from_name(rel_name) else {
         return refuse(
             "unknown_relation",
@@ -75,10 +115,6 @@ fn run(text: &str, held_id: &str, rel_name: &str, ref_id: &str, t0: Instant) -> 
         );
     };
     // `--source net`: the relation network's maps in place of the geometric prior.
-    let net_source = std::env::args()
-        .collect::<Vec<_>>()
-        .windows(2)
-        .any(|w| w[0] == "--source" && w[1] == "net");
     let source: Box<dyn PlacementSource> = if net_source {
         Box::new(NetOrPrior::pr2())
     } else {

@@ -1,10 +1,14 @@
-//! The `plan` contract binary (see `../shared/CONTRACTS.md`):
+//! The `plan` contract binary (`docs/cli.md`):
 //! `cargo run --release --example plan -- --problem PROB.json --out OUT.json`
 //!
-//! Extra request fields: `"resolution"` (m, motion-validation step, default 0.01),
-//! `"max_acceleration"` (rad/s^2, default 2.0), `"attached".touch_links`. Extra output
-//! fields: `iterations`, `path_length`, `cloud_points`. Point clouds are voxel-filtered at
-//! 1 cm and points on the robot at the start configuration are removed (self filter).
+//! Extra request fields: `"resolution"` (m, motion-validation step, default 0.01, within
+//! [1e-4, 0.1]), `"max_acceleration"` (rad/s^2, default 2.0, within (0, 1000]),
+//! `"attached".touch_links`. Extra output fields: `iterations`, `path_length`,
+//! `cloud_points`. Point clouds are voxel-filtered at 1 cm and points on the robot at the
+//! start configuration are removed (self filter).
+
+#[path = "common/args.rs"]
+mod args;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -17,7 +21,7 @@ use pickplace::collision::{
 use pickplace::grasp::Arm;
 use pickplace::kinematics::Robot;
 use pickplace::kinematics::ik::pose_from_xyz_quat;
-use pickplace::plan::{Goal, PlanOptions, PlanStatus, plan, time_parameterize};
+use pickplace::plan::{Goal, PlanOptions, PlanStatus, plan, try_time_parameterize};
 use serde::Deserialize;
 use serde_json::{Value, json};
 
@@ -86,6 +90,103 @@ struct Problem {
     resolution: Option<f64>,
     #[serde(default)]
     max_acceleration: Option<f64>,
+    #[serde(default)]
+    robot: Option<RobotEntry>,
+}
+
+/// The problem's `robot`: URDF and SRDF paths (relative to the problem file's folder when
+/// not found as given) and mesh package folders.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotEntry {
+    urdf: String,
+    #[serde(default)]
+    srdf: Option<String>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    package_dirs: Vec<String>,
+}
+
+/// Longest `timeout_ms` (ms): ten minutes.
+const MAX_TIMEOUT_MS: f64 = 600_000.0;
+/// Largest `max_acceleration` (rad/s^2).
+const MAX_ACCELERATION: f64 = 1000.0;
+
+const USAGE: &str = "usage: plan --problem PROB.json [--out OUT.json]
+
+Plans a collision-free joint path for a PR2 group (RRT-Connect, shortcut, time-parameterised)
+and writes it as JSON to OUT.json (stdout without --out). PROB: {\"group\": \"right_arm\",
+\"state\": {..}, \"start\": [q..], \"goal\": {\"joints\": [q..]} or {\"pose\": {\"tip\": .., \"xyz\": [..],
+\"quat_xyzw\": [..]}}, \"obstacles\": [..], \"cloud\": \"points.ply\", \"attached\": {..},
+\"timeout_ms\": 1000, \"seed\": 0}. The answer always has \"ok\" and \"status\" (solved, timeout,
+start_in_collision, goal_in_collision, goal_unreachable, invalid_input, ...) and a \"detail\".
+Exit status 0 whenever an answer was written, 1 if it could not be written, 2 on bad
+arguments. See docs/cli.md.";
+
+/// The robot a problem's `robot` entry names, or the embedded PR2 without one.
+///
+/// The files must exist, be non-empty and parse (an error names the file). Planning uses
+/// the embedded PR2's sphere model and collision geometry, so a robot that loads is used
+/// only when it is the PR2 (the same joints with the same limits); any other robot is an
+/// explicit `unsupported_robot` answer, never a plan for the PR2 in its stead.
+fn load_robot_entry(
+    entry: Option<&RobotEntry>,
+    prob_path: &str,
+) -> Result<Robot, (String, String)> {
+    let pr2 = Robot::pr2();
+    let Some(entry) = entry else {
+        return Ok(pr2);
+    };
+    let invalid = |m: String| ("invalid_input".to_owned(), m);
+    let read = |what: &str, file: &str| -> Result<String, (String, String)> {
+        let p = resolve(file, prob_path);
+        let text = std::fs::read_to_string(&p)
+            .map_err(|e| invalid(format!("robot.{what} {}: {e}", p.display())))?;
+        if text.trim().is_empty() {
+            return Err(invalid(format!("robot.{what} {} is empty", p.display())));
+        }
+        Ok(text)
+    };
+    let urdf = read("urdf", &entry.urdf)?;
+    let robot = match &entry.srdf {
+        Some(srdf_path) => {
+            let srdf = read("srdf", srdf_path)?;
+            Robot::from_urdf_srdf(&urdf, &srdf)
+                .map_err(|e| invalid(format!("robot: {} with {}: {e}", entry.urdf, srdf_path)))?
+        }
+        None => Robot::from_urdf(&urdf)
+            .map_err(|e| invalid(format!("robot.urdf {}: {e}", entry.urdf)))?,
+    };
+    let same_joints = robot.joints().len() == pr2.joints().len()
+        && robot.joints().iter().all(|j| {
+            pr2.joint_id(&j.name)
+                .is_some_and(|id| pr2.joint(id).limits == j.limits && pr2.joint(id).kind == j.kind)
+        });
+    if same_joints {
+        return Ok(pr2);
+    }
+    Err((
+        "unsupported_robot".to_owned(),
+        format!(
+            "robot `{}` from {} loads, but this planner plans only for the PR2 (its sphere model \
+             and collision geometry); refusing rather than planning for the PR2 instead",
+            robot.name(),
+            entry.urdf
+        ),
+    ))
+}
+
+/// `file` as given when it exists or is absolute, else relative to the problem's folder.
+fn resolve(file: &str, prob_path: &str) -> std::path::PathBuf {
+    let p = Path::new(file);
+    if p.is_relative() && !p.exists() {
+        Path::new(prob_path)
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(p)
+    } else {
+        p.to_path_buf()
+    }
 }
 
 fn default_group() -> String {
@@ -166,32 +267,13 @@ fn failure(status: &str, detail: String, joint_names: &[String], t0: Instant) ->
 
 fn main() {
     let t0 = Instant::now();
-    let mut args = std::env::args().skip(1);
-    let (mut prob_path, mut out_path) = (None, None);
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--problem" => prob_path = args.next(),
-            "--out" => out_path = args.next(),
-            "-h" | "--help" => {
-                println!("usage: plan --problem PROB.json [--out OUT.json]");
-                return;
-            }
-            other => {
-                eprintln!("plan: unknown argument `{other}`");
-                std::process::exit(2);
-            }
-        }
-    }
-    let Some(prob_path) = prob_path else {
-        eprintln!("plan: --problem PROB.json is required");
-        std::process::exit(2);
-    };
+    let args = args::Args::parse("plan", USAGE, &["--problem", "--out"], &[], 0);
+    let prob_path = args.required("--problem", "PROB.json");
     let out = run(&prob_path, t0);
-    respond(&out_path, out);
+    respond(&args.value("--out"), out);
 }
 
 fn run(prob_path: &str, t0: Instant) -> Out {
-    let robot = Robot::pr2();
     let text = match std::fs::read_to_string(prob_path) {
         Ok(t) => t,
         Err(e) => {
@@ -203,10 +285,18 @@ fn run(prob_path: &str, t0: Instant) -> Out {
             );
         }
     };
-    let prob: Problem = match serde_json::from_str(&text) {
+    let prob: Problem = match args::from_json(&text) {
         Ok(p) => p,
         Err(e) => return failure("invalid_input", format!("bad problem JSON: {e}"), &[], t0),
     };
+    let robot = match load_robot_entry(prob.robot.as_ref(), prob_path) {
+        Ok(r) => r,
+        Err((status, detail)) => return failure(&status, detail, &[], t0),
+    };
+    // Everything that needs no robot model is checked before any planning.
+    if let Some(msg) = check_numbers(&prob) {
+        return failure("invalid_input", msg, &[], t0);
+    }
     let group = match robot.require_group(&prob.group) {
         Ok(g) => g.clone(),
         Err(e) => return failure("invalid_input", e.to_string(), &[], t0),
@@ -289,15 +379,7 @@ fn run(prob_path: &str, t0: Instant) -> Out {
     let mut cloud_points = Vec::new();
     let mut cloud_note = String::new();
     if let Some(c) = &prob.cloud {
-        let p = Path::new(c);
-        let p = if p.is_relative() && !p.exists() {
-            Path::new(prob_path)
-                .parent()
-                .unwrap_or(Path::new("."))
-                .join(p)
-        } else {
-            p.to_path_buf()
-        };
+        let p = resolve(c, prob_path);
         let cloud = match std::fs::read(&p)
             .map_err(|e| e.to_string())
             .and_then(|b| PointCloud::from_ply(&b).map_err(|e| e.to_string()))
@@ -421,17 +503,40 @@ fn run(prob_path: &str, t0: Instant) -> Out {
             t0,
         );
     };
+    // Start and joint goal against the limits, naming the joint (the planner's own check
+    // knows only indices).
+    for (what, q, status) in [
+        ("start", Some(&prob.start), "start_outside_limits"),
+        ("goal", prob.goal.joints.as_ref(), "goal_outside_limits"),
+    ] {
+        let Some(q) = q else { continue };
+        for (&j, &v) in group.joints.iter().zip(q.iter()) {
+            let joint = robot.joint(j);
+            let l = joint.limits;
+            if v.is_finite()
+                && joint.kind != pickplace::kinematics::JointType::Continuous
+                && (v < l.lower - 1e-9 || v > l.upper + 1e-9)
+            {
+                return failure(
+                    status,
+                    format!(
+                        "{what}: joint `{}` = {} is outside its limits [{}, {}]",
+                        joint.name,
+                        args::short_num(v),
+                        l.lower,
+                        l.upper
+                    ),
+                    &joint_names,
+                    t0,
+                );
+            }
+        }
+    }
     let mut popts = PlanOptions::default();
     popts.rrt.seed = prob.seed;
-    if !(prob.timeout_ms.is_finite() && prob.timeout_ms > 0.0) {
-        return failure(
-            "invalid_input",
-            "timeout_ms must be positive".into(),
-            &joint_names,
-            t0,
-        );
-    }
-    popts.rrt.timeout = Duration::from_secs_f64(prob.timeout_ms * 1e-3);
+    // `check_numbers` bounded it: the conversion cannot fail.
+    popts.rrt.timeout =
+        Duration::try_from_secs_f64(prob.timeout_ms * 1e-3).unwrap_or(Duration::from_secs(1));
     if let Some(r) = prob.resolution {
         popts.resolution = r;
     }
@@ -455,7 +560,10 @@ fn run(prob_path: &str, t0: Instant) -> Out {
             }
         })
         .collect();
-    let traj = time_parameterize(&r.path, c.velocity_limits(), &amax, 0.05);
+    let traj = match try_time_parameterize(&r.path, c.velocity_limits(), &amax, 0.05) {
+        Ok(t) => t,
+        Err(e) => return failure("invalid_input", format!("timing: {e}"), &joint_names, t0),
+    };
     let length = pickplace::plan::path_length(&r.path);
     let points: Vec<Value> = traj
         .points
@@ -467,5 +575,40 @@ fn run(prob_path: &str, t0: Instant) -> Out {
                   "trajectory": {"joint_names": joint_names, "points": points},
                   "plan_us": t0.elapsed().as_secs_f64() * 1e6, "planner_us": r.elapsed.as_secs_f64() * 1e6,
                   "iterations": r.iterations, "path_length": length, "cloud_points": cloud_points.len(), "detail": detail}),
+    }
+}
+
+/// The problem's numbers and fields that must agree, checked before any planning:
+/// `timeout_ms`, `resolution`, `max_acceleration`, and a goal with exactly one of `joints`
+/// and `pose`.
+fn check_numbers(prob: &Problem) -> Option<String> {
+    let t = prob.timeout_ms;
+    if !(t.is_finite() && t > 0.0 && t <= MAX_TIMEOUT_MS) {
+        return Some(format!(
+            "timeout_ms must be a positive number of milliseconds, at most {MAX_TIMEOUT_MS}, got {}",
+            args::short_num(t)
+        ));
+    }
+    if let Some(r) = prob.resolution {
+        use pickplace::plan::{MAX_RESOLUTION, MIN_RESOLUTION};
+        if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&r) {
+            return Some(format!(
+                "resolution must be within [{MIN_RESOLUTION}, {MAX_RESOLUTION}] m, got {}",
+                args::short_num(r)
+            ));
+        }
+    }
+    if let Some(a) = prob.max_acceleration
+        && !(a.is_finite() && a > 0.0 && a <= MAX_ACCELERATION)
+    {
+        return Some(format!(
+            "max_acceleration must be positive and at most {MAX_ACCELERATION} rad/s^2, got {}",
+            args::short_num(a)
+        ));
+    }
+    match (&prob.goal.joints, &prob.goal.pose) {
+        (Some(_), Some(_)) => Some("goal has both `joints` and `pose`: give one".into()),
+        (None, None) => Some("goal needs `joints` or `pose`".into()),
+        _ => None,
     }
 }

@@ -226,3 +226,154 @@ fn same_seed_same_answer() {
     let b = ik.solve(&target, &opts).unwrap();
     assert_eq!(a.q, b.q);
 }
+
+#[test]
+fn a_state_outside_the_limits_names_the_joint_and_its_limits() {
+    let r = Robot::pr2();
+    match r.state_from_map([("torso_lift_joint", 50.0)]) {
+        Err(KinematicsError::OutsideLimits {
+            joint,
+            value,
+            lower,
+            upper,
+        }) => {
+            assert_eq!(joint, "torso_lift_joint");
+            assert_eq!((value, lower, upper), (50.0, 0.0115, 0.305));
+        }
+        other => panic!("{other:?}"),
+    }
+    // At the limit is inside; continuous joints take any finite value.
+    assert!(r.state_from_map([("torso_lift_joint", 0.305)]).is_ok());
+    assert!(r.state_from_map([("r_forearm_roll_joint", 7.0)]).is_ok());
+}
+
+#[test]
+fn time_parameterisation_refuses_limits_it_cannot_honour() {
+    use pickplace::plan::{TimingError, time_parameterize, try_time_parameterize};
+    let path = vec![vec![0.0, 0.0], vec![1.0, -0.5]];
+    assert!(try_time_parameterize(&path, &[1.0, 1.0], &[2.0, 2.0], 0.05).is_ok());
+    for (v, a, what) in [
+        ([1.0, 1.0], [0.0, 2.0], "acceleration"),
+        ([1.0, 1.0], [2.0, -2.0], "acceleration"),
+        ([1.0, f64::NAN], [2.0, 2.0], "velocity"),
+        ([1.0, f64::INFINITY], [2.0, 2.0], "velocity"),
+    ] {
+        assert!(
+            matches!(try_time_parameterize(&path, &v, &a, 0.05), Err(TimingError::BadLimit { what: w, .. }) if w == what),
+            "{v:?} {a:?}"
+        );
+        assert!(time_parameterize(&path, &v, &a, 0.05).points.is_empty());
+    }
+    // Positive but tiny: the sample count is bounded before any sample is made.
+    let t0 = std::time::Instant::now();
+    assert!(matches!(
+        try_time_parameterize(&path, &[1.0, 1.0], &[1e-300, 1e-300], 0.05),
+        Err(TimingError::TooManyPoints { .. })
+    ));
+    assert!(matches!(
+        try_time_parameterize(&path, &[1.0, 1.0], &[2.0, 2.0], 0.0),
+        Err(TimingError::BadStep(_))
+    ));
+    assert!(matches!(
+        try_time_parameterize(&path, &[1.0], &[2.0, 2.0], 0.05),
+        Err(TimingError::WrongLength { .. })
+    ));
+    assert!(t0.elapsed().as_secs_f64() < 1.0);
+}
+
+#[test]
+fn planning_refuses_a_resolution_too_fine_to_finish() {
+    use pickplace::collision::RobotSpheres;
+    use pickplace::plan::scenarios::{right_arm_checker, tabletop_problem};
+    use pickplace::plan::{Goal, PlanOptions, PlanStatus, plan};
+    let robot = Robot::pr2();
+    let spheres = RobotSpheres::pr2(&robot).unwrap();
+    let p = tabletop_problem(&robot, &spheres, 3);
+    let c = right_arm_checker(&robot, &spheres, &p.state, &p.obstacles);
+    for resolution in [1e-9, 0.0, -0.01, f64::NAN, 1e308] {
+        let opts = PlanOptions {
+            resolution,
+            ..PlanOptions::default()
+        };
+        let t0 = std::time::Instant::now();
+        let r = plan(&c, &p.start, &Goal::Joints(p.goal.clone()), &opts);
+        assert_eq!(r.status, PlanStatus::InvalidInput, "{resolution}");
+        assert!(r.detail.contains("resolution"), "{}", r.detail);
+        assert!(t0.elapsed().as_secs_f64() < 0.5);
+    }
+}
+
+#[test]
+fn instructions_too_long_or_with_symbols_are_refused_by_name() {
+    use pickplace::lang::parse::{
+        MAX_INSTRUCTION_CHARS, ParseError, parse_expression, parse_instruction, parse_reply,
+    };
+    let long = "put the cup left of the bowl ".repeat(400);
+    match parse_instruction(&long) {
+        Err(e @ ParseError::TooLong { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains(&MAX_INSTRUCTION_CHARS.to_string()), "{m}");
+            assert!(m.len() < 200, "quotes an excerpt only: {m}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        parse_expression(&long),
+        Err(ParseError::TooLong { .. })
+    ));
+    assert!(matches!(
+        parse_reply(&long),
+        Err(ParseError::TooLong { .. })
+    ));
+    for (text, word) in [
+        ("pick up the 🍌 and put it in the box", "🍌"),
+        ("put the cup in the 📦", "📦"),
+        ("the red\u{7} bowl", "red\u{7}"),
+    ] {
+        match parse_instruction(text) {
+            Err(ParseError::UnknownWords(w)) => assert_eq!(w, vec![word.to_owned()], "{text}"),
+            other => panic!("{text}: {other:?}"),
+        }
+    }
+    // Typographic punctuation is punctuation, not an unknown word.
+    assert!(parse_instruction("put the cup \u{201c}in\u{201d} the box \u{2014} please").is_ok());
+    // The object phrase, not the whole instruction, names what was not found.
+    let i = parse_instruction("pick up the red can and put it in the box").unwrap();
+    assert_eq!(i.steps[0].target.phrase(), "the red can");
+}
+
+#[test]
+fn scenes_with_too_many_objects_are_refused_and_large_ones_validate_fast() {
+    use pickplace::world::{MAX_OBJECTS, Scene, SceneError};
+    let base: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/data/scene.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let top = base["table"]["xyz"][2].as_f64().unwrap()
+        + base["table"]["size"][2].as_f64().unwrap() / 2.0;
+    let scene_of = |n: usize| {
+        let mut v = base.clone();
+        v["objects"] = serde_json::Value::Array(
+            (0..n)
+                .map(|i| {
+                    serde_json::json!({"id": format!("b{i}"), "category": "block", "color": "red",
+                        "size": [0.001, 0.001, 0.001], "yaw": 0.0,
+                        "xyz": [0.6 + (i % 300) as f64 * 0.002, -0.3 + (i / 300) as f64 * 0.002, top + 0.0005]})
+                })
+                .collect(),
+        );
+        v.to_string()
+    };
+    let t0 = std::time::Instant::now();
+    assert!(matches!(
+        Scene::from_json(&scene_of(90_000)),
+        Err(SceneError::TooManyObjects { count: 90_000, max }) if max == MAX_OBJECTS
+    ));
+    // The most a scene may hold, validated within a second even on a slow machine.
+    Scene::from_json(&scene_of(MAX_OBJECTS)).unwrap();
+    assert!(t0.elapsed().as_secs_f64() < 2.0, "{:?}", t0.elapsed());
+}
