@@ -21,6 +21,9 @@
 //! (at most three rounds) until everything is put away; reports the actions (grasp
 //! attempts and placements) per scene and how many objects ended in the right box.
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::collections::BTreeMap;
 
 use pickplace::kinematics::{IkOptions, IkSolver, Robot};
@@ -129,25 +132,33 @@ impl Tally {
     }
 }
 
+const USAGE: &str = "usage: evaluate [N] [--first VALUE] [--out VALUE] [--dump VALUE] [--noise] [--tidy] [--net] [-v]
+
+The main job's evaluation (the paper's robot-table experiment, in simulation): N seeded
+episodes in parallel. Each: a scene within the right arm's reach, an instruction from
+the grammar (pick a random object, place it in a random relation to another whose region
+a top-down hand can reach without moving the base; a quarter of the descriptions
+deliberately ambiguous), a truthful simulated operator who answers the robot's questions
+by the scene's truth (and sometimes corrects it), and the whole pipeline executed.
+Scenes from seed 3,000,000 on (not used for any tuning or training).";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let n: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(40);
-    let first: u64 = flag("--first")
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3_000_000);
-    let noise = args.iter().any(|a| a == "--noise");
+    let args = args::Args::parse(
+        "evaluate",
+        USAGE,
+        &["--first", "--out", "--dump"],
+        &["--noise", "--tidy", "--net", "-v"],
+        1,
+    );
+    let flag = |n: &str| args.value(n);
+    let n: u64 = args.positional(0, "a count").unwrap_or(40);
+    let first: u64 = args.parsed("--first", "a number").unwrap_or(3_000_000);
+    let noise = args.switch("--noise");
     let out = std::path::PathBuf::from(flag("--out").unwrap_or_else(|| "evaluation".into()));
-    if args.iter().any(|a| a == "--tidy") {
+    if args.switch("--tidy") {
         tidy(
             n,
-            flag("--first")
-                .and_then(|s| s.parse().ok())
-                .unwrap_or(8_000_000),
+            args.parsed("--first", "a number").unwrap_or(8_000_000),
             noise,
         );
         return;

@@ -10,6 +10,9 @@
 //!
 //! `cargo run --release --example grasp_eval -- [PER_CATEGORY] [--first SEED] [--reachable] [--clean] [--only CATEGORY]`
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::time::Instant;
 
 use pickplace::collision::RobotSpheres;
@@ -24,19 +27,27 @@ use pickplace::world::models::object_mesh;
 use pickplace::world::scenes::single_object_scene;
 use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment_frame};
 
+const USAGE: &str = "usage: grasp_eval [N] [--first VALUE] [--only VALUE] [--reachable] [--clean]
+
+Grasp evaluation (the grasping issue's protocol): one object of every category at a time
+on the table, seen by the head camera with Kinect-like noise, segmented, grasps sampled
+from the cloud; the top grasp and the top five judged against the object's true mesh
+(collision-free, antipodal within the friction cone); time per object for candidates and
+ranking, and separately with reachability.";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let per: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(10);
-    let first: u64 = flag("--first")
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(50_000);
-    let reachable = args.iter().any(|a| a == "--reachable");
-    let noise = !args.iter().any(|a| a == "--clean");
+    let args = args::Args::parse(
+        "grasp_eval",
+        USAGE,
+        &["--first", "--only"],
+        &["--reachable", "--clean"],
+        1,
+    );
+    let flag = |n: &str| args.value(n);
+    let per: u64 = args.positional(0, "a count").unwrap_or(10);
+    let first: u64 = args.parsed("--first", "a number").unwrap_or(50_000);
+    let reachable = args.switch("--reachable");
+    let noise = !args.switch("--clean");
     let robot = Robot::pr2();
     let spheres = RobotSpheres::pr2(&robot).expect("PR2 spheres");
     let gripper = GripperModel::pr2();

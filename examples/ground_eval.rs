@@ -25,6 +25,9 @@
 //!
 //! `cargo run --release --example ground_eval -- [SCENES] [--first SEED] [--net] [--net-confident S] [--foreign]`
 
+#[path = "common/args.rs"]
+mod args;
+
 use pickplace::kinematics::Robot;
 use pickplace::lang::dialogue::{Dialogue, Turn};
 use pickplace::lang::features::{CategoryModel, truth_views, view_of, view_segments};
@@ -43,27 +46,37 @@ use pickplace::world::segment::{SegmentOptions, segment_frame};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+const USAGE: &str =
+    "usage: ground_eval [N] [--first VALUE] [--net-confident VALUE] [-v] [--foreign] [--net]
+
+Grounding evaluation: generated scenes rendered by the head camera (half with
+Kinect-like noise), segmented; instructions from the grammar (a quarter of them
+deliberately ambiguous); the clarifying dialogue answered by a truthful operator (yes
+when the robot asks about the true target, otherwise no, and now and then a correction).
+Reports target selection without and with dialogue, questions per instruction, and
+placing-base (reference) grounding. Scenes from seed 2,000,000 on: not used to train the
+category model.";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let n: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(60);
-    let first: u64 = flag("--first")
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(2_000_000);
-    let verbose = args.iter().any(|a| a == "-v");
-    let foreign = args.iter().any(|a| a == "--foreign");
+    let args = args::Args::parse(
+        "ground_eval",
+        USAGE,
+        &["--first", "--net-confident"],
+        &["-v", "--foreign", "--net"],
+        1,
+    );
+    let n: u64 = args.positional(0, "a count").unwrap_or(60);
+    let first: u64 = args.parsed("--first", "a number").unwrap_or(2_000_000);
+    let verbose = args.switch("-v");
+    let foreign = args.switch("--foreign");
     let opts = GroundOptions {
-        comprehension: if args.iter().any(|a| a == "--net") {
+        comprehension: if args.switch("--net") {
             Comprehension::Net
         } else {
             Comprehension::Rules
         },
-        net_confident: flag("--net-confident")
-            .and_then(|s| s.parse().ok())
+        net_confident: args
+            .parsed("--net-confident", "a number")
             .unwrap_or(GroundOptions::default().net_confident),
         ..GroundOptions::default()
     };

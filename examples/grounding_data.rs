@@ -9,6 +9,9 @@
 //! `cargo run --release --example grounding_data -- FIRST_SEED COUNT OUT.jsonl [--all]`
 //! (`--all`: every phrasing, for held-out evaluation files).
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::io::Write;
 
 use pickplace::kinematics::Robot;
@@ -23,15 +26,22 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+const USAGE: &str = "usage: grounding_data FIRST_SEED COUNT OUT.jsonl [--all]
+
+Writes the listener's training data: COUNT generated scenes from FIRST_SEED, segmented, with\nexpressions (--all: every phrasing, not only the training grammar's).";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.len() < 3 {
-        eprintln!("usage: grounding_data FIRST_SEED COUNT OUT.jsonl [--all]");
-        std::process::exit(2);
-    }
-    let first: u64 = args[0].parse().expect("FIRST_SEED");
-    let count: u64 = args[1].parse().expect("COUNT");
-    let phrasing = if args.iter().any(|a| a == "--all") {
+    let args = args::Args::parse("grounding_data", USAGE, &[], &["--all"], 3);
+    let first: u64 = args
+        .positional(0, "a seed")
+        .unwrap_or_else(|| args.fail("FIRST_SEED COUNT OUT.jsonl are required"));
+    let count: u64 = args
+        .positional(1, "a count")
+        .unwrap_or_else(|| args.fail("COUNT OUT.jsonl are required"));
+    let out_path: String = args
+        .positional(2, "a path")
+        .unwrap_or_else(|| args.fail("OUT.jsonl is required"));
+    let phrasing = if args.switch("--all") {
         Phrasing::All
     } else {
         Phrasing::Train
@@ -99,7 +109,10 @@ fn main() {
             )
         })
         .collect();
-    let mut out = std::io::BufWriter::new(std::fs::File::create(&args[2]).expect("create OUT"));
+    let mut out = std::io::BufWriter::new(
+        std::fs::File::create(&out_path)
+            .unwrap_or_else(|e| args.fail(&format!("cannot create {out_path}: {e}"))),
+    );
     let mut kept = 0;
     for l in lines.iter().flatten() {
         writeln!(out, "{l}").expect("write");
@@ -107,6 +120,6 @@ fn main() {
     }
     eprintln!(
         "{kept} of {count} scenes written (the rest did not segment one to one) to {}",
-        args[2]
+        out_path
     );
 }

@@ -7,6 +7,9 @@
 //!
 //! Run `benches/anchors/compare_ik.sh` for the side-by-side run with TRAC-IK and IKFast.
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::time::{Duration, Instant};
 
 use pickplace::kinematics::ik::random_config;
@@ -14,28 +17,23 @@ use pickplace::kinematics::{IkMode, IkOptions, IkSolver, Robot};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+const USAGE: &str = "usage: ik_benchmark [N] [SEED] [--mode pose|free_approach|position] [--group GROUP] [--base LINK]
+
+IK benchmark on the PR2: targets are FK of uniformly random joint values inside the soft
+limits, every solve seeded at the limit midpoint with a 5 ms timeout; solved means within
+1e-4 m / 1e-3 rad and inside the limits.";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut positional = args
-        .iter()
-        .filter(|a| !a.starts_with("--"))
-        .cloned()
-        .collect::<Vec<_>>();
-    let flag = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    for f in ["--mode", "--group", "--base"] {
-        if let Some(v) = flag(f) {
-            positional.retain(|p| p != &v);
-        }
-    }
-    let n: usize = positional
-        .first()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(10000);
-    let seed: u64 = positional.get(1).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let args = args::Args::parse(
+        "ik_benchmark",
+        USAGE,
+        &["--mode", "--group", "--base"],
+        &[],
+        2,
+    );
+    let flag = |n: &str| args.value(n);
+    let n: usize = args.positional(0, "a count").unwrap_or(10000);
+    let seed: u64 = args.positional(1, "a seed").unwrap_or(1);
     let mode = match flag("--mode").as_deref() {
         None | Some("pose") => IkMode::Pose,
         Some("free_approach") => IkMode::FreeApproachRotation,

@@ -8,6 +8,9 @@
 //!
 //! `cargo run --release --example perceive_eval -- [N] [--first SEED] [--gap M] [--foreign]`
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::time::Instant;
 
 use pickplace::kinematics::Robot;
@@ -15,19 +18,24 @@ use pickplace::world::camera::{Intrinsics, Lighting, render_lit};
 use pickplace::world::scenes::random_scene;
 use pickplace::world::segment::{SegmentOptions, score, segment_frame};
 
+const USAGE: &str = "usage: perceive_eval [N] [--first VALUE] [--gap VALUE] [--foreign]
+
+Segmentation evaluation on generated scenes (the world issue's protocol): objects found
+as exactly one segment (centroid within the object's footprint, 1 cm slack), extra
+segments, and time per frame (render, segment), with and without Kinect-like noise.";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let n: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(50);
-    let first: u64 = flag("--first")
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(10_000);
-    let gap: f64 = flag("--gap").and_then(|s| s.parse().ok()).unwrap_or(0.03);
-    let foreign = args.iter().any(|a| a == "--foreign");
+    let args = args::Args::parse(
+        "perceive_eval",
+        USAGE,
+        &["--first", "--gap"],
+        &["--foreign"],
+        1,
+    );
+    let n: u64 = args.positional(0, "a count").unwrap_or(50);
+    let first: u64 = args.parsed("--first", "a number").unwrap_or(10_000);
+    let gap: f64 = args.parsed("--gap", "a number").unwrap_or(0.03);
+    let foreign = args.switch("--foreign");
     let robot = Robot::pr2();
     for noise in [false, true] {
         let (mut objects, mut found, mut extra) = (0usize, 0usize, 0usize);

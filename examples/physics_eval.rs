@@ -5,21 +5,23 @@
 //!
 //! `cargo run --release --example physics_eval -- [PER_CATEGORY] [--first SEED]`
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::time::Instant;
 
 use pickplace::world::Category;
 use pickplace::world::physics::{Physics, PhysicsOptions};
 use pickplace::world::scenes::{reachable_scene, single_object_scene};
 
+const USAGE: &str = "usage: physics_eval [N] [--first SEED]
+
+Drops every category from 5 cm N times and reports how the objects settle.";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let per: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(10);
-    let first: u64 = args
-        .iter()
-        .position(|a| a == "--first")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(90_000);
+    let args = args::Args::parse("physics_eval", USAGE, &["--first"], &[], 1);
+    let per: u64 = args.positional(0, "a count").unwrap_or(10);
+    let first: u64 = args.parsed("--first", "a seed").unwrap_or(90_000);
     let opts = PhysicsOptions::default();
     let (mut n, mut ok, mut wall) = (0usize, 0usize, 0.0);
     let mut worst_time: f64 = 0.0;

@@ -12,6 +12,9 @@
 //! also executes each valid answer in the physics world (released 5 mm up, settled) and
 //! counts the answers whose relation still holds with the object standing.
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::time::Instant;
 
 use pickplace::place::net::NetOrPrior;
@@ -154,26 +157,35 @@ fn feasible(scene: &Scene, held: usize, rel: Relation, reference: usize) -> bool
     false
 }
 
+const USAGE: &str = "usage: place_eval [N] [--first VALUE] [--physics] [--net]
+
+Placement evaluation (the placement issue's protocol): generated scenes, every relation,
+small and large held objects (boxes up to 24 cm). Each answer is checked independently
+of the library's own test: the held object is moved to the answered pose in a copy of
+the scene, which must then validate (on the table, supported, no overlaps), and the
+relation must hold by the contract's text under both readings of \"extent\" (the
+object's own and its footprint's world box). A refusal counts as right only when a
+brute-force search (1 cm grid, four yaws) finds no valid pose either.";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let n: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(40);
-    let first: u64 = flag("--first")
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(70_000);
+    let args = args::Args::parse(
+        "place_eval",
+        USAGE,
+        &["--first"],
+        &["--physics", "--net"],
+        1,
+    );
+    let n: u64 = args.positional(0, "a count").unwrap_or(40);
+    let first: u64 = args.parsed("--first", "a number").unwrap_or(70_000);
     let (mut requests, mut right, mut answered, mut refused, mut wrong_refusals, mut bad_poses) =
         (0, 0, 0, 0, 0, 0);
     let (mut large, mut large_right) = (0, 0);
     let mut t_total = 0.0;
     // `--physics`: each valid answer is also executed in the physics world.
-    let physics = args.iter().any(|a| a == "--physics");
+    let physics = args.switch("--physics");
     let (mut settled_requests, mut settled_ok) = (0usize, 0usize);
     // `--net`: the relation network's maps in place of the geometric prior.
-    let source: Box<dyn PlacementSource> = if args.iter().any(|a| a == "--net") {
+    let source: Box<dyn PlacementSource> = if args.switch("--net") {
         Box::new(NetOrPrior::pr2())
     } else {
         Box::new(GeometricPrior::default())

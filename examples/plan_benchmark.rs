@@ -6,6 +6,9 @@
 //!
 //! `cargo run --release --example plan_benchmark -- [N] [--first SEED] [--paths FILE] [--no-baseline]`
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
@@ -26,16 +29,27 @@ fn pct(v: &mut [f64], p: f64) -> f64 {
     v[((v.len() as f64 - 1.0) * p).round() as usize]
 }
 
+const USAGE: &str = "usage: plan_benchmark [N] [--first VALUE] [--paths VALUE] [--no-baseline]
+
+Planning benchmark on generated PR2 tabletop problems (see
+`pickplace::plan::scenarios`): configuration checks per second on one core, RRT-Connect
+planning time (median, p95), success and path length, side by side with the `rrt`
+crate's `dual_rrt_connect` on the same checker. Writes every solved path to `--paths
+FILE` (JSON) for `benches/anchors/plan_mesh_check.py`, which re-checks them against the
+reference meshes.";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let n: usize = args.first().and_then(|s| s.parse().ok()).unwrap_or(100);
-    let first: u64 = flag("--first").and_then(|s| s.parse().ok()).unwrap_or(1000);
-    let baseline = !args.iter().any(|a| a == "--no-baseline");
+    let args = args::Args::parse(
+        "plan_benchmark",
+        USAGE,
+        &["--first", "--paths"],
+        &["--no-baseline"],
+        1,
+    );
+    let flag = |n: &str| args.value(n);
+    let n: usize = args.positional(0, "a count").unwrap_or(100);
+    let first: u64 = args.parsed("--first", "a number").unwrap_or(1000);
+    let baseline = !args.switch("--no-baseline");
     let robot = Robot::pr2();
     let spheres = RobotSpheres::pr2(&robot).expect("spheres");
 

@@ -12,6 +12,9 @@
 //! them), `labels.u8` (N x 6 x GRID x GRID), and `full_inputs.f32` (the first 8 samples'
 //! whole inputs, to check the reader's reconstruction against).
 
+#[path = "common/args.rs"]
+mod args;
+
 use pickplace::place::PlaceScene;
 use pickplace::place::net::{CHANNELS, GRID, relnet_input, relnet_labels};
 use pickplace::world::scenes::{as_large_held_box, random_scene};
@@ -19,15 +22,19 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+const USAGE: &str = "usage: relnet_data [N] [--first VALUE] [--out VALUE]
+
+Writes the relation network's training data (`training/train_relnet.py` reads it):
+generated scenes, a held object (a large box in 30% of samples, as in `place_eval`, 10%
+when the reference is a container), a reference (a container in 60% of the scenes that
+have one), the network's input window ([`relnet_input`]) and the six target maps
+([`relnet_labels`]).";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let n: u64 = args.first().and_then(|a| a.parse().ok()).unwrap_or(4000);
-    let first: u64 = flag("--first").and_then(|v| v.parse().ok()).unwrap_or(0);
+    let args = args::Args::parse("relnet_data", USAGE, &["--first", "--out"], &[], 1);
+    let flag = |n: &str| args.value(n);
+    let n: u64 = args.positional(0, "a count").unwrap_or(4000);
+    let first: u64 = args.parsed("--first", "a number").unwrap_or(0);
     let out = flag("--out").unwrap_or_else(|| "/tmp/relnet_data".into());
     std::fs::create_dir_all(&out).expect("output folder");
     let g2 = GRID * GRID;

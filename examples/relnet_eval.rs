@@ -7,6 +7,9 @@
 //!
 //! `cargo run --release --example relnet_eval -- [SAMPLES] [--first SEED]`
 
+#[path = "common/args.rs"]
+mod args;
+
 use std::time::Instant;
 
 use nalgebra::Vector3;
@@ -18,17 +21,19 @@ use pickplace::world::scenes::{as_large_held_box, random_scene};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+const USAGE: &str = "usage: relnet_eval [N] [--first VALUE]
+
+The relation network's held-out figure (the language issue's \"placement maps whose mode
+satisfies the relation\"): on generated scenes it never saw (seeds from 960000 by
+default), for every relation with any valid placement, whether the map's best cell is a
+valid placement of the held object by the contract's definition
+([`pickplace::place::placement_valid`]), for the network and, side by side, for the
+geometric prior; and the time per map.";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let n: u64 = args.first().and_then(|a| a.parse().ok()).unwrap_or(500);
-    let first: u64 = flag("--first")
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(960_000);
+    let args = args::Args::parse("relnet_eval", USAGE, &["--first"], &[], 1);
+    let n: u64 = args.positional(0, "a count").unwrap_or(500);
+    let first: u64 = args.parsed("--first", "a number").unwrap_or(960_000);
     let net = RelationNet::pr2();
     let prior = GeometricPrior::default();
     let names = Relation::ALL.map(|r| r.name());

@@ -8,6 +8,9 @@
 //!
 //! `cargo run --release --example train_grounding -- [N] [--heldout M] [--write]`
 
+#[path = "common/args.rs"]
+mod args;
+
 use pickplace::kinematics::Robot;
 use pickplace::lang::features::{CategoryModel, NUM_FEATURES, colour_probabilities, view_segments};
 use pickplace::world::camera::{Intrinsics, render};
@@ -46,17 +49,14 @@ fn samples(seeds: std::ops::Range<u64>, model: &CategoryModel) -> Vec<Sample> {
         .collect()
 }
 
+const USAGE: &str = "usage: train_grounding [N] [--heldout VALUE] [--write]
+
+Trains the grounding's category model and reports held-out figures.";
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |n: &str| {
-        args.iter()
-            .position(|a| a == n)
-            .and_then(|i| args.get(i + 1).cloned())
-    };
-    let n: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(300);
-    let m: u64 = flag("--heldout")
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(100);
+    let args = args::Args::parse("train_grounding", USAGE, &["--heldout"], &["--write"], 1);
+    let n: u64 = args.positional(0, "a count").unwrap_or(300);
+    let m: u64 = args.parsed("--heldout", "a number").unwrap_or(100);
     let boot = CategoryModel::fit(&[], String::new());
     let train = samples(0..n, &boot);
     let test = samples(1_000_000..1_000_000 + m, &boot);
@@ -120,7 +120,7 @@ fn main() {
         100.0 * hl
     );
     println!("{rows}");
-    if args.iter().any(|a| a == "--write") {
+    if args.switch("--write") {
         std::fs::write(
             "models/category_nb.json",
             serde_json::to_string_pretty(&model).expect("serialises"),

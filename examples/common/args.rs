@@ -59,7 +59,9 @@ impl Args {
         let mut it = args.into_iter();
         while let Some(a) = it.next() {
             if a == "-h" || a == "--help" {
-                println!("{}", usage.trim_end());
+                // Not println!: a reader that closes the pipe early (`| head`) is no error.
+                use std::io::Write;
+                let _ = writeln!(std::io::stdout(), "{}", usage.trim_end());
                 std::process::exit(0);
             }
             // `--name=value` reads as `--name value`.
