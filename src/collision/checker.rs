@@ -1202,23 +1202,24 @@ impl GroupChecker {
             let mut placed = false;
             for c in clusters.iter_mut() {
                 let d = (s.bound_centre - c.0).norm();
-                let r = if d + s.bound_radius <= c.1 {
-                    c.1
-                } else if d + c.1 <= s.bound_radius {
-                    s.bound_radius
+                let dir = if d > 1e-12 {
+                    (s.bound_centre - c.0) / d
                 } else {
-                    0.5 * (d + c.1 + s.bound_radius)
+                    Vector3::zeros()
+                };
+                // The smallest sphere around both: the cluster's, the body's (when it holds
+                // the cluster: its own centre), or the one across both.
+                let (r, centre) = if d + s.bound_radius <= c.1 {
+                    (c.1, c.0)
+                } else if d + c.1 <= s.bound_radius {
+                    (s.bound_radius, s.bound_centre)
+                } else {
+                    let r = 0.5 * (d + c.1 + s.bound_radius);
+                    (r, c.0 + dir * (r - c.1))
                 };
                 if r <= 0.3 {
-                    if r > c.1 {
-                        let dir = if d > 1e-12 {
-                            (s.bound_centre - c.0) / d
-                        } else {
-                            Vector3::zeros()
-                        };
-                        c.0 += dir * (r - c.1);
-                        c.1 = r;
-                    }
+                    c.0 = centre;
+                    c.1 = r;
                     c.2.push(si);
                     placed = true;
                     break;

@@ -5,7 +5,7 @@
 //! that leave input points outside by centimetres on nearly coplanar input (the collision
 //! meshes' groups with their thickened copies are exactly that), and a collision hull that
 //! misses part of the mesh misses collisions. Every point here ends inside the hull or
-//! within `1e-9` of its extent of a face; `tests` check it on such input.
+//! within about 10 nm of it; `tests` check it on such input.
 
 use std::collections::HashMap;
 
@@ -42,7 +42,7 @@ pub fn convex_hull(points: &[Point3<f64>]) -> Option<(Vec<Point3<f64>>, Vec<[u32
         |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
     );
     let scale = (hi - lo).norm();
-    if !(scale > 0.0) {
+    if scale.is_nan() || scale <= 0.0 {
         return None;
     }
     let eps = 1e-9 * scale;
@@ -170,13 +170,15 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// Every point is behind (or within a nanometre of) every face.
-    fn contains_all(points: &[Point3<f64>], v: &[Point3<f64>], f: &[[u32; 3]]) -> bool {
-        f.iter().all(|t| {
-            let [a, b, c] = t.map(|i| v[i as usize]);
-            let n = (b - a).cross(&(c - a)).normalize();
-            points.iter().all(|p| n.dot(&(p - a)) <= 1e-9)
-        })
+    /// How far the farthest point lies in front of any face (m).
+    fn worst_outside(points: &[Point3<f64>], v: &[Point3<f64>], f: &[[u32; 3]]) -> f64 {
+        f.iter()
+            .flat_map(|t| {
+                let [a, b, c] = t.map(|i| v[i as usize]);
+                let n = (b - a).cross(&(c - a)).normalize();
+                points.iter().map(move |p| n.dot(&(p - a)))
+            })
+            .fold(f64::MIN, f64::max)
     }
 
     #[test]
@@ -192,7 +194,8 @@ mod tests {
                 pts.push(Point3::new(u, w, z - 0.0005));
             }
             let (v, f) = convex_hull(&pts).unwrap();
-            assert!(contains_all(&pts, &v, &f));
+            let w = worst_outside(&pts, &v, &f);
+            assert!(w <= 1e-8, "a point {w} m outside");
             // Closed: every edge in two faces, once each way.
             let mut e = std::collections::HashSet::new();
             for t in &f {

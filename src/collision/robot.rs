@@ -82,7 +82,7 @@ impl RobotGeometry {
                 })
                 .collect()
         };
-        let (pa, pb) = (posed(&xa, a), posed(&xb, b));
+        let (pa, pb) = (posed(xa, a), posed(xb, b));
         pa.iter().any(|(ba, pa, sa)| {
             let ba = ba.loosened(margin as f32);
             pb.iter()

@@ -182,7 +182,7 @@ pub(crate) fn cover_collisions(
             super::convert::geometry_to_parry(&c.geometry).map(|(s, corr)| (c.origin * corr, s))
         })
         .collect();
-    if shapes.is_empty() || !(cell > 0.0) || !(radius > cell) {
+    if shapes.is_empty() || cell.is_nan() || cell <= 0.0 || radius.is_nan() || radius <= cell {
         return Vec::new();
     }
     let (mut lo, mut hi) = (
