@@ -129,10 +129,14 @@ impl RobotSpheres {
     ///
     /// # Examples
     /// ```
-    /// let pr2 = pickplace::kinematics::Robot::pr2();
-    /// let s = pickplace::collision::RobotSpheres::covering(&pr2, 0.01, 0.05);
-    /// let wrist = pr2.link_id("r_wrist_flex_link").unwrap().0 as usize;
-    /// assert!(!s.links[wrist].is_empty() && s.links[wrist].radii.iter().all(|r| *r <= 0.05));
+    /// let urdf = r#"<robot name="r"><link name="a"><collision><geometry>
+    ///   <box size="0.2 0.1 0.05"/></geometry></collision></link></robot>"#;
+    /// let robot = pickplace::kinematics::Robot::from_urdf(urdf).unwrap();
+    /// let s = pickplace::collision::RobotSpheres::covering(&robot, 0.01, 0.05);
+    /// assert!(!s.links[0].is_empty() && s.links[0].radii.iter().all(|r| *r <= 0.05));
+    /// // Every corner of the box is in some sphere.
+    /// let corner = pickplace::nalgebra::Point3::new(0.1, -0.05, 0.025);
+    /// assert!(s.covers(0, &corner));
     /// ```
     ///
     /// A link that would need more than [`MAX_LINK_SPHERES`] spheres is covered again
