@@ -86,22 +86,15 @@ pub fn convex_hull(points: &[Point3<f64>]) -> Option<(Vec<Point3<f64>>, Vec<[u32
         let n = if len > 0.0 { n / len } else { n };
         (n, n.dot(&points[f[0]].coords))
     };
-    let push = |f: [usize; 3],
-                faces: &mut Vec<[usize; 3]>,
-                alive: &mut Vec<bool>,
-                normals: &mut Vec<(Vector3<f64>, f64)>| {
-        let mut f = f;
-        let (n, o) = plane(&f);
+    for mut f in [[a, b, c], [a, b, d], [a, c, d], [b, c, d]] {
         // Outward: the interior point is behind.
+        let (n, o) = plane(&f);
         if n.dot(&inner.coords) - o > 0.0 {
             f.swap(1, 2);
         }
         normals.push(plane(&f));
         faces.push(f);
         alive.push(true);
-    };
-    for f in [[a, b, c], [a, b, d], [a, c, d], [b, c, d]] {
-        push(f, &mut faces, &mut alive, &mut normals);
     }
     // Farthest points first: fewer faces made and removed.
     let mut order: Vec<usize> = (0..points.len())

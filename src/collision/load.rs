@@ -73,6 +73,24 @@ pub fn load_robot(
 }
 
 /// [`load_robot`] from files: the URDF's folder resolves relative mesh paths.
+///
+/// # Examples
+/// ```
+/// use pickplace::collision::{decompose::DecomposeOptions, load_robot_files};
+/// let dir = std::env::temp_dir().join("pickplace_load_doc");
+/// std::fs::create_dir_all(&dir).unwrap();
+/// std::fs::write(dir.join("t.obj"), "v 0 0 0\nv .1 0 0\nv 0 .1 0\nv 0 0 .1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n").unwrap();
+/// let urdf = r#"<robot name="r"><link name="a"><collision><geometry>
+///   <mesh filename="t.obj"/></geometry></collision></link></robot>"#;
+/// std::fs::write(dir.join("r.urdf"), urdf).unwrap();
+/// let opts = DecomposeOptions::default();
+/// let robot = load_robot_files(&dir.join("r.urdf"), None, &[], &opts).unwrap();
+/// assert_eq!(robot.links()[0].collisions.len(), 1);
+/// // A mesh that resolves nowhere names the link and the file.
+/// std::fs::write(dir.join("bad.urdf"), urdf.replace("t.obj", "missing.stl")).unwrap();
+/// let e = load_robot_files(&dir.join("bad.urdf"), None, &[], &opts).unwrap_err().to_string();
+/// assert!(e.contains("missing.stl") && e.contains("`a`"));
+/// ```
 pub fn load_robot_files(
     urdf_path: &Path,
     srdf_path: Option<&Path>,
