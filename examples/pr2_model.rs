@@ -177,13 +177,15 @@ fn main() {
         let mut written = Vec::new();
         for p in &d.pieces {
             // Written with 6 decimals after moving each vertex 2 um away from the piece's
-            // centre: rounding never uncovers the mesh.
+            // centre: rounding never uncovers the mesh. Reused pieces were written that way
+            // already and are kept as they are.
             let c = p.iter().fold(Point3::origin().coords, |a, q| a + q.coords) / p.len() as f64;
+            let push = if reuse { 0.0 } else { 2e-6 };
             writeln!(convex, "piece {}", p.len()).unwrap();
             let mut w = Vec::new();
             for q in p {
                 let d = q.coords - c;
-                let v = q.coords + d * (2e-6 / d.norm().max(1e-9));
+                let v = q.coords + d * (push / d.norm().max(1e-9));
                 writeln!(convex, "{:.6} {:.6} {:.6}", v.x, v.y, v.z).unwrap();
                 w.push(Point3::from(v));
             }

@@ -92,10 +92,29 @@ fn convex_shape(points: &std::sync::Arc<[Point3<f64>]>) -> Option<SharedShape> {
     }
     // The hull from our own f64 construction (see `collision::hull`), given to parry as a
     // convex mesh: parry's own quickhull can drop points of nearly coplanar sets.
-    let shape = super::hull::convex_hull(points).and_then(|(v, f)| {
-        let pts: Vec<Vector> = v.iter().map(point_to_parry).collect();
-        SharedShape::convex_mesh(pts, &f)
+    //
+    // The points are rounded to `f32` (parry's precision) first, so that the hull's vertices
+    // stay distinct there; should parry still refuse the hull, the piece's bounding box
+    // stands in for it: larger, never smaller, so no collision goes unseen.
+    let mut rounded: Vec<Point3<f64>> = points
+        .iter()
+        .map(|p| {
+            let q = point_to_parry(p);
+            Point3::new(q.x as f64, q.y as f64, q.z as f64)
+        })
+        .collect();
+    rounded.sort_by(|a, b| {
+        (a.x, a.y, a.z)
+            .partial_cmp(&(b.x, b.y, b.z))
+            .unwrap_or(std::cmp::Ordering::Equal)
     });
+    rounded.dedup();
+    let shape = super::hull::convex_hull(&rounded)
+        .and_then(|(v, f)| {
+            let pts: Vec<Vector> = v.iter().map(point_to_parry).collect();
+            SharedShape::convex_mesh(pts, &f)
+        })
+        .or_else(|| bounding_box_shape(points));
     if let Ok(mut c) = cache.lock() {
         if c.len() >= 1 << 20 {
             c.clear();
@@ -103,6 +122,27 @@ fn convex_shape(points: &std::sync::Arc<[Point3<f64>]>) -> Option<SharedShape> {
         c.insert(key, (points.clone(), shape.clone()));
     }
     shape
+}
+
+/// The bounding box of `points` as a convex polyhedron (`None` for a flat or empty set).
+fn bounding_box_shape(points: &[Point3<f64>]) -> Option<SharedShape> {
+    let (lo, hi) = points.iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
+    );
+    if !(hi - lo).iter().all(|e| e.is_finite() && *e > 0.0) {
+        return None;
+    }
+    let corners: Vec<Vector> = (0..8)
+        .map(|i| {
+            let pick = |k: usize| if i >> k & 1 == 0 { lo[k] } else { hi[k] };
+            Vector::new(pick(0) as f32, pick(1) as f32, pick(2) as f32)
+        })
+        .collect();
+    SharedShape::convex_hull(&corners)
 }
 
 /// A fitted primitive as a parry shape with its full link-frame pose.

@@ -5,15 +5,16 @@
 //! that leave input points outside by centimetres on nearly coplanar input (the collision
 //! meshes' groups with their thickened copies are exactly that), and a collision hull that
 //! misses part of the mesh misses collisions. Every point here ends inside the hull or
-//! within about 10 nm of it; `tests` check it on such input.
+//! within about 10 nm of it (a micrometre for the rare input that has to be put in general
+//! position first); `tests` check it on such input.
 
 use std::collections::HashMap;
 
 use nalgebra::{Point3, Vector3};
 
-/// The hull of `points`: its vertices and outward-wound triangles indexing them. `None`
-/// when the points span no volume (fewer than four, or all within about `1e-9` times their
-/// extent of a plane).
+/// The hull of `points`: its vertices and outward-wound triangles indexing them, a closed
+/// surface (every edge in two faces). `None` when the points span no volume (fewer than
+/// four, or all within about `1e-9` times their extent of a plane).
 ///
 /// # Examples
 /// ```
@@ -27,6 +28,67 @@ use nalgebra::{Point3, Vector3};
 /// assert!(pickplace::collision::convex_hull(&pts[..3]).is_none());
 /// ```
 pub fn convex_hull(points: &[Point3<f64>]) -> Option<(Vec<Point3<f64>>, Vec<[u32; 3]>)> {
+    let hull = hull_once(points)?;
+    if closed(&hull) {
+        return Some(hull);
+    }
+    // Nearly coplanar input can make the faces a point sees a set that is no disc (a face
+    // within rounding of the point's plane counted on one side, its neighbours on the
+    // other), which leaves an edge in three faces: a surface no solid bounds. Moving every
+    // point outward from the centre by a few parts in 10^9 of the set's size, along a
+    // deterministic pseudo-random direction mix, puts the input in general position; the
+    // hull then holds every input point within that distance.
+    let c = points.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / points.len() as f64;
+    let scale = points
+        .iter()
+        .map(|p| (p.coords - c).norm())
+        .fold(0.0, f64::max);
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = || {
+        // splitmix64: a fixed sequence, so the same input gives the same hull.
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for amplitude in [1e-8, 1e-7, 1e-6] {
+        let a = amplitude * scale;
+        let moved: Vec<Point3<f64>> = points
+            .iter()
+            .map(|p| {
+                let d = p.coords - c;
+                let out = d * (2.0 * a / d.norm().max(1e-300));
+                Point3::from(p.coords + out + Vector3::new(next(), next(), next()) * a)
+            })
+            .collect();
+        if let Some(h) = hull_once(&moved)
+            && closed(&h)
+        {
+            return Some(h);
+        }
+    }
+    None
+}
+
+/// Whether outward-wound triangles bound a solid: every directed edge once, its reverse
+/// once, and Euler's `F = 2V - 4`.
+fn closed((v, f): &(Vec<Point3<f64>>, Vec<[u32; 3]>)) -> bool {
+    let mut edges = std::collections::HashSet::with_capacity(f.len() * 3);
+    for t in f {
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            return false;
+        }
+        for k in 0..3 {
+            if !edges.insert((t[k], t[(k + 1) % 3])) {
+                return false;
+            }
+        }
+    }
+    f.len() + 4 == 2 * v.len() && edges.iter().all(|&(a, b)| edges.contains(&(b, a)))
+}
+
+fn hull_once(points: &[Point3<f64>]) -> Option<(Vec<Point3<f64>>, Vec<[u32; 3]>)> {
     if points.len() < 4
         || points
             .iter()
@@ -121,11 +183,13 @@ pub fn convex_hull(points: &[Point3<f64>]) -> Option<(Vec<Point3<f64>>, Vec<[u32
                 *edge_count.entry((f[e], f[(e + 1) % 3])).or_default() += 1;
             }
         }
-        let horizon: Vec<(usize, usize)> = edge_count
+        // Sorted: the same input gives the same faces in the same order in every process.
+        let mut horizon: Vec<(usize, usize)> = edge_count
             .keys()
             .filter(|&&(u, v)| !edge_count.contains_key(&(v, u)))
             .copied()
             .collect();
+        horizon.sort_unstable();
         for &k in &visible {
             alive[k] = false;
         }
