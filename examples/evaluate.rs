@@ -8,7 +8,7 @@
 //!
 //! Reports target selection, grasping, placing-base grounding, placing success, questions
 //! per instruction, overall pick-and-place and computation per action, as a table on
-//! stdout and as `evaluation.md` and `evaluation.json` in `--out DIR` (default `evaluation`).
+//! stdout and as `evaluation.md` and `evaluation.json` in `--out DIR` (default `target/evaluation`).
 //!
 //! `cargo run --release --example evaluate -- [N] [--first SEED] [--noise] [--out DIR] [-v]
 //! [--dump DIR] [--net]`: `-v` names each failing episode, `--dump` writes its scene and
@@ -140,7 +140,8 @@ the grammar (pick a random object, place it in a random relation to another whos
 a top-down hand can reach without moving the base; a quarter of the descriptions
 deliberately ambiguous), a truthful simulated operator who answers the robot's questions
 by the scene's truth (and sometimes corrects it), and the whole pipeline executed.
-Scenes from seed 3,000,000 on (not used for any tuning or training).";
+Scenes from seed 3,000,000 on (not used for any tuning or training). The table goes to
+stdout and, as evaluation.md and evaluation.json, to --out DIR (default target/evaluation).";
 
 fn main() {
     let args = args::Args::parse(
@@ -154,7 +155,7 @@ fn main() {
     let n: u64 = args.positional(0, "a count").unwrap_or(40);
     let first: u64 = args.parsed("--first", "a number").unwrap_or(3_000_000);
     let noise = args.switch("--noise");
-    let out = std::path::PathBuf::from(flag("--out").unwrap_or_else(|| "evaluation".into()));
+    let out = std::path::PathBuf::from(flag("--out").unwrap_or_else(|| "target/evaluation".into()));
     if args.switch("--tidy") {
         tidy(
             n,

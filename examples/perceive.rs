@@ -21,7 +21,7 @@ const USAGE: &str = "usage: perceive --scene SCENE.json [--out DIR] [--noise]
        perceive --rgb RGB.png --depth DEPTH.png --camera CAMERA.json [--out DIR]
 
 Renders the scene from the PR2's head camera (or reads a real RGB-D frame) and segments it.
-DIR (default perceive_out) gets rgb.png, depth.png (16-bit mm), cloud.ply and cloud.pcd
+DIR (default target/perceive_out) gets rgb.png, depth.png (16-bit mm), cloud.ply and cloud.pcd
 (points in base_footprint with normals, colours and segment labels) and segments.json.
 --noise adds Kinect-like depth noise to a rendered frame. Exit status 0 on success, 2 on bad
 input (the problem on stderr). See docs/cli.md.";
@@ -47,7 +47,7 @@ fn main() {
         0,
     );
     let flag = |n: &str| args.value(n);
-    let out = PathBuf::from(flag("--out").unwrap_or_else(|| "perceive_out".into()));
+    let out = PathBuf::from(flag("--out").unwrap_or_else(|| "target/perceive_out".into()));
     let t0 = Instant::now();
     if flag("--scene").is_some()
         && ["--rgb", "--depth", "--camera"]

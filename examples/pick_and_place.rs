@@ -7,7 +7,7 @@
 //! with "then"). `--noise` adds Kinect-like depth noise; `--seed N` seeds everything.
 //! `--rgb RGB.png --depth DEPTH.png --camera CAMERA.json` give the first look from a real
 //! frame (the world to act in is still the scene).
-//! DIR (default `pick_and_place_out`) gets `report.json` and PNG pictures per step: the
+//! DIR (default `target/pick_and_place_out`) gets `report.json` and PNG pictures per step: the
 //! camera view with the chosen segment and grasp, the placement heat map, and top views.
 
 #[path = "common/args.rs"]
@@ -33,7 +33,7 @@ relation. With no arguments: the built-in scene and a dialogue on the terminal (
 the demo instruction). With --scene, give --instruction or type instructions at a
 terminal: the demo instruction is never used on a scene of yours. --answers gives the
 replies to the robot's questions, in order, separated by ';'. DIR (default
-pick_and_place_out) gets report.json (steps with their outcome and failure, final object
+target/pick_and_place_out) gets report.json (steps with their outcome and failure, final object
 poses) and PNG pictures unless --no-pictures. Exit status 0 when the report was written
 (a step may still have failed: see its failure), 2 on bad input (the problem on stderr).
 See docs/cli.md.";
@@ -104,7 +104,7 @@ fn main() {
     );
     let flag = |n: &str| args.value(n);
     let pictures = !args.switch("--no-pictures");
-    let out = PathBuf::from(flag("--out").unwrap_or_else(|| "pick_and_place_out".into()));
+    let out = PathBuf::from(flag("--out").unwrap_or_else(|| "target/pick_and_place_out".into()));
     let scene_text = match flag("--scene") {
         Some(p) => {
             std::fs::read_to_string(&p).unwrap_or_else(|e| fail(&format!("cannot read {p}: {e}")))
