@@ -188,8 +188,8 @@ fn every_obstacle_kind_is_checked_as_parry_measures_it() {
 
 /// A gripper a few millimetres above a box on the table (tabletop problem 1006): the
 /// palm's cylinder is cleared by its bounding box under separating axes. Parry's
-/// intersection test, which the checker used to confirm with, calls this pair
-/// intersecting 3.5 mm apart.
+/// intersection test calls this pair intersecting 3.5 mm apart, which is why the checker
+/// confirms by parry's distance query instead.
 #[test]
 fn a_box_millimetres_from_an_obstacle_is_free() {
     let robot = Robot::pr2();

@@ -473,7 +473,7 @@ fn rarer_phrasings_of_a_relation_mean_what_the_common_ones_do() {
         assert_eq!((c, cats), mug, "`{s}`");
         assert_eq!(place, Some((rel, vec![reference])), "`{s}`");
     }
-    // "in back of" was read as "in" (inside) the bowl "at the back".
+    // "in back of" is behind, not "in" (inside) the bowl "at the back".
     assert_eq!(
         read("put the red mug in back of the bowl").2.unwrap().0,
         Relation::Behind
@@ -509,7 +509,7 @@ fn beside_places_on_the_side_the_object_stands_on_and_picks_by_nearness() {
             .beside
     );
     // The thing next to the bowl is the can (the mug is farther), not the bowl itself
-    // ("beside" was ignored and "bowl" taken for the head noun).
+    // (not "beside" ignored and "bowl" taken for the head noun).
     let e = parse_expression("the thing next to the bowl").unwrap();
     assert!(e.categories.is_empty() && e.beside.is_some());
     let g = ground(&views, &e, None, &GroundOptions::default()).unwrap();
@@ -684,10 +684,13 @@ fn only_fillers_before_the_place_verb_let_it_lead() {
     assert_eq!(place, Some((Relation::Inside, vec![Category::Box])));
 }
 
-/// Instructions written after the phrasing rules, before checking them. Of the 30, 27 read
-/// as meant then (all of these but "carefully place ...", which failed and was fixed
-/// after); "in between" was refused as it should be; "I want the white cube behind the
-/// bottle" (no verb) is still read as a pick only, so it is not here.
+/// Instructions written after the phrasing rules and without looking at how the parser
+/// reads them, so that they test the rules on wording the rules were not written for. Of
+/// the 30 written, 26 are here as held-out cases; "carefully place ..." is here too, but
+/// the parser's fillers rule comes from it, so it is not held out. "in between" is no
+/// relation of the contract and must be refused (the last check here); "I want the white
+/// cube behind the bottle" (no verb) is the source of the wish rule and is tested in
+/// `only_fillers_before_the_place_verb_let_it_lead`.
 #[test]
 fn a_held_out_list_of_instructions_reads_as_meant() {
     use Category::*;

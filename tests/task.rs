@@ -143,8 +143,8 @@ fn tidy_up_finds_a_box_the_category_model_misreads() {
 #[test]
 fn a_bottle_goes_into_a_box_seen_from_its_corner_and_stands() {
     // An open box turned seen from the robot, a ball in it: its points' principal axes
-    // are off its edges, and the box along them was centimetres too large, so that the
-    // bottle beside the ball went onto the wall.
+    // are off its edges, and the box along them is centimetres too large, which would put
+    // the bottle beside the ball onto the wall.
     for (yaw, seed) in [(-1.02, 1), (1.47, 2), (-0.92, 3)] {
         let scene = Scene::from_json(&format!(
             r#"{{"table": {{"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.70]}},

@@ -1605,12 +1605,12 @@ fn hand_jobs(
             }
             // The top-down hands and the hand turned a quarter slide along their height axis
             // (z) so that the pads straddle the object's widest chord through the segment's
-            // centre; the top-down hands are searched unslid as well. (Sliding the hand
-            // closing across the curvature axis too, or to the local centre of the points
-            // within 3 cm, cost a fifth of the search and changed no evaluated figure by
-            // more than an episode. The hand turned a quarter, searched unslid as well, was
-            // a fifth of all searches and gave 3% of the top grasps over 360 objects; without
-            // it `grasp_eval` and `evaluate` moved by at most an object.)
+            // centre; the top-down hands are searched unslid as well. (The hand closing
+            // across the curvature axis is not slid, nor slid to the local centre of the
+            // points within 3 cm: that costs a fifth of the search and moves no evaluated
+            // figure by more than an episode. The hand turned a quarter is not searched
+            // unslid: that would be a fifth of all searches for 3% of the top grasps over
+            // 360 objects, and `grasp_eval` and `evaluate` differ by at most an object.)
             let mut origins = vec![p];
             if slide != Slide::No {
                 let z = r * Vector3::z();

@@ -250,9 +250,9 @@ impl Task {
             seed: from,
             rng_seed: self.opts.seed.wrapping_add(k),
             // A budget of samples, not of time, so that the answer does not depend on the
-            // machine's load; the timeout is a safety net far beyond the budget (20 ms was
-            // reached when collision checks filled the sweep on a loaded machine, and
-            // episodes came out differently run alone and in a batch).
+            // machine's load; the timeout is a safety net far beyond the budget (a 20 ms
+            // timeout is reached when collision checks fill the sweep on a loaded machine,
+            // and episodes then come out differently run alone and in a batch).
             max_samples,
             timeout: Duration::from_secs(1),
             max_attempts,
@@ -840,8 +840,9 @@ impl Task {
                     // A little larger than seen: the far side is hidden and depth is noisy.
                     // What already stands in the container to put it in is seen from above, its
                     // top's outline nearly whole: 5 mm is margin enough, and the 2 cm of the rest
-                    // left no room for a third object in a box that holds three (held-out tidy
-                    // scenes from 8,100,000: 85.3% of objects in the right box, was 81.1%).
+                    // would leave no room for a third object in a box that holds three (held-out
+                    // tidy scenes from 8,100,000: 85.3% of objects in the right box with 5 mm,
+                    // 81.1% with 2 cm).
                     let in_container = rel == Relation::Inside
                         && k != ref_view
                         && (v.centre - p.views[ref_view].rect.centre).norm()
@@ -850,7 +851,8 @@ impl Task {
                         // Into a container the margins of its walls, of what stands in it and of
                         // the held object add up in a small space: half the held object's
                         // margin there (fresh tidy scenes from 8,200,000: 84.0% in the right
-                        // box, was 81.8%; 7M and 6M placing unchanged or better).
+                        // box with half the margin, 81.8% with all of it; placing on the seeds
+                        // from 7M and 6M as good or better).
                         if rel == Relation::Inside { 0.005 } else { 0.01 }
                     } else if in_container {
                         0.005
