@@ -33,9 +33,10 @@ relation. With no arguments: the built-in scene and a dialogue on the terminal (
 the demo instruction). With --scene, give --instruction or type instructions at a
 terminal: the demo instruction is never used on a scene of yours. --answers gives the
 replies to the robot's questions, in order, separated by ';'. DIR (default
-target/pick_and_place_out) gets report.json (steps with their outcome and failure, final object
-poses) and PNG pictures unless --no-pictures. Exit status 0 when the report was written
-(a step may still have failed: see its failure), 2 on bad input (the problem on stderr).
+target/pick_and_place_out) gets report.json (steps with their outcome and failure, final
+object poses) and PNG pictures unless --no-pictures. Exit status 0 when the report was
+written (a step may still have failed: see its failure), 2 on bad input (the problem on
+stderr).
 See docs/cli.md.";
 
 fn fail(msg: &str) -> ! {
