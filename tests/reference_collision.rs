@@ -429,7 +429,7 @@ fn min_distance(
 }
 
 #[test]
-#[ignore = "a measurement of Robot::pr2_exact (about 7 minutes): `cargo test --release --test reference_collision -- --ignored --nocapture`; one missed state is open"]
+#[ignore = "about 7 minutes on 2 cores: `.ci/run` runs it in its reference step (`cargo test --release --test reference_collision -- --ignored --nocapture`)"]
 fn the_checker_matches_the_official_meshes_on_random_tabletop_states() {
     let Some(dir) = reference() else { return };
     let o = official(&dir);
