@@ -29,6 +29,27 @@ fn benches(c: &mut Criterion) {
             black_box(checker.is_free(&qs[i]))
         })
     });
+    // The same on the exact PR2 (the official meshes' convex pieces).
+    let exact = Robot::pr2_exact();
+    let exact_spheres = RobotSpheres::pr2_exact(&exact).unwrap();
+    let pe = tabletop_problem(&exact, &exact_spheres, 1000);
+    let exact_checker = right_arm_checker(&exact, &exact_spheres, &pe.state, &pe.obstacles);
+    c.bench_function("check_random_right_arm_configuration_exact_pr2", |b| {
+        b.iter(|| {
+            i = (i + 1) % qs.len();
+            black_box(exact_checker.is_free(&qs[i]))
+        })
+    });
+    c.bench_function("build_right_arm_checker_exact_pr2", |b| {
+        b.iter(|| {
+            black_box(right_arm_checker(
+                &exact,
+                &exact_spheres,
+                &pe.state,
+                &pe.obstacles,
+            ))
+        })
+    });
     let validator = MotionValidator::new(&checker, 0.01);
     c.bench_function("validate_start_goal_edge", |b| {
         b.iter(|| black_box(validator.edge_valid(&p.start, &p.goal)))

@@ -16,7 +16,7 @@ use super::CollisionError;
 use super::cloud::PointGrid;
 use super::convert::{geometry_to_parry, pose_to_parry};
 use super::fit::{Primitive, Shape, cover_with_spheres};
-use super::gjk::{Support, distance as gjk_distance, support_of};
+use super::gjk::{Support, support_of, within as gjk_within};
 use super::shapes::{
     CompiledObstacle, Kernel, Obb, Obstacle, ObstacleShape, geometry_kernel, kernel_box,
     kernel_hits, kernel_radius, obb_overlap, obb_overlap_in,
@@ -178,6 +178,8 @@ struct Scratch {
     poses: Vec<(Matrix3<f64>, Vector3<f64>)>,
     /// World centres of one body's spheres.
     centres: Vec<Vector3<f64>>,
+    /// World centres of the first body's spheres of a moving pair.
+    pair_centres: Vec<Vector3<f64>>,
     /// One body's primitives posed in the world: (kernel, world-to-local, origin, bound).
     prims: Vec<(Kernel, Matrix3<f64>, Vector3<f64>, f64)>,
     /// One body's primitive bounds in the world: (centre, padded radius).
@@ -444,7 +446,7 @@ fn shapes_within(
                 let xob = xb * ob;
                 if let (Some(ga), Some(gb)) = (support_of(sa, &xoa), support_of(sb, &xob)) {
                     let limit = pad.max(0.0) + CONTACT_TOLERANCE;
-                    return gjk_distance(&ga, &gb, limit) <= limit;
+                    return gjk_within(&ga, &gb, limit);
                 }
             }
             let pb = pose_to_parry(&(xb * ob));
@@ -1600,6 +1602,7 @@ impl GroupChecker {
         let Scratch {
             poses,
             centres,
+            pair_centres,
             prims: wp,
             bounds: wbounds,
             obbs,
@@ -1669,6 +1672,33 @@ impl GroupChecker {
                 continue;
             }
             if a.exact_prims && b.exact_prims {
+                // Sphere against sphere first: the spheres hold the pieces, so pairs whose
+                // spheres all miss are clear without a box test.
+                if a.spheres.len() <= MAX_SPHERES
+                    && b.spheres.len() <= MAX_SPHERES
+                    && !a.spheres.centres.is_empty()
+                    && !b.spheres.centres.is_empty()
+                {
+                    pair_centres.clear();
+                    pair_centres.extend(a.spheres.centres.iter().map(|c| ra * c + ta));
+                    let meet = b
+                        .spheres
+                        .centres
+                        .iter()
+                        .zip(&b.spheres.radii)
+                        .any(|(c, r)| {
+                            let c = rb * c + tb;
+                            let rba = r + pp + a.spheres.bound_radius;
+                            (c - ca).norm_squared() <= rba * rba
+                                && pair_centres.iter().zip(&a.spheres.radii).any(|(c2, r2)| {
+                                    let s = r + r2 + pp;
+                                    (c - c2).norm_squared() <= s * s
+                                })
+                        });
+                    if !meet {
+                        continue;
+                    }
+                }
                 for (k, mk) in [(i, a), (j, b)] {
                     if obbs_posed & (1 << k) == 0 {
                         let (r, t) = &poses[mk.joint];
@@ -1805,7 +1835,7 @@ impl GroupChecker {
                     let (o, sh) = &m.shapes[k];
                     let limit = pad + CONTACT_TOLERANCE;
                     if let Some(g) = support_of(sh, &(iso(i) * o)) {
-                        return gjk_distance(&g, &Support::Ball(0.0, *p), limit) <= limit;
+                        return gjk_within(&g, &Support::Ball(0.0, *p), limit);
                     }
                     let pt = parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32);
                     let pose = pose_to_parry(&(iso(i) * o));

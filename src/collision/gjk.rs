@@ -45,18 +45,22 @@ impl Support<'_> {
                 r * arg + t
             }
             Support::PointsF32(pts, r, t) => {
+                // The vertex is chosen in f32 (the points' own precision; a tie within
+                // rounding picks a vertex at most ~1e-7 m behind the extreme), then posed in
+                // f64.
                 let l = r.tr_mul(d);
-                let mut best = f64::NEG_INFINITY;
-                let mut arg = Vector3::zeros();
-                for p in pts.iter() {
-                    let q = Vector3::new(p.x as f64, p.y as f64, p.z as f64);
-                    let s = q.dot(&l);
+                let (lx, ly, lz) = (l.x as f32, l.y as f32, l.z as f32);
+                let mut best = f32::NEG_INFINITY;
+                let mut arg = 0;
+                for (k, p) in pts.iter().enumerate() {
+                    let s = p.x * lx + p.y * ly + p.z * lz;
                     if s > best {
                         best = s;
-                        arg = q;
+                        arg = k;
                     }
                 }
-                r * arg + t
+                let p = pts.get(arg).copied().unwrap_or_default();
+                r * Vector3::new(p.x as f64, p.y as f64, p.z as f64) + t
             }
             Support::Cuboid(h, r, t) => {
                 let l = r.tr_mul(d);
@@ -217,14 +221,32 @@ fn closest_triangle(s: &mut Vec<Vector3<f64>>) -> Vector3<f64> {
 /// The distance between two convex shapes (0 when they intersect), to within about
 /// `1e-9` m. Stops early, answering a lower bound, once the distance is certainly above
 /// `stop`.
+#[cfg(test)]
 pub(crate) fn distance(a: &Support, b: &Support, stop: f64) -> f64 {
+    gjk(a, b, stop, f64::NEG_INFINITY)
+}
+
+/// Whether two convex shapes come within `limit` of each other: [`distance`] stopped as
+/// soon as either bound decides (a point of the Minkowski difference within `limit` of the
+/// origin, or a separating plane farther than it).
+pub(crate) fn within(a: &Support, b: &Support, limit: f64) -> bool {
+    gjk(a, b, limit, limit) <= limit
+}
+
+/// GJK answering the distance, a lower bound above `stop`, or an upper bound at most
+/// `accept`.
+fn gjk(a: &Support, b: &Support, stop: f64, accept: f64) -> f64 {
     let cso = |d: &Vector3<f64>| a.support(d) - b.support(&-d);
     let mut v = cso(&Vector3::x());
-    let mut s: Vec<Vector3<f64>> = vec![v];
+    let mut s: Vec<Vector3<f64>> = Vec::with_capacity(4);
+    s.push(v);
     for _ in 0..64 {
         let vv = v.norm_squared();
         if vv <= 1e-24 {
             return 0.0;
+        }
+        if vv <= accept * accept && accept >= 0.0 {
+            return vv.sqrt();
         }
         let w = cso(&-v);
         // Lower bound from the separating plane through w.

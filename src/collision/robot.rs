@@ -5,7 +5,7 @@ use parry3d::bounding_volume::{Aabb, BoundingVolume};
 use parry3d::shape::SharedShape;
 
 use super::convert::{geometry_to_parry, pose_from_parry, pose_to_parry};
-use super::gjk::{distance, support_of};
+use super::gjk::{support_of, within};
 use crate::kinematics::{FkWorkspace, LinkId, Robot};
 
 /// Collision shapes of every link (primitives from the URDF), ready for exact checks.
@@ -118,7 +118,7 @@ fn shapes_within(
     if sa.as_convex_polyhedron().is_some() || sb.as_convex_polyhedron().is_some() {
         let (xa, xb) = (pose_from_parry(pa), pose_from_parry(pb));
         if let (Some(ga), Some(gb)) = (support_of(sa, &xa), support_of(sb, &xb)) {
-            return distance(&ga, &gb, margin) <= margin;
+            return within(&ga, &gb, margin);
         }
     }
     if margin <= 0.0 {

@@ -223,8 +223,7 @@ pub(crate) fn cover_collisions(
                     .zip(&shapes)
                     .any(|((x, s), (iso, _))| match super::gjk::support_of(s, iso) {
                         Some(g) => {
-                            super::gjk::distance(&g, &super::gjk::Support::Ball(0.0, c), limit)
-                                <= limit
+                            super::gjk::within(&g, &super::gjk::Support::Ball(0.0, c), limit)
                         }
                         None => (s.distance_to_point(x, pt, true) as f64) <= limit,
                     })
