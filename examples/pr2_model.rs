@@ -23,8 +23,11 @@ use pickplace::collision::{RobotSpheres, TriMesh};
 use pickplace::kinematics::{DisableReason, Robot};
 use pickplace::nalgebra::Point3;
 
-/// Pairs closer than this count as colliding in the collision-matrix sampling (m).
-const ACM_MARGIN: f64 = 0.01;
+/// Pairs closer than this count as colliding in the collision-matrix sampling (m). MoveIt's
+/// Setup Assistant counts contact only; 2 mm keeps every pair that comes that close in some
+/// sample (a margin for the states no sample hit), while pairs the mechanism holds apart,
+/// such as the upper arm and the forearm roll link, are disabled as in the official SRDF.
+const ACM_MARGIN: f64 = 0.002;
 /// The culling spheres: grid cell and largest radius (m).
 const SPHERE_CELL: f64 = 0.01;
 const SPHERE_RADIUS: f64 = 0.05;
