@@ -14,6 +14,7 @@
 //! Entry points: [`Task`], [`Operator`], [`Scripted`], [`StepReport`], [`tidy_up`].
 
 mod execute;
+mod failure;
 mod report;
 
 use std::collections::VecDeque;
@@ -34,6 +35,7 @@ use crate::world::segment::{Plane, SegmentOptions, labelled_cloud_of, segment_fr
 use crate::world::{Scene, SceneError};
 
 pub use execute::{Execution, settle};
+pub use failure::{Reason, Stage, StepFailure};
 pub use report::{draw_camera_view, draw_top_view};
 
 /// What a question asks about.
