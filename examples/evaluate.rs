@@ -118,7 +118,8 @@ struct Tally {
     /// Of total_us: perceiving, grasp candidates, reaching a grasp, placing.
     stage_us: [f64; 4],
     actions: usize,
-    failures: BTreeMap<String, usize>,
+    /// Failed steps by stage, then reason.
+    failures: BTreeMap<String, BTreeMap<String, usize>>,
     /// Scenes where no reference had a feasible relation (not counted as episodes).
     infeasible: usize,
 }
@@ -379,8 +380,12 @@ fn main() {
                     let _ = std::fs::write(format!("{dir}/{seed}.txt"), &text);
                 }
                 if let Some(f) = &rep.failure {
-                    let stage = f.split(':').next().unwrap_or("").to_owned();
-                    *tally.failures.entry(stage).or_default() += 1;
+                    *tally
+                        .failures
+                        .entry(f.stage.to_string())
+                        .or_default()
+                        .entry(f.reason.to_string())
+                        .or_default() += 1;
                     if args_verbose() {
                         eprintln!(
                             "seed {seed}: [{}] `{text}` (reference {}; asked {:?}): {f}",
@@ -418,8 +423,11 @@ fn main() {
             s.stage_us[k] += t.stage_us[k];
         }
         s.actions += t.actions;
-        for (k, v) in &t.failures {
-            *s.failures.entry(k.clone()).or_default() += v;
+        for (stage, reasons) in &t.failures {
+            let into = s.failures.entry(stage.clone()).or_default();
+            for (reason, n) in reasons {
+                *into.entry(reason.clone()).or_default() += n;
+            }
         }
     }
     let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
@@ -467,7 +475,7 @@ fn main() {
         md.push_str(&format!("| {name} | {v:.1}% | {paper:.1}% |\n"));
     }
     md.push_str(&format!(
-        "| Questions per instruction | {:.2} | |\n| Computation per instruction (ms, rendering excluded) | {:.0} | ~20000 |\n\nMedian {:.0} ms, 95th percentile {:.0} ms. Of which (ms per instruction): perceiving {:.0}, grasp candidates {:.0}, reaching a grasp {:.0}, placing {:.0}, grounding and the rest {:.0}\n\nFailures by stage: {:?}\n\nScenes skipped because no reference had a feasible relation (by the brute-force check from the true scene): {}\n\nReproduce: `cargo run --release --example evaluate -- {n} --first {first}{}`\n",
+        "| Questions per instruction | {:.2} | |\n| Computation per instruction (ms, rendering excluded) | {:.0} | ~20000 |\n\nMedian {:.0} ms, 95th percentile {:.0} ms. Of which (ms per instruction): perceiving {:.0}, grasp candidates {:.0}, reaching a grasp {:.0}, placing {:.0}, grounding and the rest {:.0}\n\nFailures by stage and reason: {:?}\n\nScenes skipped because no reference had a feasible relation (by the brute-force check from the true scene): {}\n\nReproduce: `cargo run --release --example evaluate -- {n} --first {first}{}`\n",
         s.questions as f64 / s.episodes as f64,
         s.total_us / 1e3 / s.episodes as f64,
         median_ms,

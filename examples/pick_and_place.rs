@@ -81,7 +81,7 @@ fn summary(r: &StepReport) -> String {
         r.plan_us / 1e3
     );
     if let Some(f) = &r.failure {
-        s.push_str(&format!("\n    stopped at {f}"));
+        s.push_str(&format!("\n    stopped at {f} ({})", f.reason));
     }
     s
 }

@@ -1,6 +1,6 @@
 //! The main job end to end in the simulated world.
 
-use pickplace::task::{Scripted, Task, TaskOptions};
+use pickplace::task::{Reason, Scripted, Stage, Task, TaskOptions};
 use pickplace::world::Scene;
 
 fn demo() -> Scene {
@@ -51,16 +51,15 @@ fn ambiguity_is_asked_about_and_failures_are_reported_by_stage() {
         &mut Scripted::default(),
     );
     assert!(!r[0].questions.is_empty());
-    assert!(
-        r[0].failure.as_deref().unwrap().starts_with("grounding"),
-        "{:?}",
-        r[0].failure
-    );
+    let f = r[0].failure.as_ref().unwrap();
+    assert!(f.is(Stage::Ground, Reason::NoAnswer), "{f:?}");
     assert!(!r[0].grasped);
-    // Unknown words: a language failure, nothing moved.
+    // Unknown words: stopped at grounding, nothing moved.
     let before = task.scene.clone();
     let r = task.run("pick up the flurble", &mut Scripted::default());
-    assert!(r[0].failure.as_deref().unwrap().starts_with("language"));
+    let f = r[0].failure.as_ref().unwrap();
+    assert!(f.is(Stage::Ground, Reason::UnknownWords), "{f:?}");
+    assert!(f.detail.contains("flurble"), "{f}");
     assert_eq!(task.scene, before);
 }
 

@@ -12,8 +12,35 @@ pub enum Turn {
     Resolved(usize),
     /// A question for the operator.
     Ask(String),
-    /// No target: why, in a sentence.
-    Failed(String),
+    /// No target, and why.
+    Failed(Unresolved),
+}
+
+/// Why a dialogue ends with no target; `Display` is the sentence for the operator.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Unresolved {
+    /// Nothing matches: the phrase ("a red can").
+    NotSeen(String),
+    /// Grounding failed for another reason.
+    Ground(GroundError),
+    /// Every candidate was turned down.
+    NoOtherCandidate,
+    /// A "yes" with no question asked.
+    NothingAsked,
+}
+
+impl std::fmt::Display for Unresolved {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Unresolved::NotSeen(phrase) => write!(f, "I cannot see {phrase}."),
+            Unresolved::Ground(e) => write!(f, "{e}"),
+            Unresolved::NoOtherCandidate => {
+                f.write_str("I have no other candidate; please describe it differently.")
+            }
+            Unresolved::NothingAsked => f.write_str("nothing was asked"),
+        }
+    }
 }
 
 /// A dialogue about one referring expression.
@@ -93,9 +120,9 @@ impl<'a> Dialogue<'a> {
                     Some(rest) => format!("a {rest}"),
                     None => expr,
                 };
-                Turn::Failed(format!("I cannot see {phrase}."))
+                Turn::Failed(Unresolved::NotSeen(phrase))
             }
-            Err(e) => Turn::Failed(e.to_string()),
+            Err(e) => Turn::Failed(Unresolved::Ground(e)),
             Ok(g) => {
                 self.scores = g.scores.clone();
                 let mut c: Vec<usize> = g
@@ -114,9 +141,7 @@ impl<'a> Dialogue<'a> {
                     c = rest;
                 }
                 match c.len() {
-                    0 => Turn::Failed(
-                        "I have no other candidate; please describe it differently.".into(),
-                    ),
+                    0 => Turn::Failed(Unresolved::NoOtherCandidate),
                     1 if g.scores[c[0]] >= self.opts.confident => Turn::Resolved(c[0]),
                     _ => {
                         self.queue = c;
@@ -138,9 +163,7 @@ impl<'a> Dialogue<'a> {
             self.queue = rest;
         }
         if self.queue.is_empty() {
-            return Turn::Failed(
-                "I have no other candidate; please describe it differently.".into(),
-            );
+            return Turn::Failed(Unresolved::NoOtherCandidate);
         }
         let k = self.queue.remove(0);
         self.asked = Some(k);
@@ -155,7 +178,7 @@ impl<'a> Dialogue<'a> {
         match parse_reply(text) {
             Ok(Reply::Yes) => match self.asked {
                 Some(k) => Turn::Resolved(k),
-                None => Turn::Failed("nothing was asked".into()),
+                None => Turn::Failed(Unresolved::NothingAsked),
             },
             Ok(Reply::No) => {
                 if let Some(k) = self.asked.take() {

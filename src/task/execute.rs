@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 
-use super::{Perception, StepReport, Task};
+use super::{Perception, Reason, Stage, StepFailure, StepReport, Task};
 use crate::collision::{AttachedObject, CheckerOptions, GroupChecker, ObstacleShape};
 use crate::grasp::{
     Arm, Grasp, GraspOptions, HeuristicScorer, Reachability, ReachabilityOptions, check_on_shape,
@@ -144,6 +144,25 @@ struct ArmGrasps {
     grasps: Vec<Grasp>,
     /// How many grasps (the first) reach a rough goal of the placement.
     placeable: usize,
+}
+
+/// The target's distance from the nearer shoulder of the arms `tried` (m), when no grasp in
+/// `grasps` puts the wrist of any of them within reach ([`wrist_in_reach`]).
+fn beyond_reach(
+    tried: &[ArmGrasps],
+    grasps: &[Grasp],
+    view: &crate::lang::features::SegmentView,
+) -> Option<f64> {
+    if tried
+        .iter()
+        .any(|a| grasps.iter().any(|g| wrist_in_reach(a.arm, &g.pose)))
+    {
+        return None;
+    }
+    tried
+        .iter()
+        .map(|a| (view.centre - a.arm.shoulder_xy()).norm())
+        .min_by(f64::total_cmp)
 }
 
 /// Where the object would go, roughly, for `rel` with reference view `r` (object centre).
@@ -406,9 +425,9 @@ impl Task {
         let (g0, r0, s0) = (report.grasp_us, report.reach_us, report.simulate_us);
         let mut sampled = None;
         let mut exec = self.execute_inner(p, target, place_req, None, &mut sampled, report);
-        let out_of_reach = report.failure.as_deref().is_some_and(|f| {
-            f.starts_with("place: out_of_reach")
-                || f.starts_with("place: no placement could be reached")
+        let out_of_reach = report.failure.as_ref().is_some_and(|f| {
+            f.is(Stage::Place, Reason::OutOfReach)
+                || f.is(Stage::Place, Reason::NoReachablePlacement)
         });
         // Held, but set back down because no placement was within the arm's reach: a person
         // tries once more with the other hand.
@@ -460,13 +479,20 @@ impl Task {
         let view = &p.views[target];
         let label = view.label;
         let Some(obj_id) = self.object_of(view) else {
-            report.failure = Some("world: the chosen segment is no object".into());
+            report.failure = Some(StepFailure::new(
+                Stage::Perceive,
+                Reason::NotAnObject,
+                "the chosen segment is no object",
+            ));
             return exec;
         };
         let oi = self
             .scene
             .object_index(&obj_id)
             .expect("object_of returns scene ids");
+        let failed = |stage, reason, detail: String| {
+            StepFailure::new(stage, reason, detail).with_ids([Some(obj_id.clone())])
+        };
         // Grasps.
         // More candidates than usual, less those whose wrist the arm cannot reach at all:
         // far objects are reached only by leaning grasps that rank below the top-down ones,
@@ -494,14 +520,15 @@ impl Task {
         let sampled = match result {
             Ok(r) if !r.grasps.is_empty() => r.grasps,
             Ok(r) => {
-                report.failure = Some(format!(
-                    "grasp: {}",
-                    r.reason.map(|x| x.explain()).unwrap_or("no grasp")
+                report.failure = Some(failed(
+                    Stage::Grasp,
+                    Reason::NoGrasp,
+                    r.reason.map(|x| x.explain()).unwrap_or("no grasp").into(),
                 ));
                 return exec;
             }
             Err(e) => {
-                report.failure = Some(format!("grasp: {e}"));
+                report.failure = Some(failed(Stage::Grasp, Reason::InvalidCloud, e.to_string()));
                 return exec;
             }
         };
@@ -570,7 +597,7 @@ impl Task {
         match prepare(self, only.unwrap_or(Arm::Right)) {
             Ok(a) => queue.push(a),
             Err(e) => {
-                report.failure = Some(format!("grasp: {e}"));
+                report.failure = Some(failed(Stage::Grasp, Reason::InvalidCloud, e.to_string()));
                 return exec;
             }
         }
@@ -588,7 +615,8 @@ impl Task {
                 Ok(a) if a.placeable > queue[0].placeable => queue.insert(0, a),
                 Ok(a) => queue.push(a),
                 Err(e) => {
-                    report.failure = Some(format!("grasp: {e}"));
+                    report.failure =
+                        Some(failed(Stage::Grasp, Reason::InvalidCloud, e.to_string()));
                     return exec;
                 }
             }
@@ -598,7 +626,8 @@ impl Task {
                 match prepare(self, Arm::Left) {
                     Ok(a) => queue.push(a),
                     Err(e) => {
-                        report.failure = Some(format!("grasp: {e}"));
+                        report.failure =
+                            Some(failed(Stage::Grasp, Reason::InvalidCloud, e.to_string()));
                         return exec;
                     }
                 }
@@ -659,10 +688,35 @@ impl Task {
             }
         }
         let (Some((x_grasp, qg, x_tool_obj, width)), Some(chain)) = (held, reached_by) else {
-            report.failure = Some(if reachable_any {
-                "grasp: the grasps tried did not hold".into()
+            report.failure = Some(if reachable_any && report.grasp_attempts > 0 {
+                failed(
+                    Stage::Execute,
+                    Reason::NotHeld,
+                    "the grasps tried did not hold".into(),
+                )
+            } else if reachable_any {
+                failed(
+                    Stage::Plan,
+                    Reason::NoPath,
+                    "no motion to the pre-grasp of a reachable grasp was found".into(),
+                )
+            } else if let Some(d) = beyond_reach(&queue, &sampled, view) {
+                // No grasp puts the wrist where an arm can bring it: decided before any
+                // motion, from the geometry alone.
+                failed(
+                    Stage::Grasp,
+                    Reason::OutOfReach,
+                    format!(
+                        "the object is {d:.2} m from the nearer shoulder: no grasp puts the \
+                         wrist within the arm's reach"
+                    ),
+                )
             } else {
-                "grasp: no grasp is reachable without collision by either arm".into()
+                failed(
+                    Stage::Grasp,
+                    Reason::NoReachableGrasp,
+                    "no grasp is reachable without collision by either arm".into(),
+                )
             });
             self.back_home();
             return exec;
@@ -710,7 +764,7 @@ impl Task {
         let carrying = match self.arm_checker(&[], &others, std::slice::from_ref(&attached)) {
             Ok(c) => c,
             Err(e) => {
-                report.failure = Some(format!("plan: {e}"));
+                report.failure = Some(failed(Stage::Plan, Reason::InvalidScene, e.to_string()));
                 self.put_down(oi, &x_grasp, &x_tool_obj);
                 return exec;
             }
@@ -737,7 +791,11 @@ impl Task {
                 .find(|q| self.motion(&carrying, &qg, q, report).is_ok());
         }
         let Some(q_lift) = q_lift else {
-            report.failure = Some("plan: cannot lift the object without collision".into());
+            report.failure = Some(failed(
+                Stage::Plan,
+                Reason::Collision,
+                "cannot lift the object without collision".into(),
+            ));
             // Let go where it stands, and the arm back out of the camera's view.
             self.put_down(oi, &x_grasp, &x_tool_obj);
             return exec;
@@ -752,8 +810,11 @@ impl Task {
         ];
         let Some((rel, ref_view)) = place_req else {
             // A pick without a place: put it back where it was.
-            report.failure =
-                Some("place: no placement was asked for; the object was put back".into());
+            report.failure = Some(failed(
+                Stage::Place,
+                Reason::NoPlacementAsked,
+                "no placement was asked for; the object was put back".into(),
+            ));
             self.put_down(oi, &x_grasp, &x_tool_obj);
             return exec;
         };
@@ -1002,7 +1063,15 @@ impl Task {
                         r
                     }
                     Err(e) => {
-                        report.failure = Some(format!("place: {e}"));
+                        let reason = match &e {
+                            crate::place::PlaceError::NotAContainer { .. } => Reason::NotAContainer,
+                            crate::place::PlaceError::SelfReference(_) => Reason::ReferenceIsTarget,
+                            _ => Reason::InvalidScene,
+                        };
+                        report.failure = Some(
+                            failed(Stage::Place, reason, e.to_string())
+                                .with_ids([report.reference_id.clone()]),
+                        );
                         self.put_down(oi, &x_grasp, &x_tool_obj);
                         return exec;
                     }
@@ -1055,16 +1124,52 @@ impl Task {
             exec.map = Some(result.map.clone());
             if result.placements.is_empty() {
                 // Room on the table but none within the arm's reach is a different failure.
-                let beyond = result.status == crate::place::PlaceStatus::NoRoom
-                    && place(&ps, target, rel, ref_view, &prior, &popts)
-                        .is_ok_and(|r| !r.placements.is_empty());
-                report.failure = Some(if beyond {
-                    "place: out_of_reach: there is room, but beyond the arm's reach from where the robot stands".into()
-                } else if result.status == crate::place::PlaceStatus::NoSupport {
-                    "place: no_support: nothing stays on top of that (a round top, or an open one the object does not span)".into()
+                // (The distance from the shoulder of the nearest room, when there is room.)
+                let shoulder = self.arm.shoulder_xy();
+                let beyond = if result.status == crate::place::PlaceStatus::NoRoom {
+                    place(&ps, target, rel, ref_view, &prior, &popts)
+                        .ok()
+                        .and_then(|r| {
+                            r.placements
+                                .iter()
+                                .map(|pl| (pl.body.centre.xy() - shoulder).norm())
+                                .min_by(f64::total_cmp)
+                        })
                 } else {
-                    format!("place: {}", result.status.as_str())
-                });
+                    None
+                };
+                let (reason, detail) = match (beyond, result.status) {
+                    (Some(d), _) => (
+                        Reason::OutOfReach,
+                        format!(
+                            "there is room, but beyond the arm's reach from where the robot \
+                             stands: the nearest is {d:.2} m from the {} shoulder, the arm \
+                             reaches {ARM_REACH:.2} m",
+                            self.arm.name()
+                        ),
+                    ),
+                    (None, crate::place::PlaceStatus::NoSupport) => (
+                        Reason::NoSupport,
+                        "no_support: nothing stays on top of that (a round top, or an open one \
+                         the object does not span)"
+                            .into(),
+                    ),
+                    (None, crate::place::PlaceStatus::TooLarge) => (
+                        Reason::TooLarge,
+                        "too_large: the object does not fit inside the container".into(),
+                    ),
+                    (None, s) => (
+                        Reason::NoRoom,
+                        format!(
+                            "{}: no pose satisfies the relation clear of the other objects, on \
+                             the table and supported",
+                            s.as_str()
+                        ),
+                    ),
+                };
+                report.failure = Some(
+                    failed(Stage::Place, reason, detail).with_ids([report.reference_id.clone()]),
+                );
                 if more {
                     continue 'fit;
                 }
@@ -1334,14 +1439,26 @@ impl Task {
                             && relation_holds(rel, &b(r), &b(pobj), r.wall());
                     }
                     if !report.placed {
+                        // Resting on another object: both named.
+                        let (reason, ids) = match &validity {
+                            Err(crate::world::SceneError::Overlap(a, b)) => {
+                                (Reason::Collision, vec![a.clone(), b.clone()])
+                            }
+                            _ => (Reason::NotPlaced, vec![obj_id.clone()]),
+                        };
                         let why = match validity {
                             Err(e) => e.to_string(),
                             Ok(()) if !upright => "tilted past 15 degrees".into(),
                             Ok(()) => "its centre is not over its support".into(),
                         };
-                        report.failure = Some(format!(
-                            "place: the object did not come to rest clear and upright: {why}"
-                        ));
+                        report.failure = Some(StepFailure {
+                            ids,
+                            ..StepFailure::new(
+                                Stage::Verify,
+                                reason,
+                                format!("the object did not come to rest clear and upright: {why}"),
+                            )
+                        });
                     } else if report.reference_id.is_some() && !report.relation_holds {
                         // Set down and at rest, but the perceived geometry misled the placement:
                         // said, not left for the reader to find.
@@ -1353,10 +1470,17 @@ impl Task {
                             Relation::OnTop => "on top of",
                             Relation::Inside => "inside",
                         };
-                        report.failure = Some(format!(
-                            "place: the object came to rest where it is not {phrase} {}",
-                            report.reference_id.as_deref().unwrap_or("the reference")
-                        ));
+                        report.failure = Some(
+                            failed(
+                                Stage::Verify,
+                                Reason::RelationFailed,
+                                format!(
+                                    "the object came to rest where it is not {phrase} {}",
+                                    report.reference_id.as_deref().unwrap_or("the reference")
+                                ),
+                            )
+                            .with_ids([report.reference_id.clone()]),
+                        );
                     }
                     // Retreat.
                     set_fingers(self, 0.088);
@@ -1384,8 +1508,8 @@ impl Task {
                 }
             }
             // No placement reached.
-            report.failure = Some(format!(
-                "place: no placement could be reached with the object in hand ({} without collision-free IK, {} without a pre-place, {} with a blocked descent, {} not planned{})",
+            report.failure = Some(failed(Stage::Place, Reason::NoReachablePlacement, format!(
+                "no placement could be reached with the object in hand ({} without collision-free IK, {} without a pre-place, {} with a blocked descent, {} not planned{})",
                 why[0],
                 why[1],
                 why[2],
@@ -1395,7 +1519,8 @@ impl Task {
                 } else {
                     format!(": {last_plan}")
                 }
-            ));
+            ))
+            .with_ids([report.reference_id.clone()]));
             if more {
                 continue 'fit;
             }

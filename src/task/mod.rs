@@ -11,7 +11,8 @@
 //!
 //! [`tidy_up`] decomposes a tidy-up request into such steps.
 //!
-//! Entry points: [`Task`], [`Operator`], [`Scripted`], [`StepReport`], [`tidy_up`].
+//! Entry points: [`Task`], [`Operator`], [`Scripted`], [`StepReport`] (with its
+//! [`StepFailure`]), [`tidy_up`].
 
 mod execute;
 mod failure;
@@ -26,10 +27,11 @@ use serde::Serialize;
 use crate::collision::{PointCloud, RobotSpheres};
 use crate::grasp::GripperModel;
 use crate::kinematics::Robot;
-use crate::lang::dialogue::{Dialogue, Turn};
+use crate::lang::dialogue::{Dialogue, Turn, Unresolved};
 use crate::lang::features::{CategoryModel, SegmentView, view_segments};
+use crate::lang::ground::GroundError;
 use crate::lang::ground::{GroundOptions, Reading, describe, question, readings};
-use crate::lang::parse::{Expr, Reply, parse_instruction, parse_reply};
+use crate::lang::parse::{Expr, ParseError, Reply, parse_instruction, parse_reply};
 use crate::world::camera::{Frame, Intrinsics, render};
 use crate::world::segment::{Plane, SegmentOptions, labelled_cloud_of, segment_frame_points};
 use crate::world::{Scene, SceneError};
@@ -199,8 +201,8 @@ pub struct StepReport {
     pub grasp_attempts: usize,
     /// Actions executed (grasp attempts and placements).
     pub actions: usize,
-    /// Where and why it stopped, when it did not finish ("stage: reason").
-    pub failure: Option<String>,
+    /// Where and why it stopped, when it did not finish (null in the report when it did).
+    pub failure: Option<StepFailure>,
     /// The held object's centre at the chosen placement.
     pub placement: Option<[f64; 3]>,
     /// Trajectory waypoints executed (all motions).
@@ -411,7 +413,7 @@ impl Task {
         role: Role,
         op: &mut dyn Operator,
         report: &mut StepReport,
-    ) -> Result<usize, String> {
+    ) -> Result<usize, (Reason, String)> {
         let opts = GroundOptions::default();
         // A placement's reference is never the object in hand (the referent).
         let exclude: Vec<usize> = match role {
@@ -423,10 +425,13 @@ impl Task {
         let out = loop {
             match turn {
                 Turn::Resolved(k) => break Ok(k),
-                Turn::Failed(why) => break Err(why),
+                Turn::Failed(why) => break Err((unresolved_reason(&why), why.to_string())),
                 Turn::Ask(q) => {
                     if asked >= self.opts.max_questions {
-                        break Err(format!("still unsure after {asked} questions"));
+                        break Err((
+                            Reason::Ambiguous,
+                            format!("still unsure after {asked} questions"),
+                        ));
                     }
                     asked += 1;
                     match op.answer_about(role, &q) {
@@ -435,7 +440,7 @@ impl Task {
                             // No answer: keep the question on record and stop.
                             report.questions.extend(d.questions.clone());
                             report.answers.extend(d.answers.clone());
-                            return Err(format!("no answer to `{q}`"));
+                            return Err((Reason::NoAnswer, format!("no answer to `{q}`")));
                         }
                     }
                 }
@@ -490,7 +495,11 @@ impl Task {
             Err(e) => {
                 return vec![StepReport {
                     instruction: instruction.to_owned(),
-                    failure: Some(format!("language: {e}")),
+                    failure: Some(StepFailure::new(
+                        Stage::Ground,
+                        parse_reason(&e),
+                        e.to_string(),
+                    )),
                     total_us: t0.elapsed().as_secs_f64() * 1e6,
                     ..StepReport::default()
                 }];
@@ -524,8 +533,8 @@ impl Task {
             let target =
                 match self.resolve(&p.views, &target_e, referent, Role::Target, op, &mut report) {
                     Ok(k) => k,
-                    Err(why) => {
-                        report.failure = Some(format!("grounding: {why}"));
+                    Err((reason, why)) => {
+                        report.failure = Some(StepFailure::new(Stage::Ground, reason, why));
                         report.total_us =
                             report.perceive_us + t_compute.elapsed().as_secs_f64() * 1e6;
                         out.push(report);
@@ -580,8 +589,14 @@ impl Task {
                         &mut report,
                     ) {
                         Ok(r) if r == target => {
-                            report.failure =
-                                Some("grounding: the reference is the object to move".into());
+                            report.failure = Some(
+                                StepFailure::new(
+                                    Stage::Ground,
+                                    Reason::ReferenceIsTarget,
+                                    "the reference is the object to move",
+                                )
+                                .with_ids([report.target_id.clone()]),
+                            );
                             None
                         }
                         Ok(r) => {
@@ -594,8 +609,15 @@ impl Task {
                             report.relation = Some(rel.name().to_owned());
                             Some((rel, r))
                         }
-                        Err(why) => {
-                            report.failure = Some(format!("grounding the placement: {why}"));
+                        Err((reason, why)) => {
+                            report.failure = Some(
+                                StepFailure::new(
+                                    Stage::Ground,
+                                    reason,
+                                    format!("the placement: {why}"),
+                                )
+                                .with_ids([report.target_id.clone()]),
+                            );
                             None
                         }
                     }
@@ -667,7 +689,7 @@ impl Task {
             Err(why) => {
                 return vec![StepReport {
                     instruction: request.to_owned(),
-                    failure: Some(format!("language: {why}")),
+                    failure: Some(StepFailure::new(Stage::Ground, Reason::NotFound, why)),
                     ..StepReport::default()
                 }];
             }
@@ -705,11 +727,12 @@ impl Task {
             });
             match (nearest(&obj), nearest_container) {
                 _ if tried => {
-                    report.failure = Some(
-                        "place: no_room in the container (found before, and nothing was put \
-                         away since)"
-                            .into(),
-                    )
+                    report.failure = Some(StepFailure::new(
+                        Stage::Place,
+                        Reason::NoRoom,
+                        "no_room in the container (found before, and nothing was put away \
+                         since)",
+                    ))
                 }
                 (Some(k), Some(c)) if k != c && (p.views[k].centroid - obj).norm() < 0.05 => {
                     report.target_id = self.object_of(&p.views[k]);
@@ -726,8 +749,8 @@ impl Task {
                         self.put_away += 1;
                     } else if report
                         .failure
-                        .as_deref()
-                        .is_some_and(|f| f.starts_with("place: no_room"))
+                        .as_ref()
+                        .is_some_and(|f| f.is(Stage::Place, Reason::NoRoom))
                     {
                         self.no_room.push((obj, container, self.put_away));
                     }
@@ -740,9 +763,11 @@ impl Task {
                     pictures_us = t_pic.elapsed().as_secs_f64() * 1e6;
                 }
                 _ => {
-                    report.failure = Some(
-                        "perception: the object or its container is no longer where it was".into(),
-                    )
+                    report.failure = Some(StepFailure::new(
+                        Stage::Perceive,
+                        Reason::NotFound,
+                        "the object or its container is no longer where it was",
+                    ))
                 }
             }
             // Drawing the picture is no computation of the robot's either.
@@ -770,6 +795,30 @@ impl Task {
                 (o.id.clone(), o.xyz, [q.i, q.j, q.k, q.w])
             })
             .collect()
+    }
+}
+
+/// The reason code of an instruction the parser refuses.
+fn parse_reason(e: &ParseError) -> Reason {
+    match e {
+        ParseError::Empty => Reason::EmptyInstruction,
+        ParseError::UnknownWords(_) => Reason::UnknownWords,
+        ParseError::NoTarget(_) => Reason::NoTargetNamed,
+        ParseError::NoReference(_) => Reason::NoReferenceNamed,
+        ParseError::TooLong { .. } => Reason::TooLong,
+    }
+}
+
+/// The reason code of a dialogue that ends with no object.
+fn unresolved_reason(u: &Unresolved) -> Reason {
+    match u {
+        Unresolved::NotSeen(_) | Unresolved::Ground(GroundError::NotFound { .. }) => {
+            Reason::NotFound
+        }
+        Unresolved::Ground(GroundError::NoObjects) => Reason::NoObjects,
+        Unresolved::Ground(GroundError::NoReferent) => Reason::NoReferent,
+        Unresolved::NoOtherCandidate => Reason::AllRejected,
+        Unresolved::NothingAsked => Reason::Ambiguous,
     }
 }
 
