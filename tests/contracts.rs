@@ -453,6 +453,7 @@ fn pick_and_place_binary_writes_the_report() {
     assert_eq!(s["grasped"], true, "{s}");
     assert_eq!(s["placed"], true, "{s}");
     assert_eq!(s["relation_holds"], true, "{s}");
+    assert!(s["failure"].is_null(), "a success has a null failure: {s}");
     let objs = v["final_objects"].as_array().unwrap();
     assert_eq!(objs.len(), 6);
     let cup = objs.iter().find(|o| o["id"] == "cup").unwrap();
@@ -461,4 +462,108 @@ fn pick_and_place_binary_writes_the_report() {
     for f in ["top_before.png", "top_after.png", "step1_camera.png"] {
         assert!(dir.join(f).exists(), "{f} written");
     }
+}
+
+/// The report's `failure` of a step that stopped: an object with one of the seven stages, a
+/// reason code, a sentence and the ids involved.
+fn typed_failure(s: &Value) -> (&str, &str) {
+    let f = s["failure"]
+        .as_object()
+        .unwrap_or_else(|| panic!("failure object: {s}"));
+    let mut keys: Vec<&str> = f.keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(keys, ["detail", "ids", "reason", "stage"], "{s}");
+    let stage = f["stage"].as_str().unwrap();
+    assert!(
+        [
+            "perceive", "ground", "grasp", "plan", "execute", "place", "verify"
+        ]
+        .contains(&stage),
+        "{s}"
+    );
+    let reason = f["reason"].as_str().unwrap();
+    assert!(
+        !reason.is_empty() && reason.chars().all(|c| c.is_ascii_lowercase() || c == '_'),
+        "{s}"
+    );
+    assert!(!f["detail"].as_str().unwrap().is_empty(), "{s}");
+    assert!(
+        f["ids"].as_array().unwrap().iter().all(Value::is_string),
+        "{s}"
+    );
+    (stage, reason)
+}
+
+#[test]
+fn pick_and_place_reports_a_failed_step_by_stage_and_reason() {
+    let dir = std::env::temp_dir().join(format!(
+        "pickplace_contract_pnp_fail_{}",
+        std::process::id()
+    ));
+    let report_in = |scene: &[&str], instruction: &str| -> Value {
+        let o = Command::new(example("pick_and_place"))
+            .args(scene)
+            .args([
+                "--instruction",
+                instruction,
+                "--no-pictures",
+                "--out",
+                dir.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap()
+    };
+    let report = |instruction: &str| report_in(&[], instruction);
+    // An object that is not there: stopped at grounding, nothing grasped.
+    let v = report("pick up the red can and put it in the box");
+    let s = &v["steps"][0];
+    assert_eq!(typed_failure(s), ("ground", "not_found"));
+    assert!(
+        s["failure"]["detail"].as_str().unwrap().contains("red can"),
+        "{s}"
+    );
+    assert_eq!(s["grasped"], false);
+    // Words the parser does not know: a grounding failure too.
+    let v = report("put the glorp in the box");
+    let s = &v["steps"][0];
+    assert_eq!(typed_failure(s), ("ground", "unknown_words"));
+    assert!(
+        s["failure"]["detail"].as_str().unwrap().contains("glorp"),
+        "{s}"
+    );
+    // A ball at the table's far edge, 1.37 m from the nearer shoulder: out of reach, said
+    // before any motion, with the distance.
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("far_ball.json");
+    std::fs::write(
+        &scene,
+        r#"{"table": {"size": [0.9, 1.4, 0.04], "xyz": [0.95, 0.0, 0.7]},
+        "objects": [
+          {"id": "ball", "category": "ball", "color": "black", "size": [0.074, 0.074, 0.074],
+           "xyz": [1.32, 0.0, 0.757], "yaw": 0.0},
+          {"id": "box", "category": "box", "color": "blue", "size": [0.14, 0.12, 0.09],
+           "xyz": [0.68, -0.05, 0.765], "yaw": 0.3}],
+        "state": {"head_tilt_joint": 0.75, "torso_lift_joint": 0.2,
+          "l_elbow_flex_joint": -1.9, "l_shoulder_lift_joint": 1.1, "l_shoulder_pan_joint": 2.0,
+          "l_upper_arm_roll_joint": 1.6, "l_wrist_flex_joint": -0.5,
+          "r_elbow_flex_joint": -1.9, "r_shoulder_lift_joint": 1.1, "r_shoulder_pan_joint": -2.0,
+          "r_upper_arm_roll_joint": -1.6, "r_wrist_flex_joint": -0.5}}"#,
+    )
+    .unwrap();
+    let v = report_in(
+        &["--scene", scene.to_str().unwrap()],
+        "put the ball in the box",
+    );
+    let s = &v["steps"][0];
+    assert_eq!(typed_failure(s), ("grasp", "out_of_reach"));
+    assert_eq!(s["failure"]["ids"], serde_json::json!(["ball"]), "{s}");
+    assert!(
+        s["failure"]["detail"].as_str().unwrap().contains("1.37 m"),
+        "{s}"
+    );
+    assert_eq!(s["grasped"], false);
+    assert_eq!(s["plan_us"], 0.0, "no motion was planned: {s}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
