@@ -112,7 +112,7 @@ const MAX_TIMEOUT_MS: f64 = 600_000.0;
 /// Largest `max_acceleration` (rad/s^2).
 const MAX_ACCELERATION: f64 = 1000.0;
 
-const USAGE: &str = "usage: plan --problem PROB.json [--out OUT.json]
+const USAGE: &str = "usage: plan --problem PROB.json [--out OUT.json] [--fitted]
 
 Plans a collision-free joint path for a PR2 group (RRT-Connect, shortcut, time-parameterised)
 and writes it as JSON to OUT.json (stdout without --out). PROB: {\"group\": \"right_arm\",
@@ -120,7 +120,9 @@ and writes it as JSON to OUT.json (stdout without --out). PROB: {\"group\": \"ri
 \"quat_xyzw\": [..]}}, \"obstacles\": [..], \"cloud\": \"points.ply\", \"attached\": {..},
 \"timeout_ms\": 1000, \"seed\": 0}. The answer always has \"ok\" and \"status\" (solved, timeout,
 start_in_collision, goal_in_collision, goal_unreachable, invalid_input, ...) and a \"detail\".
-Exit status 0 whenever an answer was written, 1 if it could not be written, 2 on bad
+Collisions are checked on the official PR2 meshes' convex pieces; --fitted uses the faster
+fitted-primitive model, which refuses some states close to contact that the meshes leave
+clear. Exit status 0 whenever an answer was written, 1 if it could not be written, 2 on bad
 arguments. See docs/cli.md.";
 
 /// The robot a problem's `robot` entry names, or the embedded PR2 without one.
@@ -132,8 +134,12 @@ arguments. See docs/cli.md.";
 fn load_robot_entry(
     entry: Option<&RobotEntry>,
     prob_path: &str,
+    model: Model,
 ) -> Result<Robot, (String, String)> {
-    let pr2 = Robot::pr2();
+    let pr2 = match model {
+        Model::Exact => Robot::pr2_exact(),
+        Model::Fitted => Robot::pr2(),
+    };
     let Some(entry) = entry else {
         return Ok(pr2);
     };
@@ -267,13 +273,29 @@ fn failure(status: &str, detail: String, joint_names: &[String], t0: Instant) ->
 
 fn main() {
     let t0 = Instant::now();
-    let args = args::Args::parse("plan", USAGE, &["--problem", "--out"], &[], 0);
+    let args = args::Args::parse("plan", USAGE, &["--problem", "--out"], &["--fitted"], 0);
     let prob_path = args.required("--problem", "PROB.json");
-    let out = run(&prob_path, t0);
+    let model = if args.switch("--fitted") {
+        Model::Fitted
+    } else {
+        Model::Exact
+    };
+    let out = run(&prob_path, model, t0);
     respond(&args.value("--out"), out);
 }
 
-fn run(prob_path: &str, t0: Instant) -> Out {
+/// Which embedded PR2 checks collisions.
+#[derive(Clone, Copy)]
+enum Model {
+    /// `Robot::pr2_exact`: the official meshes as convex pieces (nothing refused that the
+    /// meshes leave clear).
+    Exact,
+    /// `Robot::pr2`: fitted primitives, several times faster, refusing some states close to
+    /// contact that the meshes leave clear.
+    Fitted,
+}
+
+fn run(prob_path: &str, model: Model, t0: Instant) -> Out {
     let text = match std::fs::read_to_string(prob_path) {
         Ok(t) => t,
         Err(e) => {
@@ -289,7 +311,7 @@ fn run(prob_path: &str, t0: Instant) -> Out {
         Ok(p) => p,
         Err(e) => return failure("invalid_input", format!("bad problem JSON: {e}"), &[], t0),
     };
-    let robot = match load_robot_entry(prob.robot.as_ref(), prob_path) {
+    let robot = match load_robot_entry(prob.robot.as_ref(), prob_path, model) {
         Ok(r) => r,
         Err((status, detail)) => return failure(&status, detail, &[], t0),
     };
@@ -374,7 +396,11 @@ fn run(prob_path: &str, t0: Instant) -> Out {
         },
         None => chain_tip,
     };
-    let spheres = RobotSpheres::pr2(&robot).expect("embedded spheres");
+    let spheres = match model {
+        Model::Exact => RobotSpheres::pr2_exact(&robot),
+        Model::Fitted => RobotSpheres::pr2(&robot),
+    }
+    .expect("embedded spheres");
     // Point cloud: read, voxel filter, self filter at the start configuration.
     let mut cloud_points = Vec::new();
     let mut cloud_note = String::new();
@@ -427,7 +453,12 @@ fn run(prob_path: &str, t0: Instant) -> Out {
             );
         }
     }
-    let opts = CheckerOptions::default();
+    // One plan per process: the checker's far proofs would cost more at set-up than they
+    // save in the search.
+    let opts = CheckerOptions {
+        far_proofs: false,
+        ..CheckerOptions::default()
+    };
     let make = |pts: Option<&[nalgebra::Point3<f64>]>| {
         GroupChecker::new(
             &robot,

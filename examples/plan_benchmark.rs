@@ -4,7 +4,7 @@
 //! same checker. Writes every solved path to `--paths FILE` (JSON) for
 //! `benches/anchors/plan_mesh_check.py`, which re-checks them against the reference meshes.
 //!
-//! `cargo run --release --example plan_benchmark -- [N] [--first SEED] [--paths FILE] [--no-baseline]`
+//! `cargo run --release --example plan_benchmark -- [N] [--first SEED] [--paths FILE] [--no-baseline] [--exact]`
 
 #[path = "common/args.rs"]
 mod args;
@@ -29,29 +29,46 @@ fn pct(v: &mut [f64], p: f64) -> f64 {
     v[((v.len() as f64 - 1.0) * p).round() as usize]
 }
 
-const USAGE: &str = "usage: plan_benchmark [N] [--first VALUE] [--paths VALUE] [--no-baseline]
+const USAGE: &str =
+    "usage: plan_benchmark [N] [--first VALUE] [--paths VALUE] [--no-baseline] [--exact]
 
 Planning benchmark on generated PR2 tabletop problems (see
 `pickplace::plan::scenarios`): configuration checks per second on one core, RRT-Connect
 planning time (median, p95), success and path length, side by side with the `rrt`
 crate's `dual_rrt_connect` on the same checker. Writes every solved path to `--paths
 FILE` (JSON) for `benches/anchors/plan_mesh_check.py`, which re-checks them against the
-reference meshes.";
+reference meshes. --exact plans on Robot::pr2_exact (the official meshes' convex pieces).";
 
 fn main() {
     let args = args::Args::parse(
         "plan_benchmark",
         USAGE,
         &["--first", "--paths"],
-        &["--no-baseline"],
+        &["--no-baseline", "--exact"],
         1,
     );
     let flag = |n: &str| args.value(n);
     let n: usize = args.positional(0, "a count").unwrap_or(100);
     let first: u64 = args.parsed("--first", "a number").unwrap_or(1000);
     let baseline = !args.switch("--no-baseline");
-    let robot = Robot::pr2();
-    let spheres = RobotSpheres::pr2(&robot).expect("spheres");
+    let exact = args.switch("--exact");
+    let (robot, spheres) = if exact {
+        let r = Robot::pr2_exact();
+        let s = RobotSpheres::pr2_exact(&r).expect("spheres");
+        (r, s)
+    } else {
+        let r = Robot::pr2();
+        let s = RobotSpheres::pr2(&r).expect("spheres");
+        (r, s)
+    };
+    println!(
+        "model: {}",
+        if exact {
+            "Robot::pr2_exact (official meshes as convex pieces)"
+        } else {
+            "Robot::pr2 (fitted primitives)"
+        }
+    );
 
     // Collision checks per second: random right-arm configurations in generated scenes.
     let mut checks = 0usize;

@@ -42,6 +42,11 @@ pub struct CheckerOptions {
     /// Robot link pairs not checked beyond the SRDF's disabled pairs (a MoveIt-style
     /// allowed-collision-matrix edit).
     pub allowed_self: Vec<(String, String)>,
+    /// Whether the build proves, over the group's joint ranges, which parts of the robot
+    /// each moving link can never come near [true]. The proofs (remembered process-wide)
+    /// cost up to about 100 ms per new scene state and save a little per check: worth it
+    /// for many checkers of one state, not for one plan in a fresh process.
+    pub far_proofs: bool,
 }
 
 impl Default for CheckerOptions {
@@ -53,6 +58,7 @@ impl Default for CheckerOptions {
             cloud_cell: 0.04,
             allowed: Vec::new(),
             allowed_self: Vec::new(),
+            far_proofs: true,
         }
     }
 }
@@ -1255,7 +1261,7 @@ impl GroupChecker {
                 .iter()
                 .enumerate()
                 .map(|(si, s)| {
-                    if m.static_pairs.contains(&si) && m.exact_prims {
+                    if opts.far_proofs && m.static_pairs.contains(&si) && m.exact_prims {
                         near_hull_cached(&world_chain, &mat_chain, lever, m, &s.obbs, far_pad)
                     } else {
                         ANYWHERE

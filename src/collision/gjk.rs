@@ -242,7 +242,9 @@ fn gjk(a: &Support, b: &Support, stop: f64, accept: f64) -> f64 {
     s.push(v);
     for _ in 0..64 {
         let vv = v.norm_squared();
-        if vv <= 1e-24 {
+        // (Shapes so large that the arithmetic overflows count as touching: never a
+        // collision missed to rounding.)
+        if vv <= 1e-24 || !vv.is_finite() {
             return 0.0;
         }
         if vv <= accept * accept && accept >= 0.0 {
@@ -251,6 +253,9 @@ fn gjk(a: &Support, b: &Support, stop: f64, accept: f64) -> f64 {
         let w = cso(&-v);
         // Lower bound from the separating plane through w.
         let lower = v.dot(&w) / vv.sqrt();
+        if !lower.is_finite() {
+            return 0.0;
+        }
         if lower > stop {
             return lower;
         }
@@ -341,5 +346,19 @@ mod tests {
         assert!((distance(&bx, &ball(0.25), f64::INFINITY) - 0.1).abs() < 1e-9);
         assert_eq!(distance(&bx, &ball(0.12), f64::INFINITY), 0.0);
         assert!(distance(&bx, &ball(2.0), 0.5) > 0.5);
+    }
+
+    #[test]
+    fn overflowing_shapes_count_as_touching() {
+        let pts = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.1, 0.0, 0.0),
+            Point3::new(0.0, 0.1, 0.0),
+            Point3::new(0.0, 0.0, 0.1),
+        ];
+        let piece = Support::Points(&pts, Matrix3::identity(), Vector3::new(0.5, 0.0, 0.0));
+        let planet = Support::Ball(1e308, Vector3::zeros());
+        assert!(within(&piece, &planet, 0.0));
+        assert!(within(&planet, &piece, 0.0));
     }
 }
