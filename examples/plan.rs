@@ -119,7 +119,8 @@ and writes it as JSON to OUT.json (stdout without --out). PROB: {\"group\": \"ri
 \"state\": {..}, \"start\": [q..], \"goal\": {\"joints\": [q..]} or {\"pose\": {\"tip\": .., \"xyz\": [..],
 \"quat_xyzw\": [..]}}, \"obstacles\": [..], \"cloud\": \"points.ply\", \"attached\": {..},
 \"timeout_ms\": 1000, \"seed\": 0}. The answer always has \"ok\" and \"status\" (solved, timeout,
-start_in_collision, goal_in_collision, goal_unreachable, invalid_input, ...) and a \"detail\".
+start_in_collision, goal_in_collision, robot_in_collision (links the group does not move collide),
+goal_unreachable, invalid_input, ...) and a \"detail\".
 Collisions are checked on the official PR2 meshes' convex pieces; --fitted uses the faster
 fitted-primitive model, which refuses some states close to contact that the meshes leave
 clear. Exit status 0 whenever an answer was written, 1 if it could not be written, 2 on bad
@@ -267,7 +268,8 @@ fn respond(path: &Option<String>, out: Out) {
 fn failure(status: &str, detail: String, joint_names: &[String], t0: Instant) -> Out {
     Out {
         v: json!({"ok": false, "status": status, "joint_names": joint_names, "path": [],
-                  "trajectory": {"points": []}, "plan_us": t0.elapsed().as_secs_f64() * 1e6, "detail": detail}),
+                  "trajectory": {"points": []}, "plan_us": t0.elapsed().as_secs_f64() * 1e6,
+                  "planner_us": 0.0, "detail": detail}),
     }
 }
 
@@ -563,6 +565,24 @@ fn run(prob_path: &str, model: Model, t0: Instant) -> Out {
             }
         }
     }
+    // MoveIt's state semantics: a link the group does not move touching the world or the
+    // rest of the robot puts every state in collision; said as such, naming the pairs.
+    if !checker.static_contacts().is_empty() {
+        let pairs: Vec<String> = checker
+            .static_contacts()
+            .iter()
+            .map(|c| format!("{} / {}", checker.body_name(c.a), checker.body_name(c.b)))
+            .collect();
+        return failure(
+            "robot_in_collision",
+            format!(
+                "links the group does not move are in collision: {}",
+                pairs.join(", ")
+            ),
+            &joint_names,
+            t0,
+        );
+    }
     let mut popts = PlanOptions::default();
     popts.rrt.seed = prob.seed;
     // `check_numbers` bounded it: the conversion cannot fail.
@@ -579,6 +599,7 @@ fn run(prob_path: &str, model: Model, t0: Instant) -> Out {
     if r.status != PlanStatus::Solved {
         let mut o = failure(r.status.as_str(), detail, &joint_names, t0);
         o.v["iterations"] = json!(r.iterations);
+        o.v["planner_us"] = json!(r.elapsed.as_secs_f64() * 1e6);
         return o;
     }
     let c = checker.chain();

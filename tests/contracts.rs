@@ -118,6 +118,28 @@ fn plan_binary_follows_the_contract() {
         v["detail"]
     );
 
+    // The left arm (which the right arm's group does not move) held out into a block:
+    // every state is in collision, said as such and not blamed on the right arm.
+    let mut left: Value =
+        serde_json::from_str(&std::fs::read_to_string(data("plan_problem.json")).unwrap()).unwrap();
+    left["state"] = serde_json::json!({"torso_lift_joint": 0.2});
+    left["obstacles"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!(
+            {"id": "block", "shape": "box", "size": [0.3, 0.12, 0.3], "xyz": [0.55, 0.19, 1.0]}
+        ));
+    let left_path = dir.join("robot_in_collision.json");
+    std::fs::write(&left_path, left.to_string()).unwrap();
+    let v = run("plan", &["--problem", left_path.to_str().unwrap()]);
+    assert_eq!(v["status"], "robot_in_collision", "{v}");
+    let detail = v["detail"].as_str().unwrap();
+    assert!(
+        detail.contains("block") && detail.contains("l_"),
+        "{detail}"
+    );
+    assert!(v["planner_us"].is_number(), "{v}");
+
     // Malformed input: a clear status, still JSON.
     let junk = dir.join("junk.json");
     std::fs::write(&junk, "{\"start\": [1, 2").unwrap();
