@@ -325,32 +325,55 @@ pub(crate) fn geometry_kernel(g: &crate::kinematics::Geometry) -> Option<(Kernel
         Geometry::Cylinder { radius, length } => (Kernel::Cylinder(*radius, length * 0.5), id),
         Geometry::Sphere { radius } => (Kernel::Sphere(*radius), id),
         Geometry::Capsule { radius, length } => (Kernel::Capsule(*radius, length * 0.5), id),
-        Geometry::Convex { points } => {
-            let axes = super::decompose::principal_axes(points);
-            let mut r = Matrix3::from_columns(&axes);
-            if r.determinant() < 0.0 {
-                r.set_column(2, &(-axes[2]));
-            }
-            let (mut lo, mut hi) = (
-                Vector3::repeat(f64::INFINITY),
-                Vector3::repeat(f64::NEG_INFINITY),
-            );
-            for p in points.iter() {
-                let l = r.tr_mul(&p.coords);
-                lo = lo.inf(&l);
-                hi = hi.sup(&l);
-            }
-            // Grown by a micrometre against rounding in the f32 exact test.
-            let half = ((hi - lo) * 0.5).add_scalar(1e-6);
-            let centre = r * ((lo + hi) * 0.5);
-            let rot = nalgebra::UnitQuaternion::from_matrix(&r);
-            (
-                Kernel::Hull(half),
-                Isometry3::from_parts(nalgebra::Translation3::from(centre), rot),
-            )
-        }
+        Geometry::Convex { points } => convex_kernel(points),
         Geometry::Mesh { .. } => return None,
     })
+}
+
+/// A convex piece's kernel: its box along its principal axes, remembered per piece (pieces
+/// are shared `Arc`s and the cache holds each one it has seen, so an address stays its own;
+/// every checker build asks for the same pieces).
+fn convex_kernel(points: &std::sync::Arc<[Point3<f64>]>) -> (Kernel, Isometry3<f64>) {
+    use std::collections::HashMap;
+    use std::sync::{Arc, Mutex, OnceLock};
+    type Cache = HashMap<usize, (Arc<[Point3<f64>]>, (Kernel, Isometry3<f64>))>;
+    static CACHE: OnceLock<Mutex<Cache>> = OnceLock::new();
+    let key = Arc::as_ptr(points) as *const Point3<f64> as usize;
+    let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Ok(c) = cache.lock()
+        && let Some((_, k)) = c.get(&key)
+    {
+        return *k;
+    }
+    let axes = super::decompose::principal_axes(points);
+    let mut r = Matrix3::from_columns(&axes);
+    if r.determinant() < 0.0 {
+        r.set_column(2, &(-axes[2]));
+    }
+    let (mut lo, mut hi) = (
+        Vector3::repeat(f64::INFINITY),
+        Vector3::repeat(f64::NEG_INFINITY),
+    );
+    for p in points.iter() {
+        let l = r.tr_mul(&p.coords);
+        lo = lo.inf(&l);
+        hi = hi.sup(&l);
+    }
+    // Grown by a micrometre against rounding in the f32 exact test.
+    let half = ((hi - lo) * 0.5).add_scalar(1e-6);
+    let centre = r * ((lo + hi) * 0.5);
+    let rot = nalgebra::UnitQuaternion::from_matrix(&r);
+    let k = (
+        Kernel::Hull(half),
+        Isometry3::from_parts(nalgebra::Translation3::from(centre), rot),
+    );
+    if let Ok(mut c) = cache.lock() {
+        if c.len() >= 1 << 20 {
+            c.clear();
+        }
+        c.insert(key, (points.clone(), k));
+    }
+    k
 }
 
 /// Radius of a sphere around a kernel's origin that contains it.
