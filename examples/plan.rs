@@ -103,7 +103,6 @@ struct RobotEntry {
     #[serde(default)]
     srdf: Option<String>,
     #[serde(default)]
-    #[allow(dead_code)]
     package_dirs: Vec<String>,
 }
 
@@ -126,23 +125,33 @@ fitted-primitive model, which refuses some states close to contact that the mesh
 clear. Exit status 0 whenever an answer was written, 1 if it could not be written, 2 on bad
 arguments. See docs/cli.md.";
 
-/// The robot a problem's `robot` entry names, or the embedded PR2 without one.
+/// The robot a problem's `robot` entry names, or the embedded PR2 without one, with its
+/// culling spheres.
 ///
-/// The files must exist, be non-empty and parse (an error names the file). Planning uses
-/// the embedded PR2's sphere model and collision geometry, so a robot that loads is used
-/// only when it is the PR2 (the same joints with the same limits); any other robot is an
-/// explicit `unsupported_robot` answer, never a plan for the PR2 in its stead.
+/// The files must exist, be non-empty and parse (an error names the file). A robot with
+/// the PR2's joints and limits is planned with the embedded PR2 (`model` says which);
+/// any other robot is loaded with its collision meshes as convex pieces
+/// (`collision::load_robot_files`, `package://` resolved through `package_dirs`) and
+/// culled by each piece's bounding sphere.
 fn load_robot_entry(
     entry: Option<&RobotEntry>,
     prob_path: &str,
     model: Model,
-) -> Result<Robot, (String, String)> {
+) -> Result<(Robot, RobotSpheres), (String, String)> {
     let pr2 = match model {
         Model::Exact => Robot::pr2_exact(),
         Model::Fitted => Robot::pr2(),
     };
+    let embedded = |robot: Robot| {
+        let spheres = match model {
+            Model::Exact => RobotSpheres::pr2_exact(&robot),
+            Model::Fitted => RobotSpheres::pr2(&robot),
+        }
+        .expect("embedded spheres");
+        (robot, spheres)
+    };
     let Some(entry) = entry else {
-        return Ok(pr2);
+        return Ok(embedded(pr2));
     };
     let invalid = |m: String| ("invalid_input".to_owned(), m);
     let read = |what: &str, file: &str| -> Result<String, (String, String)> {
@@ -155,32 +164,46 @@ fn load_robot_entry(
         Ok(text)
     };
     let urdf = read("urdf", &entry.urdf)?;
-    let robot = match &entry.srdf {
-        Some(srdf_path) => {
-            let srdf = read("srdf", srdf_path)?;
-            Robot::from_urdf_srdf(&urdf, &srdf)
-                .map_err(|e| invalid(format!("robot: {} with {}: {e}", entry.urdf, srdf_path)))?
-        }
-        None => Robot::from_urdf(&urdf)
-            .map_err(|e| invalid(format!("robot.urdf {}: {e}", entry.urdf)))?,
+    let srdf = match &entry.srdf {
+        Some(srdf_path) => read("srdf", srdf_path)?,
+        None => String::new(),
     };
+    let robot = Robot::from_urdf_srdf(&urdf, &srdf).map_err(|e| {
+        invalid(format!(
+            "robot: {}{}: {e}",
+            entry.urdf,
+            entry
+                .srdf
+                .as_ref()
+                .map(|s| format!(" with {s}"))
+                .unwrap_or_default()
+        ))
+    })?;
     let same_joints = robot.joints().len() == pr2.joints().len()
         && robot.joints().iter().all(|j| {
             pr2.joint_id(&j.name)
                 .is_some_and(|id| pr2.joint(id).limits == j.limits && pr2.joint(id).kind == j.kind)
         });
     if same_joints {
-        return Ok(pr2);
+        return Ok(embedded(pr2));
     }
-    Err((
-        "unsupported_robot".to_owned(),
-        format!(
-            "robot `{}` from {} loads, but this planner plans only for the PR2 (its sphere model \
-             and collision geometry); refusing rather than planning for the PR2 instead",
-            robot.name(),
-            entry.urdf
-        ),
-    ))
+    // Any other robot: its own meshes.
+    let urdf_path = resolve(&entry.urdf, prob_path);
+    let srdf_path = entry.srdf.as_ref().map(|s| resolve(s, prob_path));
+    let dirs: Vec<std::path::PathBuf> = entry
+        .package_dirs
+        .iter()
+        .map(|d| resolve(d, prob_path))
+        .collect();
+    let robot = pickplace::collision::load_robot_files(
+        &urdf_path,
+        srdf_path.as_deref(),
+        &dirs,
+        &pickplace::collision::decompose::DecomposeOptions::default(),
+    )
+    .map_err(|e| invalid(format!("robot {}: {e}", entry.urdf)))?;
+    let spheres = RobotSpheres::bounding(&robot);
+    Ok((robot, spheres))
 }
 
 /// `file` as given when it exists or is absolute, else relative to the problem's folder.
@@ -313,7 +336,7 @@ fn run(prob_path: &str, model: Model, t0: Instant) -> Out {
         Ok(p) => p,
         Err(e) => return failure("invalid_input", format!("bad problem JSON: {e}"), &[], t0),
     };
-    let robot = match load_robot_entry(prob.robot.as_ref(), prob_path, model) {
+    let (robot, spheres) = match load_robot_entry(prob.robot.as_ref(), prob_path, model) {
         Ok(r) => r,
         Err((status, detail)) => return failure(&status, detail, &[], t0),
     };
@@ -323,7 +346,23 @@ fn run(prob_path: &str, model: Model, t0: Instant) -> Out {
     }
     let group = match robot.require_group(&prob.group) {
         Ok(g) => g.clone(),
-        Err(e) => return failure("invalid_input", e.to_string(), &[], t0),
+        Err(e) => {
+            let names: Vec<&str> = robot.groups().iter().map(|g| g.name.as_str()).collect();
+            return failure(
+                "invalid_input",
+                format!(
+                    "{e} in robot `{}` (its groups: {})",
+                    robot.name(),
+                    if names.is_empty() {
+                        "none; give an SRDF".to_owned()
+                    } else {
+                        names.join(", ")
+                    }
+                ),
+                &[],
+                t0,
+            );
+        }
     };
     let joint_names: Vec<String> = group
         .joints
@@ -370,16 +409,20 @@ fn run(prob_path: &str, model: Model, t0: Instant) -> Out {
         let link = a
             .link
             .clone()
-            .unwrap_or_else(|| "r_gripper_tool_frame".into());
+            .unwrap_or_else(|| robot.link(chain_tip).name.clone());
         let side = if link.starts_with("l_") {
             Arm::Left
         } else {
             Arm::Right
         };
-        let touch = a
-            .touch_links
-            .clone()
-            .unwrap_or_else(|| side.gripper_links());
+        // By default the PR2's gripper on that side, or on another robot the link itself.
+        let pr2_gripper = side.gripper_links();
+        let default_touch = if pr2_gripper.iter().all(|l| robot.link_id(l).is_some()) {
+            pr2_gripper
+        } else {
+            vec![link.clone()]
+        };
+        let touch = a.touch_links.clone().unwrap_or(default_touch);
         attached.push(AttachedObject {
             id: a.id.clone().unwrap_or_else(|| "attached".into()),
             link,
@@ -398,11 +441,6 @@ fn run(prob_path: &str, model: Model, t0: Instant) -> Out {
         },
         None => chain_tip,
     };
-    let spheres = match model {
-        Model::Exact => RobotSpheres::pr2_exact(&robot),
-        Model::Fitted => RobotSpheres::pr2(&robot),
-    }
-    .expect("embedded spheres");
     // Point cloud: read, voxel filter, self filter at the start configuration.
     let mut cloud_points = Vec::new();
     let mut cloud_note = String::new();
@@ -522,7 +560,9 @@ fn run(prob_path: &str, model: Model, t0: Instant) -> Out {
             Ok(x) => x,
             Err(e) => return failure("invalid_input", format!("goal pose: {e}"), &joint_names, t0),
         };
-        let frame = match robot.require_link(p.base.as_deref().unwrap_or("base_footprint")) {
+        // (`base_footprint` on the PR2: the tree's root.)
+        let root = &robot.link(robot.root()).name;
+        let frame = match robot.require_link(p.base.as_deref().unwrap_or(root)) {
             Ok(l) => l,
             Err(e) => return failure("invalid_input", e.to_string(), &joint_names, t0),
         };

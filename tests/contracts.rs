@@ -589,3 +589,101 @@ fn pick_and_place_reports_a_failed_step_by_stage_and_reason() {
     assert_eq!(s["plan_us"], 0.0, "no motion was planned: {s}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A robot that is not the PR2 (three joints, two links as an STL mesh through
+/// `package://`): planned around a post, the path checked here on the mesh itself (parry's
+/// triangle mesh against the post's box) at 0.5 degree steps.
+#[test]
+fn plan_binary_plans_for_a_robot_from_files() {
+    use pickplace::kinematics::{FkWorkspace, Robot};
+    use pickplace::nalgebra::{Isometry3, Point3, Vector3};
+    use pickplace::parry3d::math::{Pose, Vector};
+    use pickplace::parry3d::shape::{Cuboid, Cylinder, TriMesh as ParryMesh};
+    let prob_path = data("arm3/plan_arm3.json");
+    let v = run("plan", &["--problem", &prob_path]);
+    assert_eq!(v["status"], "solved", "{v}");
+    assert_eq!(v["joint_names"], serde_json::json!(["j1", "j2", "j3"]));
+    let path: Vec<Vec<f64>> = serde_json::from_value(v["path"].clone()).unwrap();
+    assert!(path.len() >= 3, "the post is in the straight way: {path:?}");
+
+    let robot =
+        Robot::from_urdf(&std::fs::read_to_string(data("arm3/arm3.urdf")).unwrap()).unwrap();
+    let mesh = pickplace::collision::TriMesh::from_file(std::path::Path::new(&data(
+        "arm3/meshes/link.stl",
+    )))
+    .unwrap();
+    let verts: Vec<Vector> = mesh
+        .vertices
+        .iter()
+        .map(|p| Vector::new(p.x as f32, p.y as f32, p.z as f32))
+        .collect();
+    let link_mesh = ParryMesh::new(verts, mesh.triangles.clone()).unwrap();
+    let post = Cuboid::new(Vector::new(0.05, 0.05, 0.6));
+    let post_pose = Pose::from_translation(Vector::new(0.3, 0.0, 0.6));
+    let tool = Cylinder::new(0.05, 0.03);
+    let to_pose = |x: &Isometry3<f64>| pickplace::collision::convert::pose_to_parry(x);
+    let ids = ["link1", "link2", "tool"].map(|n| robot.link_id(n).unwrap());
+    let joints = ["j1", "j2", "j3"].map(|n| robot.joint_id(n).unwrap());
+    let mut ws = FkWorkspace::new(&robot);
+    let mut state = robot.default_state();
+    let mut samples = 0;
+    for w in path.windows(2) {
+        let steps = w[0]
+            .iter()
+            .zip(&w[1])
+            .map(|(a, b)| ((b - a).abs() / 0.5f64.to_radians()).ceil() as usize)
+            .max()
+            .unwrap()
+            .max(1);
+        for k in 0..=steps {
+            let t = k as f64 / steps as f64;
+            for (j, (a, b)) in joints.iter().zip(w[0].iter().zip(&w[1])) {
+                state[robot.joint(*j).variable.unwrap()] = a + (b - a) * t;
+            }
+            robot.forward(&state, &mut ws);
+            for (i, link) in ids.iter().enumerate() {
+                let x = *ws.pose(*link);
+                let hit = if i < 2 {
+                    pickplace::parry3d::query::intersection_test(
+                        &to_pose(&x),
+                        &link_mesh,
+                        &post_pose,
+                        &post,
+                    )
+                } else {
+                    let x = x
+                        * Isometry3::translation(0.0, 0.0, 0.05)
+                        * Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
+                    pickplace::parry3d::query::intersection_test(
+                        &to_pose(&x),
+                        &tool,
+                        &post_pose,
+                        &post,
+                    )
+                }
+                .unwrap()
+                .intersecting;
+                assert!(!hit, "link {i} meets the post at {:?}", state);
+            }
+            samples += 1;
+        }
+    }
+    assert!(samples > 100);
+    let _ = Point3::<f64>::origin();
+
+    // The start moved into the post: refused, naming it.
+    let mut prob: Value =
+        serde_json::from_str(&std::fs::read_to_string(&prob_path).unwrap()).unwrap();
+    prob["start"] = serde_json::json!([0.0, 0.8, 0.8]);
+    let dir = std::env::temp_dir().join("pickplace_plan_arm3");
+    std::fs::create_dir_all(&dir).unwrap();
+    for f in ["arm3.urdf", "arm3.srdf"] {
+        std::fs::copy(data(&format!("arm3/{f}")), dir.join(f)).unwrap();
+    }
+    prob["robot"]["package_dirs"] = serde_json::json!([data("arm3")]);
+    let bad = dir.join("start_in_post.json");
+    std::fs::write(&bad, prob.to_string()).unwrap();
+    let v = run("plan", &["--problem", bad.to_str().unwrap()]);
+    assert_eq!(v["status"], "start_in_collision", "{v}");
+    assert!(v["detail"].as_str().unwrap().contains("post"), "{v}");
+}

@@ -121,6 +121,64 @@ impl RobotSpheres {
         RobotSpheres { links }
     }
 
+    /// Fast and conservative, for any robot loaded at run time: each convex piece's
+    /// bounding sphere, each primitive covered as [`RobotSpheres::from_collisions`] covers
+    /// it (within about 1 cm). Looser than [`RobotSpheres::covering`] (more states reach
+    /// the exact test) but computed in microseconds per piece. A link with more than
+    /// [`MAX_LINK_SPHERES`] spheres gets one around all of them.
+    ///
+    /// # Examples
+    /// ```
+    /// let urdf = r#"<robot name="r"><link name="a"><collision><geometry>
+    ///   <box size="0.2 0.1 0.05"/></geometry></collision></link></robot>"#;
+    /// let robot = pickplace::kinematics::Robot::from_urdf(urdf).unwrap();
+    /// let s = pickplace::collision::RobotSpheres::bounding(&robot);
+    /// let corner = pickplace::nalgebra::Point3::new(0.1, -0.05, 0.025);
+    /// assert!(s.covers(0, &corner));
+    /// ```
+    pub fn bounding(robot: &Robot) -> RobotSpheres {
+        let links = robot
+            .links()
+            .iter()
+            .map(|l| {
+                let mut s: Vec<(Vector3<f64>, f64)> = Vec::new();
+                for c in &l.collisions {
+                    match &c.geometry {
+                        crate::kinematics::Geometry::Convex { points } => {
+                            let pts: Vec<Vector3<f64>> =
+                                points.iter().map(|p| (c.origin * p).coords).collect();
+                            if let Some(b) = bounding_sphere(&pts) {
+                                s.push(b);
+                            }
+                        }
+                        _ => {
+                            if let Some(p) = Primitive::from_collision(c) {
+                                s.extend(
+                                    cover_with_spheres(&p, 0.01)
+                                        .into_iter()
+                                        .map(|b| (b.centre.coords, b.radius)),
+                                );
+                            }
+                        }
+                    }
+                }
+                if s.len() > MAX_LINK_SPHERES {
+                    // One sphere around the spheres.
+                    let centres: Vec<Vector3<f64>> = s.iter().map(|(c, _)| *c).collect();
+                    let mid =
+                        centres.iter().fold(Vector3::zeros(), |a, c| a + c) / centres.len() as f64;
+                    let r = s
+                        .iter()
+                        .map(|(c, r)| (c - mid).norm() + r)
+                        .fold(0.0, f64::max);
+                    s = vec![(mid, r)];
+                }
+                LinkSpheres::new(&s)
+            })
+            .collect();
+        RobotSpheres { links }
+    }
+
     /// Generated from every collision element (primitives and convex pieces): per link, the
     /// cells of a grid of `cell` metres that meet its geometry, covered greedily by spheres
     /// of radius at most `radius` that each hold whole cells. Conservative by construction:
@@ -169,6 +227,24 @@ impl RobotSpheres {
             .zip(&l.radii)
             .any(|(c, r)| (p.coords - c).norm() <= *r)
     }
+}
+
+/// A sphere holding `pts` (the centre of their box, the farthest point's distance plus a
+/// micrometre), `None` for no points or non-finite ones.
+fn bounding_sphere(pts: &[Vector3<f64>]) -> Option<(Vector3<f64>, f64)> {
+    if pts.is_empty() || pts.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
+        return None;
+    }
+    let (lo, hi) = pts.iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    );
+    let c = (lo + hi) * 0.5;
+    let r = pts.iter().map(|p| (p - c).norm()).fold(0.0, f64::max);
+    Some((c, r + 1e-6))
 }
 
 /// The most spheres [`RobotSpheres::covering`] gives one link.
