@@ -87,3 +87,43 @@ fn every_embedded_piece_has_a_closed_hull_parry_accepts() {
     }
     assert!(failed.is_empty(), "{failed:?}");
 }
+
+/// Decompositions are kept between loads: the second load of a robot reads its pieces from
+/// the cache, bit for bit; a corrupted cache file is decomposed again.
+#[test]
+fn decompositions_are_cached_between_loads() {
+    use pickplace::collision::{decompose::DecomposeOptions, load_robot_files};
+    let cache = std::env::temp_dir().join(format!("pickplace_cache_test_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&cache);
+    // (The only test in this binary that sets it.)
+    unsafe { std::env::set_var("PICKPLACE_CACHE", &cache) };
+    let data = format!("{}/examples/data/arm3", env!("CARGO_MANIFEST_DIR"));
+    let urdf = std::path::Path::new(&data).join("arm3.urdf");
+    let dirs = [std::path::PathBuf::from(&data)];
+    let opts = DecomposeOptions::default();
+    let pieces = |r: &Robot| -> Vec<Vec<[u64; 3]>> {
+        r.links()
+            .iter()
+            .flat_map(|l| &l.collisions)
+            .filter_map(|c| match &c.geometry {
+                Geometry::Convex { points } => Some(
+                    points
+                        .iter()
+                        .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+                        .collect(),
+                ),
+                _ => None,
+            })
+            .collect()
+    };
+    let first = load_robot_files(&urdf, None, &dirs, &opts).unwrap();
+    let files: Vec<_> = std::fs::read_dir(&cache).unwrap().flatten().collect();
+    assert_eq!(files.len(), 1, "one mesh, one cache file");
+    let second = load_robot_files(&urdf, None, &dirs, &opts).unwrap();
+    assert_eq!(pieces(&first), pieces(&second));
+    std::fs::write(files[0].path(), "mesh cached\npiece 4\n0 0 NaN\n").unwrap();
+    let third = load_robot_files(&urdf, None, &dirs, &opts).unwrap();
+    assert_eq!(pieces(&first), pieces(&third));
+    unsafe { std::env::remove_var("PICKPLACE_CACHE") };
+    let _ = std::fs::remove_dir_all(&cache);
+}

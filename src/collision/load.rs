@@ -56,7 +56,8 @@ pub fn resolve_mesh_path(
 
 /// Loads a robot from URDF and SRDF text (the SRDF may be empty) whose collision meshes are
 /// found through `package_dirs` and `urdf_dir` ([`resolve_mesh_path`]) and split into
-/// convex pieces with `opts`. Errors name the link and the file.
+/// convex pieces with `opts`, kept in [`cache_dir`] for the next load. Errors name the
+/// link and the file.
 pub fn load_robot(
     urdf: &str,
     srdf: &str,
@@ -64,12 +65,98 @@ pub fn load_robot(
     urdf_dir: &Path,
     opts: &DecomposeOptions,
 ) -> Result<Robot, KinematicsError> {
+    let cache = cache_dir();
     Robot::from_urdf_srdf_with_meshes(urdf, srdf, &mut |file| {
         let path = resolve_mesh_path(file, package_dirs, urdf_dir)?;
+        let key = std::fs::read(&path)
+            .ok()
+            .map(|bytes| cache_key(&bytes, opts));
+        let cached = cache
+            .as_ref()
+            .zip(key)
+            .map(|(d, k)| d.join(format!("{k:016x}.pieces")));
+        if let Some(pieces) = cached.as_ref().and_then(|f| read_cached(f)) {
+            return Ok(pieces);
+        }
         let mesh = TriMesh::from_file(&path).map_err(|e| e.to_string())?;
         let d = decompose(&mesh, opts).map_err(|e| format!("{}: {e}", path.display()))?;
+        if let Some(f) = &cached {
+            write_cached(f, &d.pieces);
+        }
         Ok(d.pieces)
     })
+}
+
+/// Where decompositions are kept between runs: `PICKPLACE_CACHE` (`off` or empty for
+/// none), else `$XDG_CACHE_HOME/pickplace`, else `$HOME/.cache/pickplace`. A mesh's
+/// pieces are found there by a hash of its bytes and the options, so an edited mesh or
+/// other options decompose afresh.
+pub fn cache_dir() -> Option<PathBuf> {
+    match std::env::var_os("PICKPLACE_CACHE") {
+        Some(v) if v.is_empty() || v == "off" => None,
+        Some(v) => Some(PathBuf::from(v)),
+        None => std::env::var_os("XDG_CACHE_HOME")
+            .filter(|v| !v.is_empty())
+            .map(|v| PathBuf::from(v).join("pickplace"))
+            .or_else(|| {
+                std::env::var_os("HOME")
+                    .filter(|v| !v.is_empty())
+                    .map(|h| PathBuf::from(h).join(".cache").join("pickplace"))
+            }),
+    }
+}
+
+/// FNV-1a over the mesh's bytes, the options and the format (a file of the wrong format is
+/// never read as this one).
+fn cache_key(bytes: &[u8], opts: &DecomposeOptions) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |b: &[u8]| {
+        for &x in b {
+            h ^= x as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(b"pickplace-pieces-1");
+    eat(bytes);
+    for v in [opts.tolerance, opts.spacing, opts.thickness] {
+        eat(&v.to_bits().to_le_bytes());
+    }
+    eat(&(opts.max_triangles as u64).to_le_bytes());
+    h
+}
+
+/// Pieces from a cache file (`None` when absent, unreadable or malformed: decomposed
+/// again).
+fn read_cached(file: &Path) -> Option<Vec<Vec<nalgebra::Point3<f64>>>> {
+    let text = std::fs::read_to_string(file).ok()?;
+    let mut all = crate::robots::parse_convex(&text).ok()?;
+    let pieces = all.remove("cached")?;
+    let sound = |p: &Vec<nalgebra::Point3<f64>>| {
+        p.len() >= 4 && p.iter().all(|q| q.coords.iter().all(|v| v.is_finite()))
+    };
+    (!pieces.is_empty() && pieces.iter().all(sound)).then_some(pieces)
+}
+
+/// Writes pieces for [`read_cached`] (best effort: a cache that cannot be written is
+/// skipped). Written to a temporary name and renamed, so a reader never sees half a file.
+fn write_cached(file: &Path, pieces: &[Vec<nalgebra::Point3<f64>>]) {
+    use std::fmt::Write;
+    let mut text = String::from("mesh cached\n");
+    for p in pieces {
+        let _ = writeln!(text, "piece {}", p.len());
+        for q in p {
+            // Rust's shortest round-trip form: read back bit for bit.
+            let _ = writeln!(text, "{} {} {}", q.x, q.y, q.z);
+        }
+    }
+    let Some(dir) = file.parent() else { return };
+    if std::fs::create_dir_all(dir).is_err() {
+        return;
+    }
+    let tmp = file.with_extension(format!("tmp{}", std::process::id()));
+    if std::fs::write(&tmp, text).is_ok() && std::fs::rename(&tmp, file).is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
 }
 
 /// [`load_robot`] from files: the URDF's folder resolves relative mesh paths.

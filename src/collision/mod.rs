@@ -27,7 +27,7 @@ use thiserror::Error;
 pub use checker::{AttachedObject, Body, CheckerOptions, Contact, GroupChecker};
 pub use cloud::{PointCloud, PointGrid, voxel_filter, voxel_filter_labelled};
 pub use hull::convex_hull;
-pub use load::{load_robot, load_robot_files, resolve_mesh_path};
+pub use load::{cache_dir, load_robot, load_robot_files, resolve_mesh_path};
 pub use robot::RobotGeometry;
 pub use shapes::{Obstacle, ObstacleShape};
 pub use spheres::{LinkSpheres, RobotSpheres};
