@@ -5,6 +5,10 @@ use nalgebra::Point3;
 
 use super::CollisionError;
 
+/// The largest COLLADA input offset plus one: primitives interleave one index per offset,
+/// and real files use a handful.
+const MAX_DAE_INPUT_OFFSET: usize = 1024;
+
 /// A triangle mesh: vertices and index triples.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TriMesh {
@@ -175,7 +179,10 @@ impl TriMesh {
     /// Reads COLLADA (`.dae`) text: the `<triangles>`, `<polylist>` and `<polygons>` of every
     /// `<geometry>`, with positions from each primitive's `VERTEX` input, scaled by the
     /// asset's `<unit meter>`. Node transforms are not applied (collision meshes exported
-    /// for URDFs keep their geometry in the link frame).
+    /// for URDFs keep their geometry in the link frame). Errors: XML that is not COLLADA,
+    /// missing sources, non-finite positions, an input offset of 1024 or more, `<p>` or
+    /// `<vcount>` entries that are not non-negative integers, counts past the index list,
+    /// indices past the positions.
     pub fn from_dae(bytes: &[u8]) -> Result<TriMesh, CollisionError> {
         let text = std::str::from_utf8(bytes)
             .map_err(|_| CollisionError::MalformedMesh("COLLADA is not UTF-8 text".into()))?;
@@ -189,6 +196,17 @@ impl TriMesh {
             .and_then(|m| m.parse::<f64>().ok())
             .filter(|m| m.is_finite() && *m > 0.0)
             .unwrap_or(1.0);
+        // `<p>` and `<vcount>`: non-negative integers.
+        let ints = |n: roxmltree::Node| -> Result<Vec<usize>, CollisionError> {
+            n.text()
+                .unwrap_or("")
+                .split_whitespace()
+                .map(|s| {
+                    s.parse::<usize>()
+                        .map_err(|_| bad(&format!("`{s}` is not an index or count")))
+                })
+                .collect()
+        };
         let floats = |n: roxmltree::Node| -> Result<Vec<f64>, CollisionError> {
             n.text()
                 .unwrap_or("")
@@ -213,11 +231,19 @@ impl TriMesh {
                     .children()
                     .filter(|n| n.has_tag_name("input"))
                     .collect();
-                let stride = inputs
+                // Each vertex of a primitive is a tuple of one index per input offset.
+                let max_offset = inputs
                     .iter()
                     .filter_map(|i| i.attribute("offset")?.parse::<usize>().ok())
                     .max()
-                    .map_or(1, |o| o + 1);
+                    .unwrap_or(0);
+                if max_offset >= MAX_DAE_INPUT_OFFSET {
+                    return Err(bad(&format!(
+                        "input offset {max_offset} (at most {} taken)",
+                        MAX_DAE_INPUT_OFFSET - 1
+                    )));
+                }
+                let stride = max_offset + 1;
                 let Some(vin) = inputs
                     .iter()
                     .find(|i| i.attribute("semantic") == Some("VERTEX"))
@@ -253,31 +279,31 @@ impl TriMesh {
                         .push(Point3::new(c[0] * unit, c[1] * unit, c[2] * unit));
                 }
                 let nverts = (xyz.len() / 3) as u32;
-                let polys: Vec<Vec<u32>> = if prim.has_tag_name("polygons") {
+                let polys: Vec<Vec<usize>> = if prim.has_tag_name("polygons") {
                     prim.children()
                         .filter(|n| n.has_tag_name("p"))
-                        .map(|p| Ok(floats(p)?.iter().map(|x| *x as u32).collect()))
+                        .map(ints)
                         .collect::<Result<_, CollisionError>>()?
                 } else {
                     let p = prim
                         .children()
                         .find(|n| n.has_tag_name("p"))
-                        .map(floats)
+                        .map(ints)
                         .transpose()?
                         .unwrap_or_default();
-                    let p: Vec<u32> = p.iter().map(|x| *x as u32).collect();
                     let counts: Vec<usize> =
                         match prim.children().find(|n| n.has_tag_name("vcount")) {
-                            Some(vc) => floats(vc)?.iter().map(|x| *x as usize).collect(),
+                            Some(vc) => ints(vc)?,
                             None => vec![3; p.len() / (3 * stride)],
                         };
                     let mut out = Vec::new();
                     let mut at = 0;
                     for c in counts {
-                        let end = at + c * stride;
-                        if end > p.len() {
-                            return Err(bad("index list shorter than its counts"));
-                        }
+                        let end = c
+                            .checked_mul(stride)
+                            .and_then(|n| n.checked_add(at))
+                            .filter(|&end| end <= p.len())
+                            .ok_or_else(|| bad("index list shorter than its counts"))?;
                         out.push(p[at..end].to_vec());
                         at = end;
                     }
@@ -287,10 +313,9 @@ impl TriMesh {
                     let idx: Vec<u32> = poly
                         .chunks(stride)
                         .filter_map(|c| c.get(voff).copied())
-                        .collect();
-                    if idx.iter().any(|&i| i >= nverts) {
-                        return Err(bad("vertex index out of range"));
-                    }
+                        .map(|i| u32::try_from(i).ok().filter(|&i| i < nverts))
+                        .collect::<Option<_>>()
+                        .ok_or_else(|| bad("vertex index out of range"))?;
                     for k in 1..idx.len().saturating_sub(1) {
                         mesh.triangles
                             .push([base + idx[0], base + idx[k], base + idx[k + 1]]);
