@@ -167,7 +167,8 @@ impl PointCloud {
         let normals = fields3(idx, ["nx", "ny", "nz"]);
         let colors = fields3(idx, ["red", "green", "blue"]);
         let label = idx("label");
-        let mut rows: Vec<Vec<f64>> = Vec::with_capacity(n.min(1 << 24));
+        // (Each vertex takes a byte at least: a header's count alone allocates nothing.)
+        let mut rows: Vec<Vec<f64>> = Vec::with_capacity(n.min(bytes.len() - body));
         match format.as_str() {
             "ascii" => {
                 let text = std::str::from_utf8(&bytes[body..])

@@ -69,6 +69,13 @@ impl FieldType {
 
 /// LZF decompression (the `binary_compressed` body) into exactly `size` bytes.
 fn lzf_decompress(input: &[u8], size: usize) -> Result<Vec<u8>, CollisionError> {
+    // The longest back reference, three bytes, unpacks to 264.
+    if size > input.len().saturating_mul(88) {
+        return Err(err(format!(
+            "{} compressed bytes cannot unpack to {size}",
+            input.len()
+        )));
+    }
     let mut out: Vec<u8> = Vec::with_capacity(size);
     let mut i = 0;
     while i < input.len() {
@@ -220,7 +227,9 @@ impl PointCloud {
             .collect::<Result<_, _>>()?;
         let n = match (points, width) {
             (Some(p), _) => p,
-            (None, Some(w)) => w * height,
+            (None, Some(w)) => w
+                .checked_mul(height)
+                .ok_or_else(|| err(format!("WIDTH {w} times HEIGHT {height} overflows")))?,
             (None, None) => return Err(err("neither POINTS nor WIDTH")),
         };
         if n > 100_000_000 {
@@ -235,12 +244,19 @@ impl PointCloud {
         // Each field's first value per point, as (value, bits).
         // (Each point takes a byte at least: a header's count alone allocates nothing.)
         let mut rows: Vec<Vec<(f64, u64)>> = Vec::with_capacity(n.min(bytes.len() - pos));
-        // Where each field's first element sits in a binary row.
-        let mut offset = vec![0usize; nf];
-        for k in 1..nf {
-            offset[k] = offset[k - 1] + sizes[k - 1] * counts[k - 1];
+        if let Some(k) = counts.iter().position(|&c| c == 0) {
+            return Err(err(format!("field `{}` has COUNT 0", fields[k])));
         }
-        let stride = offset[nf - 1] + sizes[nf - 1] * counts[nf - 1];
+        // Where each field's first element sits in a binary row, and the row's length.
+        let mut offset = vec![0usize; nf];
+        let mut stride = 0usize;
+        for k in 0..nf {
+            offset[k] = stride;
+            stride = sizes[k]
+                .checked_mul(counts[k])
+                .and_then(|b| b.checked_add(stride))
+                .ok_or_else(|| err(format!("field `{}`'s COUNT overflows a row", fields[k])))?;
+        }
         let body = &bytes[pos..];
         match data.as_str() {
             "ascii" => {
