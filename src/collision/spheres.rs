@@ -80,7 +80,8 @@ impl RobotSpheres {
         Self::from_json(robot, crate::robots::PR2_EXACT_SPHERES)
     }
 
-    /// From a JSON document `{"links": {"name": [[x, y, z, r], ...]}}`.
+    /// From a JSON document `{"links": {"name": [[x, y, z, r], ...]}}`. Errors: JSON that
+    /// does not have this shape, an unknown link, a negative radius.
     pub fn from_json(robot: &Robot, text: &str) -> Result<RobotSpheres, KinematicsError> {
         let v: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| KinematicsError::MalformedUrdf(format!("sphere file: {e}")))?;
@@ -92,6 +93,12 @@ impl RobotSpheres {
             let id = robot.require_link(name)?;
             let rows: Vec<[f64; 4]> = serde_json::from_value(arr.clone())
                 .map_err(|e| KinematicsError::MalformedUrdf(format!("spheres of {name}: {e}")))?;
+            if let Some((k, r)) = rows.iter().enumerate().find(|(_, r)| r[3] < 0.0) {
+                return Err(KinematicsError::MalformedUrdf(format!(
+                    "spheres of {name}: sphere {k} has radius {}",
+                    r[3]
+                )));
+            }
             let s: Vec<(Vector3<f64>, f64)> = rows
                 .iter()
                 .map(|r| (Vector3::new(r[0], r[1], r[2]), r[3]))
