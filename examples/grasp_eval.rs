@@ -8,10 +8,23 @@
 //! opens, which no parallel grasp from above holds, so the right answer is no grasp with
 //! the reason `Flat`. The totals are over the other nine categories.
 //!
+//! With `--public DIR` it measures objects the project did not make instead: the meshes
+//! of pybullet_data's `random_urdfs` under DIR (`--objects A-B`, inclusive; fetch them
+//! with `public_objects.sh`) and its mug (`--mug`), and with `--contract` the contract's
+//! categories' true meshes, each scaled to a largest extent of 7 to 13 cm (the contract's
+//! objects keep their size), rested on its most stable face at a seeded place and yaw,
+//! rendered by ray casting the true mesh from the head camera with Kinect-like noise
+//! along the rays (examples/common/public.rs, not the project's renderer), and sampled
+//! with estimated normals and without normals. Each grasp is judged on the true solid
+//! with a 25-degree friction cone, no wider than 0.088 m, and clear of the table.
+//!
 //! `cargo run --release --example grasp_eval -- [PER_CATEGORY] [--first SEED] [--reachable] [--clean] [--only CATEGORY]`
+//! `cargo run --release --example grasp_eval -- [PER_OBJECT] --public DIR [--objects A-B] [--mug] [--contract] [--first SEED] [--verbose]`
 
 #[path = "common/args.rs"]
 mod args;
+#[path = "common/public.rs"]
+mod public;
 
 use std::time::Instant;
 
@@ -28,21 +41,31 @@ use pickplace::world::scenes::single_object_scene;
 use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment_frame};
 
 const USAGE: &str = "usage: grasp_eval [N] [--first VALUE] [--only VALUE] [--reachable] [--clean]
+       grasp_eval [N] --public DIR [--objects A-B] [--mug] [--contract] [--first VALUE] [--verbose]
 
 Grasp evaluation (the grasping issue's protocol): one object of every category at a time
 on the table, seen by the head camera with Kinect-like noise, segmented, grasps sampled
 from the cloud; the top grasp and the top five judged against the object's true mesh
 (collision-free, antipodal within the friction cone); time per object for candidates and
-ranking, and separately with reachability.";
+ranking, and separately with reachability.
+
+--public DIR: public meshes (DIR/pybullet_data/random_urdfs/NNN, --objects A-B; the mug
+with --mug; the contract's categories' meshes with --contract), N placements each,
+rendered by ray casting with depth noise, with estimated normals and without; judged on
+the true mesh.";
 
 fn main() {
     let args = args::Args::parse(
         "grasp_eval",
         USAGE,
-        &["--first", "--only"],
-        &["--reachable", "--clean"],
+        &["--first", "--only", "--public", "--objects"],
+        &["--reachable", "--clean", "--mug", "--contract", "--verbose"],
         1,
     );
+    if args.value("--public").is_some() || args.switch("--contract") {
+        public_eval(&args);
+        return;
+    }
     let flag = |n: &str| args.value(n);
     let per: u64 = args.positional(0, "a count").unwrap_or(10);
     let first: u64 = args.parsed("--first", "a number").unwrap_or(50_000);
@@ -238,4 +261,235 @@ fn main() {
             100.0 * n_reach as f64 / n as f64
         );
     }
+}
+
+/// One object of the public protocol: its name, group and true mesh in the world.
+struct Item {
+    name: String,
+    group: &'static str,
+    placed: public::Placed,
+}
+
+/// Figures of one cloud source over one group.
+#[derive(Default, Clone)]
+struct Tally {
+    n: usize,
+    top1: usize,
+    top5_ok: usize,
+    top5_n: usize,
+    empty: usize,
+    secs: f64,
+    times: Vec<f64>,
+}
+
+impl Tally {
+    fn line(&self, what: &str) -> String {
+        let mut t = self.times.clone();
+        t.sort_by(f64::total_cmp);
+        let median = t.get(t.len() / 2).copied().unwrap_or(0.0);
+        format!(
+            "{what:<28} {:>7}  {:>6.1}%  {:>6.1}%  {:>5}  {:>7.2}  {:>7.2}",
+            self.n,
+            100.0 * self.top1 as f64 / self.n.max(1) as f64,
+            100.0 * self.top5_ok as f64 / self.top5_n.max(1) as f64,
+            self.empty,
+            1e3 * self.secs / self.n.max(1) as f64,
+            1e3 * median
+        )
+    }
+}
+
+/// The `--public` protocol (see the file's documentation).
+fn public_eval(args: &args::Args) {
+    use pickplace::world::scenes::single_object_scene;
+    let per: u64 = args.positional(0, "a count").unwrap_or(1);
+    let first: u64 = args.parsed("--first", "a number").unwrap_or(370_000);
+    let verbose = args.switch("--verbose");
+    let (a, b) = match args.value("--objects") {
+        Some(r) => {
+            let (a, b) = r.split_once('-').unwrap_or((r.as_str(), r.as_str()));
+            match (a.parse::<u32>(), b.parse::<u32>()) {
+                (Ok(a), Ok(b)) if a <= b && b < 500 => (a, b),
+                _ => {
+                    eprintln!(
+                        "grasp_eval: --objects needs A-B within 0-499 (500-999 are held out)"
+                    );
+                    std::process::exit(2);
+                }
+            }
+        }
+        None => (0, 249),
+    };
+    let robot = Robot::pr2();
+    let cam = public::head_camera(&robot);
+    let intr = Intrinsics::default();
+    let gripper = GripperModel::pr2();
+    let opts = GraspOptions {
+        viewpoint: Some(nalgebra::Point3::from(cam.translation.vector)),
+        ..GraspOptions::default()
+    };
+    let friction = 25f64.to_radians();
+    // The meshes, in a fixed order.
+    let mut meshes: Vec<(String, &'static str, pickplace::collision::TriMesh)> = Vec::new();
+    if let Some(dir) = args.value("--public") {
+        let root = std::path::Path::new(&dir).join("pybullet_data");
+        for k in a..=b {
+            let name = format!("{k:03}");
+            let urdf = root
+                .join("random_urdfs")
+                .join(&name)
+                .join(format!("{name}.urdf"));
+            match public::load_urdf_mesh(&urdf) {
+                Ok(m) => meshes.push((name, "random_urdfs", m)),
+                Err(e) => println!("  {name}: not loaded: {e}"),
+            }
+        }
+        if args.switch("--mug") {
+            match public::load_urdf_mesh(&root.join("objects").join("mug.urdf")) {
+                Ok(m) => meshes.push(("mug".into(), "mug", m)),
+                Err(e) => println!("  mug: not loaded: {e}"),
+            }
+        }
+    }
+    let mut items: Vec<Item> = Vec::new();
+    for rep in 0..per {
+        for (k, (name, group, m)) in meshes.iter().enumerate() {
+            let seed = first + rep * 100_003 + k as u64 * 17;
+            match public::place_on_table(m, seed, [0.07, 0.13]) {
+                Some(placed) => items.push(Item {
+                    name: format!("{name}#{rep}"),
+                    group,
+                    placed,
+                }),
+                None => println!("  {name}: no stable face or no solid"),
+            }
+        }
+        if args.switch("--contract") {
+            for c in Category::ALL {
+                if c == Category::Plate {
+                    continue;
+                }
+                let seed = first + rep * 100_003 + 5000 + c as u64 * 17;
+                let o = &single_object_scene(c, seed).objects[0];
+                let m = object_mesh(o.category, o.size);
+                let pose = o.pose();
+                let mesh = pickplace::collision::TriMesh {
+                    vertices: m.vertices.iter().map(|v| pose * v).collect(),
+                    triangles: m.triangles,
+                };
+                let Some(solid) = public::judge_solid(&mesh) else {
+                    continue;
+                };
+                let extent = o.size.iter().copied().fold(0.0, f64::max);
+                items.push(Item {
+                    name: format!("{}#{rep}", c.name()),
+                    group: "contract",
+                    placed: public::Placed {
+                        mesh,
+                        solid,
+                        extent,
+                    },
+                });
+            }
+        }
+    }
+    let sources = ["ray-cast+noise, normals", "ray-cast+noise, no normals"];
+    let groups = ["random_urdfs", "mug", "contract"];
+    let mut tally = vec![vec![Tally::default(); groups.len()]; sources.len()];
+    let mut why_count: std::collections::BTreeMap<(usize, &str), usize> = Default::default();
+    for (i, it) in items.iter().enumerate() {
+        let seed = first + i as u64;
+        let frame = public::raycast_frame(
+            &it.placed.mesh,
+            intr,
+            &cam,
+            Some(public::DepthNoise { seed }),
+        );
+        let gi = groups.iter().position(|g| *g == it.group).unwrap_or(0);
+        for (si, src) in sources.iter().enumerate() {
+            let cloud = public::cloud_of(&frame, si == 0);
+            let t = &mut tally[si][gi];
+            t.n += 1;
+            let start = Instant::now();
+            let r = sample_grasps(&cloud, 1, &gripper, &opts, &HeuristicScorer);
+            let dt = start.elapsed().as_secs_f64();
+            t.secs += dt;
+            t.times.push(dt);
+            let r = match r {
+                Ok(r) => r,
+                Err(e) => {
+                    t.empty += 1;
+                    println!("  {} [{src}]: error {e}", it.name);
+                    continue;
+                }
+            };
+            if r.grasps.is_empty() {
+                t.empty += 1;
+                *why_count.entry((si, "empty")).or_default() += 1;
+                if verbose {
+                    println!(
+                        "  {} [{src}]: no grasp ({:?}) {:?}",
+                        it.name, r.reason, r.stats
+                    );
+                }
+                continue;
+            }
+            let judge = |g: &pickplace::grasp::Grasp| {
+                public::judge(&gripper, &g.pose, g.opening, &it.placed.solid, friction)
+            };
+            let (j1, why) = judge(&r.grasps[0]);
+            if j1.ok {
+                t.top1 += 1;
+            } else {
+                *why_count.entry((si, why.unwrap_or("?"))).or_default() += 1;
+                if verbose {
+                    println!(
+                        "  {} [{src}] extent {:.3}: top grasp fails: {} (angle {:.1} deg, width {:.3})",
+                        it.name,
+                        it.placed.extent,
+                        why.unwrap_or("?"),
+                        j1.angle.to_degrees(),
+                        j1.width
+                    );
+                }
+            }
+            for g in r.grasps.iter().take(5) {
+                t.top5_n += 1;
+                if judge(g).0.ok {
+                    t.top5_ok += 1;
+                }
+            }
+        }
+    }
+    println!(
+        "{:<28} {:>7}  {:>7}  {:>7}  {:>5}  {:>7}  {:>7}",
+        "source / group", "objects", "top1", "top5", "empty", "mean_ms", "med_ms"
+    );
+    for (si, src) in sources.iter().enumerate() {
+        let mut all = Tally::default();
+        for (gi, g) in groups.iter().enumerate() {
+            let t = &tally[si][gi];
+            if t.n == 0 {
+                continue;
+            }
+            println!("{}", t.line(&format!("  {g}")));
+            all.n += t.n;
+            all.top1 += t.top1;
+            all.top5_ok += t.top5_ok;
+            all.top5_n += t.top5_n;
+            all.empty += t.empty;
+            all.secs += t.secs;
+            all.times.extend(&t.times);
+        }
+        println!("{}", all.line(src));
+        let whys: Vec<String> = why_count
+            .iter()
+            .filter(|((s, _), _)| *s == si)
+            .map(|((_, w), n)| format!("{w}: {n}"))
+            .collect();
+        println!("  top-1 failures: {}", whys.join(", "));
+    }
+    println!(
+        "grasp_us: candidates and ranking (sample_grasps), per object; friction cone 25 deg; objects {a:03}-{b:03}, first seed {first}"
+    );
 }

@@ -40,16 +40,40 @@ pub fn check_on_shape(
     x_world_object: &Isometry3<f64>,
     friction: f64,
 ) -> ShapeCheck {
-    let bad = ShapeCheck {
-        collides: true,
-        contacts: false,
-        angle: std::f64::consts::FRAC_PI_2,
-        width: 0.0,
-        ok: false,
-    };
-    let Some(shape) = trimesh_to_parry(mesh) else {
-        return bad;
-    };
+    match trimesh_to_parry(mesh) {
+        Some(shape) => check_on_parry(
+            gripper,
+            x_world_tool,
+            opening,
+            shape.as_ref(),
+            x_world_object,
+            friction,
+        ),
+        None => BAD,
+    }
+}
+
+/// The verdict for a mesh that cannot be judged.
+const BAD: ShapeCheck = ShapeCheck {
+    collides: true,
+    contacts: false,
+    angle: std::f64::consts::FRAC_PI_2,
+    width: 0.0,
+    ok: false,
+};
+
+/// [`check_on_shape`] on any parry shape: a compound of convex pieces judges a finger
+/// buried inside a solid as colliding, which a bare triangle mesh (a surface) only does
+/// where the finger crosses a triangle or its centre tests inside.
+pub fn check_on_parry(
+    gripper: &GripperModel,
+    x_world_tool: &Isometry3<f64>,
+    opening: f64,
+    shape: &dyn parry3d::shape::Shape,
+    x_world_object: &Isometry3<f64>,
+    friction: f64,
+) -> ShapeCheck {
+    let bad = BAD;
     let p_obj = pose_to_parry(x_world_object);
     let collides = gripper.boxes(opening).iter().any(|b| {
         let pose = x_world_tool * Isometry3::translation(b.centre.x, b.centre.y, b.centre.z);
@@ -57,7 +81,7 @@ pub fn check_on_shape(
             &pose_to_parry(&pose),
             cuboid_to_parry(&b.half).as_ref(),
             &p_obj,
-            shape.as_ref(),
+            shape,
         )
         .map(|r| r.intersecting)
         .unwrap_or(true)

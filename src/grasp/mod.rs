@@ -45,7 +45,7 @@ use nalgebra::Isometry3;
 use crate::collision::PointCloud;
 use thiserror::Error;
 
-pub use check::{ShapeCheck, check_on_shape};
+pub use check::{ShapeCheck, check_on_parry, check_on_shape};
 pub use gripper::{Arm, GripperModel, HandBox};
 pub use reach::{Reachability, ReachabilityOptions, finger_angle, set_finger_opening};
 pub use sample::sample_grasps;
