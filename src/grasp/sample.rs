@@ -1798,10 +1798,22 @@ pub fn sample_grasps(
     // A flat body wider than the opening every way (a plate, a disc): its only antipodal
     // pairs are its top and bottom faces, and the table is in the way of a finger under it.
     let top_z = vis.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
-    let narrowest = {
-        let (_, _, lo, hi) = &rect;
-        (hi[0] - lo[0]).min(hi[1] - lo[1])
-    };
+    // Its narrowest level width: the least extent of the visible points over directions
+    // 3 degrees apart (the principal axes alone miss the narrow way across a lopsided
+    // outline, and a body that fits the gripper some way is no plate).
+    let narrowest = (0..60)
+        .map(|k| {
+            let a = (k as f64 * 3.0).to_radians();
+            let (c, s) = (a.cos(), a.sin());
+            let (lo, hi) = vis
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    let x = p.x * c + p.y * s;
+                    (lo.min(x), hi.max(x))
+                });
+            hi - lo
+        })
+        .fold(f64::INFINITY, f64::min);
     // Four independent passes, three of them over the whole frame, run side by side: the
     // surface frames, the space the camera saw free, and the table's height under the
     // object, then the other things standing above it (the reach about the object's final
