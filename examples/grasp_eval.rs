@@ -428,8 +428,13 @@ fn public_eval(args: &args::Args) {
                 *why_count.entry((si, "empty")).or_default() += 1;
                 if verbose {
                     println!(
-                        "  {} [{src}]: no grasp ({:?}) {:?}",
-                        it.name, r.reason, r.stats
+                        "  {} [{src}] extent {:.3} narrowest {:.3} height {:.3}: no grasp ({:?}) {:?}",
+                        it.name,
+                        it.placed.extent,
+                        public::narrowest(&it.placed.mesh),
+                        public::aabb(&it.placed.mesh.vertices).1.z - public::TABLE_Z,
+                        r.reason,
+                        r.stats
                     );
                 }
                 continue;

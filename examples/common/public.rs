@@ -194,6 +194,26 @@ pub fn aabb(p: &[Point3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
     )
 }
 
+/// The mesh's narrowest horizontal width: the least extent of its vertices over level
+/// directions one degree apart (a level closing across the whole object needs at least
+/// this opening).
+pub fn narrowest(m: &TriMesh) -> f64 {
+    (0..180)
+        .map(|k| {
+            let a = (k as f64).to_radians();
+            let d = Vector3::new(a.cos(), a.sin(), 0.0);
+            let (lo, hi) =
+                m.vertices
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                        let x = v.coords.dot(&d);
+                        (lo.min(x), hi.max(x))
+                    });
+            hi - lo
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// A public object placed on the table, in world (`base_footprint`) coordinates.
 pub struct Placed {
     /// The true mesh, posed.
