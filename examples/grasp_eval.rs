@@ -494,7 +494,12 @@ fn public_eval(args: &args::Args) {
             .collect();
         println!("  top-1 failures: {}", whys.join(", "));
     }
+    let range = if args.value("--public").is_some() {
+        format!("random_urdfs {a:03}-{b:03}, ")
+    } else {
+        String::new()
+    };
     println!(
-        "grasp_us: candidates and ranking (sample_grasps), per object; friction cone 25 deg; objects {a:03}-{b:03}, first seed {first}"
+        "grasp_us: candidates and ranking (sample_grasps), per object; friction cone 25 deg; {range}first seed {first}"
     );
 }
