@@ -41,7 +41,7 @@ use pickplace::world::scenes::single_object_scene;
 use pickplace::world::segment::{SegmentOptions, labelled_cloud, segment_frame};
 
 const USAGE: &str = "usage: grasp_eval [N] [--first VALUE] [--only VALUE] [--reachable] [--clean]
-       grasp_eval [N] --public DIR [--objects A-B] [--mug] [--contract] [--first VALUE] [--verbose]
+       grasp_eval [N] --public DIR [--objects A-B] [--mug] [--contract] [--first VALUE] [--verbose] [--oracle]
 
 Grasp evaluation (the grasping issue's protocol): one object of every category at a time
 on the table, seen by the head camera with Kinect-like noise, segmented, grasps sampled
@@ -52,14 +52,22 @@ ranking, and separately with reachability.
 --public DIR: public meshes (DIR/pybullet_data/random_urdfs/NNN, --objects A-B; the mug
 with --mug; the contract's categories' meshes with --contract), N placements each,
 rendered by ray casting with depth noise, with estimated normals and without; judged on
-the true mesh.";
+the true mesh. --oracle also counts the objects for which a brute-force search over
+top-down hands finds a grasp the judge accepts, and the top grasp's figure over those.";
 
 fn main() {
     let args = args::Args::parse(
         "grasp_eval",
         USAGE,
         &["--first", "--only", "--public", "--objects"],
-        &["--reachable", "--clean", "--mug", "--contract", "--verbose"],
+        &[
+            "--reachable",
+            "--clean",
+            "--mug",
+            "--contract",
+            "--verbose",
+            "--oracle",
+        ],
         1,
     );
     if args.value("--public").is_some() || args.switch("--contract") {
@@ -397,7 +405,13 @@ fn public_eval(args: &args::Args) {
     let groups = ["random_urdfs", "mug", "contract"];
     let mut tally = vec![vec![Tally::default(); groups.len()]; sources.len()];
     let mut why_count: std::collections::BTreeMap<(usize, &str), usize> = Default::default();
+    let oracle = args.switch("--oracle");
+    // Per source: objects a brute-force top-down search can grasp, and of those, how many
+    // the top grasp held.
+    let mut feasible = [0usize; 2];
+    let mut feasible_top1 = [0usize; 2];
     for (i, it) in items.iter().enumerate() {
+        let can = oracle && public::top_down_graspable(&gripper, &it.placed, friction);
         let seed = first + i as u64;
         let frame = public::raycast_frame(
             &it.placed.mesh,
@@ -407,6 +421,7 @@ fn public_eval(args: &args::Args) {
         );
         let gi = groups.iter().position(|g| *g == it.group).unwrap_or(0);
         for (si, src) in sources.iter().enumerate() {
+            feasible[si] += usize::from(can);
             let cloud = public::cloud_of(&frame, si == 0);
             let t = &mut tally[si][gi];
             t.n += 1;
@@ -443,6 +458,9 @@ fn public_eval(args: &args::Args) {
                 public::judge(&gripper, &g.pose, g.opening, &it.placed.solid, friction)
             };
             let (j1, why) = judge(&r.grasps[0]);
+            if can {
+                feasible_top1[si] += usize::from(j1.ok);
+            }
             if j1.ok {
                 t.top1 += 1;
             } else {
@@ -493,6 +511,17 @@ fn public_eval(args: &args::Args) {
             .map(|((_, w), n)| format!("{w}: {n}"))
             .collect();
         println!("  top-1 failures: {}", whys.join(", "));
+    }
+    if oracle {
+        for (si, src) in sources.iter().enumerate() {
+            println!(
+                "{src}: a top-down grasp exists (brute force) for {} of {} objects; the top grasp held on {} of those ({:.1}%)",
+                feasible[si],
+                items.len(),
+                feasible_top1[si],
+                100.0 * feasible_top1[si] as f64 / feasible[si].max(1) as f64
+            );
+        }
     }
     let range = if args.value("--public").is_some() {
         format!("random_urdfs {a:03}-{b:03}, ")

@@ -181,6 +181,18 @@ fn the_judge_accepts_an_antipodal_grasp_and_names_each_fault() {
         f,
     );
     assert!(!c.ok && c.width > g.max_opening, "{c:?}");
+    // The brute-force search finds a grasp on the 4 x 5 cm box, none on a 10 x 10 cm one.
+    let placed = |m: TriMesh| public::Placed {
+        solid: judge_solid(&m).unwrap(),
+        mesh: m,
+        extent: 0.1,
+    };
+    assert!(public::top_down_graspable(&g, &placed(standing_box()), f));
+    let square = box_mesh(
+        Point3::new(0.7, -0.1, TABLE_Z + 0.03),
+        Vector3::new(0.05, 0.05, 0.03),
+    );
+    assert!(!public::top_down_graspable(&g, &placed(square), f));
 }
 
 #[test]

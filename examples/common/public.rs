@@ -546,6 +546,46 @@ pub fn judge(
     )
 }
 
+/// Whether a brute-force search finds a top-down grasp that [`judge`] accepts: closing
+/// axes every 15 degrees, hand centres on a 6 mm grid over the object's bounds, fingertips
+/// 6.5 and 10 mm above the table (clear of the sampler's 6 mm table margin) and at the
+/// top's height less 1 cm, arriving fully open. A lower bound on what a grasp detector
+/// could find (side approaches are not tried).
+pub fn top_down_graspable(gripper: &GripperModel, p: &Placed, friction: f64) -> bool {
+    let (lo, hi) = aabb(&p.mesh.vertices);
+    let open = gripper.max_opening;
+    let tip = gripper.finger_x[1];
+    let heights = [0.0065, 0.010, (hi.z - TABLE_Z - 0.01).max(0.0065)];
+    for k in 0..12 {
+        let a = (k as f64 * 15.0).to_radians();
+        let closing = Vector3::new(-a.sin(), a.cos(), 0.0);
+        let z_axis = (-Vector3::z()).cross(&closing);
+        let r = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[
+            -Vector3::z(),
+            closing,
+            z_axis,
+        ]));
+        let q = nalgebra::UnitQuaternion::from_rotation_matrix(&r);
+        let mut x = lo.x;
+        while x <= hi.x {
+            let mut y = lo.y;
+            while y <= hi.y {
+                for h in heights {
+                    // The tool origin sits `tip` above the fingertips along the approach.
+                    let at = Vector3::new(x, y, TABLE_Z + h + tip);
+                    let pose = Isometry3::from_parts(at.into(), q);
+                    if judge(gripper, &pose, open, &p.solid, friction).0.ok {
+                        return true;
+                    }
+                }
+                y += 0.006;
+            }
+            x += 0.006;
+        }
+    }
+    false
+}
+
 /// A box of half extents `half` centred at `c`, as a closed outward-wound mesh.
 pub fn box_mesh(c: Point3<f64>, half: Vector3<f64>) -> TriMesh {
     let vertices = (0..8)
