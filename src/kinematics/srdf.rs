@@ -142,6 +142,17 @@ impl Semantic {
                             joints.push(j);
                             links.push(robot.joint(j).child);
                         }
+                        // A passive joint moves with the group (its child link is one
+                        // of the group's) but is not one of its variables.
+                        "passive_joint" => {
+                            let jn = attr(&c, "name")?;
+                            let j = robot.joint_id(jn).ok_or_else(|| {
+                                KinematicsError::MalformedSrdf(format!(
+                                    "group `{name}`: unknown passive joint `{jn}`"
+                                ))
+                            })?;
+                            links.push(robot.joint(j).child);
+                        }
                         "link" => {
                             let l = link(attr(&c, "name")?)?;
                             links.push(l);

@@ -24,6 +24,7 @@
 //! where a coarse sample failed. The spheres and primitives in turn cover the reference
 //! meshes.
 
+pub mod moveit;
 mod rrt_connect;
 pub mod scenarios;
 mod simplify;
