@@ -220,6 +220,7 @@ impl Semantic {
             }
             pending = still;
         }
+        let mut unknown_pairs = 0usize;
         for n in root.children().filter(|n| n.is_element()) {
             match n.tag_name().name() {
                 "group_state" => {
@@ -264,8 +265,14 @@ impl Semantic {
                     });
                 }
                 "disable_collisions" => {
-                    let a = link(attr(&n, "link1")?)?;
-                    let b = link(attr(&n, "link2")?)?;
+                    // A pair naming a link the URDF lacks allows nothing and is skipped,
+                    // as MoveIt does (Fetch's SRDF names `bellows_link2`); an SRDF whose
+                    // pairs all name unknown links is refused below.
+                    let (Ok(a), Ok(b)) = (link(attr(&n, "link1")?), link(attr(&n, "link2")?))
+                    else {
+                        unknown_pairs += 1;
+                        continue;
+                    };
                     let reason = match n.attribute("reason").unwrap_or("") {
                         "Adjacent" => DisableReason::Adjacent,
                         "Default" => DisableReason::Default,
@@ -281,6 +288,11 @@ impl Semantic {
                 }
                 _ => {}
             }
+        }
+        if unknown_pairs > 0 && sem.disabled.is_empty() {
+            return Err(KinematicsError::MalformedSrdf(format!(
+                "all {unknown_pairs} disable_collisions pairs name links the URDF lacks (an SRDF for another robot?)"
+            )));
         }
         Ok(sem)
     }
