@@ -342,8 +342,31 @@ fn bench(resources: &Path, name: &str, limit: usize, timeout_ms: f64) -> Result<
     let spheres = RobotSpheres::bounding(&robot);
     let group_name = problems[0].3.group.clone();
     let (joints, base, tip) = group_chain(&robot, &group_name)?;
+    // Joints the request names and the URDF lacks (Fetch's wheels) are left out.
+    // Values within 1e-5 of a limit are taken at the limit (MBM writes +-pi where Fetch's
+    // URDF says +-3.14159).
+    let known = |list: &[(String, f64)]| -> Vec<(String, f64)> {
+        list.iter()
+            .filter_map(|(k, v)| {
+                let j = robot.joint(robot.joint_id(k)?);
+                let (lo, hi) = (j.limits.lower, j.limits.upper);
+                let v = if (lo - 1e-5..lo).contains(v) {
+                    lo
+                } else if (hi..hi + 1e-5).contains(v) {
+                    hi
+                } else {
+                    *v
+                };
+                Some((k.clone(), v))
+            })
+            .collect()
+    };
     let start_state = robot
-        .state_from_map(problems[0].3.start.iter().map(|(k, v)| (k.as_str(), *v)))
+        .state_from_map(
+            known(&problems[0].3.start)
+                .iter()
+                .map(|(k, v)| (k.as_str(), *v)),
+        )
         .map_err(|e| format!("start state: {e}"))?;
     let opts = CheckerOptions::default();
     // The robot's own proofs (which links can never meet), made once per robot.
@@ -400,7 +423,8 @@ fn bench(resources: &Path, name: &str, limit: usize, timeout_ms: f64) -> Result<
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     for (set, index, obstacles, req) in &problems {
         let t0 = Instant::now();
-        let state = match robot.state_from_map(req.start.iter().map(|(k, v)| (k.as_str(), *v))) {
+        let start_map = known(&req.start);
+        let state = match robot.state_from_map(start_map.iter().map(|(k, v)| (k.as_str(), *v))) {
             Ok(s) => s,
             Err(e) => {
                 failures.push(format!("{set}/{index}: start state: {e}"));
@@ -434,8 +458,9 @@ fn bench(resources: &Path, name: &str, limit: usize, timeout_ms: f64) -> Result<
             let n = &robot.joint(j).name;
             list.iter().find(|(k, _)| k == n).map(|(_, v)| *v)
         };
-        let start: Option<Vec<f64>> = joints.iter().map(|&j| value(&req.start, j)).collect();
-        let goal: Option<Vec<f64>> = joints.iter().map(|&j| value(&req.goal, j)).collect();
+        let goal_map = known(&req.goal);
+        let start: Option<Vec<f64>> = joints.iter().map(|&j| value(&start_map, j)).collect();
+        let goal: Option<Vec<f64>> = joints.iter().map(|&j| value(&goal_map, j)).collect();
         let (Some(start), Some(goal)) = (start, goal) else {
             failures.push(format!(
                 "{set}/{index}: a group joint missing in start or goal"
