@@ -42,6 +42,12 @@ at 0.5 degree steps, and prints solved %, median / p95 / max planner_us per robo
 --limit N: the first N problems of each scene set. --timeout-ms: per problem [1000].
 --vamp PYTHON: also run VAMP's scripts/evaluate_mbm.py (DIR/../scripts) with PYTHON.";
 
+/// One problem: scene set, index, obstacles, request.
+type Problem = (String, usize, Vec<Obstacle>, MoveItRequest);
+
+/// Per link, its collision shapes and their origins in the link frame.
+type LinkShapes = Vec<Vec<(parry3d::shape::SharedShape, Isometry3<f64>)>>;
+
 const ROBOTS: [&str; 3] = ["panda", "ur5", "fetch"];
 
 fn main() {
@@ -147,10 +153,7 @@ fn pct(v: &[f64], p: f64) -> f64 {
 
 /// The problems of one robot: `(set, index, scene obstacles, request)`, sets in name
 /// order, the first `limit` of each.
-fn read_problems(
-    dir: &Path,
-    limit: usize,
-) -> Result<Vec<(String, usize, Vec<Obstacle>, MoveItRequest)>, String> {
+fn read_problems(dir: &Path, limit: usize) -> Result<Vec<Problem>, String> {
     let pdir = dir.join("problems");
     let mut sets: Vec<PathBuf> = std::fs::read_dir(&pdir)
         .map_err(|e| format!("{}: {e} (unpack problems.tar.bz2 there)", pdir.display()))?
@@ -220,13 +223,7 @@ fn mesh_model(
     srdf: &str,
     dirs: &[PathBuf],
     urdf_dir: &Path,
-) -> Result<
-    (
-        Robot,
-        Vec<Vec<(parry3d::shape::SharedShape, Isometry3<f64>)>>,
-    ),
-    String,
-> {
+) -> Result<(Robot, LinkShapes), String> {
     let robot = Robot::from_urdf_srdf(urdf, srdf).map_err(|e| e.to_string())?;
     let mut links = Vec::new();
     for l in robot.links() {
