@@ -66,6 +66,24 @@ fn truncated_and_corrupted_srdf_never_panics() {
     }
 }
 
+/// A disabled pair naming a link the URDF lacks is skipped, as MoveIt skips it; an SRDF all
+/// of whose pairs name unknown links is for another robot and refused.
+#[test]
+fn srdf_pairs_naming_unknown_links() {
+    let urdf = r#"<robot name="r"><link name="a"/><link name="b"/>
+      <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+      <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#;
+    let some = r#"<robot name="r">
+      <disable_collisions link1="a" link2="b" reason="Adjacent"/>
+      <disable_collisions link1="a" link2="bellows" reason="Never"/></robot>"#;
+    let r = Robot::from_urdf_srdf(urdf, some).unwrap();
+    assert_eq!(r.semantic().disabled.len(), 1);
+    let none = r#"<robot name="r">
+      <disable_collisions link1="x" link2="y" reason="Never"/></robot>"#;
+    let e = Robot::from_urdf_srdf(urdf, none).unwrap_err().to_string();
+    assert!(e.contains("another robot"), "{e}");
+}
+
 #[test]
 fn invalid_trees_are_reported() {
     let cases = [
