@@ -5,198 +5,128 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-/// The stage of a step where it stopped, in the order a step runs them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Stage {
-    /// Seeing the scene: the segments and what they are.
-    Perceive,
-    /// Understanding the instruction and choosing the objects it names (parsing included).
-    Ground,
-    /// Choosing a grasp the arm can reach.
-    Grasp,
-    /// Planning a motion.
-    Plan,
-    /// Executing a motion or a grasp in the world.
-    Execute,
-    /// Choosing where to put the held object and reaching it.
-    Place,
-    /// Checking the world after the release.
-    Verify,
-}
-
-impl Stage {
-    /// Every stage, in order.
-    pub const ALL: [Stage; 7] = [
-        Stage::Perceive,
-        Stage::Ground,
-        Stage::Grasp,
-        Stage::Plan,
-        Stage::Execute,
-        Stage::Place,
-        Stage::Verify,
-    ];
-
-    /// The contract's name of the stage.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Stage::Perceive => "perceive",
-            Stage::Ground => "ground",
-            Stage::Grasp => "grasp",
-            Stage::Plan => "plan",
-            Stage::Execute => "execute",
-            Stage::Place => "place",
-            Stage::Verify => "verify",
+/// Defines a code enum, its `ALL` list and its `as_str` from one list, so that the three
+/// cannot disagree (serde's snake_case names are checked against `as_str` by the tests).
+macro_rules! codes {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $name:ident, $all_doc:literal {
+            $( $(#[doc = $doc:literal])* $variant:ident => $code:literal, )*
         }
-    }
-}
-
-impl fmt::Display for Stage {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-/// Why a step stopped, as a code (the stage says where).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-#[non_exhaustive]
-pub enum Reason {
-    /// The instruction has words the parser does not know.
-    UnknownWords,
-    /// The instruction is empty.
-    EmptyInstruction,
-    /// The instruction is longer than any instruction needs to be.
-    TooLong,
-    /// A step names no object to pick.
-    NoTargetNamed,
-    /// A place clause names a relation but no reference object.
-    NoReferenceNamed,
-    /// Nothing seen matches what the instruction names (or, perceiving, the object is no
-    /// longer where it was seen).
-    NotFound,
-    /// No objects were seen on the table.
-    NoObjects,
-    /// "it" with nothing picked or named before.
-    NoReferent,
-    /// The operator turned down every candidate.
-    AllRejected,
-    /// Still unsure which object is meant after the questions allowed.
-    Ambiguous,
-    /// A question went unanswered.
-    NoAnswer,
-    /// The placement's reference is the object to move.
-    ReferenceIsTarget,
-    /// The segment chosen is no object in the world.
-    NotAnObject,
-    /// The cloud cannot give grasps of the target (no points, no labels, bad numbers).
-    InvalidCloud,
-    /// No grasp candidate fits the object.
-    NoGrasp,
-    /// Beyond the arm's reach: the distance is in the detail.
-    OutOfReach,
-    /// Within reach, but no grasp has a collision-free arm pose.
-    NoReachableGrasp,
-    /// No collision-free motion was found.
-    NoPath,
-    /// The motion would collide.
-    Collision,
-    /// The collision model of the arm could not be set up.
-    InvalidScene,
-    /// The grasps executed did not hold the object.
-    NotHeld,
-    /// A pick without a place: the object was put back.
-    NoPlacementAsked,
-    /// No pose satisfies the relation without collision, off the table or unsupported.
-    NoRoom,
-    /// The held object does not fit inside the container.
-    TooLarge,
-    /// Nothing rests on top of the reference.
-    NoSupport,
-    /// `inside` with a reference that is no container.
-    NotAContainer,
-    /// Room within reach, but no placement has a collision-free arm pose, pre-place,
-    /// descent and motion.
-    NoReachablePlacement,
-    /// The object did not come to rest clear, supported and upright.
-    NotPlaced,
-    /// At rest, but the relation does not hold.
-    RelationFailed,
-}
-
-impl Reason {
-    /// Every reason.
-    pub const ALL: [Reason; 29] = [
-        Reason::UnknownWords,
-        Reason::EmptyInstruction,
-        Reason::TooLong,
-        Reason::NoTargetNamed,
-        Reason::NoReferenceNamed,
-        Reason::NotFound,
-        Reason::NoObjects,
-        Reason::NoReferent,
-        Reason::AllRejected,
-        Reason::Ambiguous,
-        Reason::NoAnswer,
-        Reason::ReferenceIsTarget,
-        Reason::NotAnObject,
-        Reason::InvalidCloud,
-        Reason::NoGrasp,
-        Reason::OutOfReach,
-        Reason::NoReachableGrasp,
-        Reason::NoPath,
-        Reason::Collision,
-        Reason::InvalidScene,
-        Reason::NotHeld,
-        Reason::NoPlacementAsked,
-        Reason::NoRoom,
-        Reason::TooLarge,
-        Reason::NoSupport,
-        Reason::NotAContainer,
-        Reason::NoReachablePlacement,
-        Reason::NotPlaced,
-        Reason::RelationFailed,
-    ];
-
-    /// The report's code (snake_case).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Reason::UnknownWords => "unknown_words",
-            Reason::EmptyInstruction => "empty_instruction",
-            Reason::TooLong => "too_long",
-            Reason::NoTargetNamed => "no_target_named",
-            Reason::NoReferenceNamed => "no_reference_named",
-            Reason::NotFound => "not_found",
-            Reason::NoObjects => "no_objects",
-            Reason::NoReferent => "no_referent",
-            Reason::AllRejected => "all_rejected",
-            Reason::Ambiguous => "ambiguous",
-            Reason::NoAnswer => "no_answer",
-            Reason::ReferenceIsTarget => "reference_is_target",
-            Reason::NotAnObject => "not_an_object",
-            Reason::InvalidCloud => "invalid_cloud",
-            Reason::NoGrasp => "no_grasp",
-            Reason::OutOfReach => "out_of_reach",
-            Reason::NoReachableGrasp => "no_reachable_grasp",
-            Reason::NoPath => "no_path",
-            Reason::Collision => "collision",
-            Reason::InvalidScene => "invalid_scene",
-            Reason::NotHeld => "not_held",
-            Reason::NoPlacementAsked => "no_placement_asked",
-            Reason::NoRoom => "no_room",
-            Reason::TooLarge => "too_large",
-            Reason::NoSupport => "no_support",
-            Reason::NotAContainer => "not_a_container",
-            Reason::NoReachablePlacement => "no_reachable_placement",
-            Reason::NotPlaced => "not_placed",
-            Reason::RelationFailed => "relation_failed",
+    ) => {
+        $(#[$meta])*
+        $vis enum $name {
+            $( $(#[doc = $doc])* $variant, )*
         }
+
+        impl $name {
+            #[doc = $all_doc]
+            pub const ALL: &'static [$name] = &[$($name::$variant),*];
+
+            /// The report's code (snake_case, as CONTRACTS.md names it).
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $($name::$variant => $code,)*
+                }
+            }
+        }
+
+        impl fmt::Display for $name {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    };
+}
+
+codes! {
+    /// The stage of a step where it stopped, in the order a step runs them.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    pub enum Stage, "Every stage, in order." {
+        /// Seeing the scene: the segments and what they are.
+        Perceive => "perceive",
+        /// Understanding the instruction and choosing the objects it names (parsing included).
+        Ground => "ground",
+        /// Choosing a grasp the arm can reach.
+        Grasp => "grasp",
+        /// Planning a motion.
+        Plan => "plan",
+        /// Executing a motion or a grasp in the world.
+        Execute => "execute",
+        /// Choosing where to put the held object and reaching it.
+        Place => "place",
+        /// Checking the world after the release.
+        Verify => "verify",
     }
 }
 
-impl fmt::Display for Reason {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
+codes! {
+    /// Why a step stopped, as a code (the stage says where).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    #[non_exhaustive]
+    pub enum Reason, "Every reason." {
+        /// The instruction has words the parser does not know.
+        UnknownWords => "unknown_words",
+        /// The instruction is empty.
+        EmptyInstruction => "empty_instruction",
+        /// The instruction is longer than any instruction needs to be.
+        TooLong => "too_long",
+        /// A step names no object to pick.
+        NoTargetNamed => "no_target_named",
+        /// A place clause names a relation but no reference object.
+        NoReferenceNamed => "no_reference_named",
+        /// Nothing seen matches what the instruction names (or, perceiving, the object is no
+        /// longer where it was seen).
+        NotFound => "not_found",
+        /// No objects were seen on the table.
+        NoObjects => "no_objects",
+        /// "it" with nothing picked or named before.
+        NoReferent => "no_referent",
+        /// The operator turned down every candidate.
+        AllRejected => "all_rejected",
+        /// Still unsure which object is meant after the questions allowed.
+        Ambiguous => "ambiguous",
+        /// A question went unanswered.
+        NoAnswer => "no_answer",
+        /// The placement's reference is the object to move.
+        ReferenceIsTarget => "reference_is_target",
+        /// The segment chosen is no object in the world.
+        NotAnObject => "not_an_object",
+        /// The cloud cannot give grasps of the target (no points, no labels, bad numbers).
+        InvalidCloud => "invalid_cloud",
+        /// No grasp candidate fits the object.
+        NoGrasp => "no_grasp",
+        /// Beyond the arm's reach: the distance is in the detail.
+        OutOfReach => "out_of_reach",
+        /// Within reach, but no grasp has a collision-free arm pose.
+        NoReachableGrasp => "no_reachable_grasp",
+        /// No collision-free motion was found.
+        NoPath => "no_path",
+        /// The motion would collide.
+        Collision => "collision",
+        /// The collision model of the arm could not be set up.
+        InvalidScene => "invalid_scene",
+        /// The grasps executed did not hold the object.
+        NotHeld => "not_held",
+        /// A pick without a place: the object was put back.
+        NoPlacementAsked => "no_placement_asked",
+        /// No pose satisfies the relation without collision, off the table or unsupported.
+        NoRoom => "no_room",
+        /// The held object does not fit inside the container.
+        TooLarge => "too_large",
+        /// Nothing rests on top of the reference.
+        NoSupport => "no_support",
+        /// `inside` with a reference that is no container.
+        NotAContainer => "not_a_container",
+        /// Room within reach, but no placement has a collision-free arm pose, pre-place,
+        /// descent and motion.
+        NoReachablePlacement => "no_reachable_placement",
+        /// The object did not come to rest clear, supported and upright.
+        NotPlaced => "not_placed",
+        /// At rest, but the relation does not hold.
+        RelationFailed => "relation_failed",
     }
 }
 
