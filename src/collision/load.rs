@@ -91,6 +91,15 @@ pub fn load_robot(
 /// none), else `$XDG_CACHE_HOME/pickplace`, else `$HOME/.cache/pickplace`. A mesh's
 /// pieces are found there by a hash of its bytes and the options, so an edited mesh or
 /// other options decompose afresh.
+///
+/// # Examples
+/// ```standalone_crate
+/// // (Its own process: the variable reaches no other example.)
+/// unsafe { std::env::set_var("PICKPLACE_CACHE", "off") };
+/// assert_eq!(pickplace::collision::cache_dir(), None);
+/// unsafe { std::env::set_var("PICKPLACE_CACHE", "/tmp/pieces") };
+/// assert_eq!(pickplace::collision::cache_dir(), Some("/tmp/pieces".into()));
+/// ```
 pub fn cache_dir() -> Option<PathBuf> {
     match std::env::var_os("PICKPLACE_CACHE") {
         Some(v) if v.is_empty() || v == "off" => None,

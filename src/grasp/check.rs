@@ -65,6 +65,22 @@ const BAD: ShapeCheck = ShapeCheck {
 /// [`check_on_shape`] on any parry shape: a compound of convex pieces judges a finger
 /// buried inside a solid as colliding, which a bare triangle mesh (a surface) only does
 /// where the finger crosses a triangle or its centre tests inside.
+///
+/// # Examples
+/// ```
+/// use pickplace::grasp::{GripperModel, check_on_parry};
+/// use pickplace::nalgebra::Isometry3;
+/// use pickplace::parry3d::{math::Vector, shape::Cuboid};
+/// let cube = Cuboid::new(Vector::new(0.02, 0.02, 0.02));
+/// let hand = GripperModel::pr2();
+/// let at = Isometry3::identity();
+/// // The tool frame at the cube's centre, opened wide: both fingers meet faces head-on.
+/// let c = check_on_parry(&hand, &at, 0.08, &cube, &at, 25f64.to_radians());
+/// assert!(c.ok && (c.width - 0.04).abs() < 1e-3, "{c:?}");
+/// // Moved 20 cm away, the fingers close on nothing.
+/// let far = Isometry3::translation(0.2, 0.0, 0.0);
+/// assert!(!check_on_parry(&hand, &at, 0.08, &cube, &far, 0.4).ok);
+/// ```
 pub fn check_on_parry(
     gripper: &GripperModel,
     x_world_tool: &Isometry3<f64>,
